@@ -1,0 +1,1 @@
+# agent/: swarm-agent (arrives with issue [3])

@@ -1,0 +1,16 @@
+# common: no algorithms. Configuration and scenario loading, seeded randomness, logging, and the RAII DDS
+# layer over the generated IDL types.
+skyswarm_library(swarm_common
+  SOURCES
+    config/params.cpp
+    scenario/scenario.cpp
+    log/log.cpp
+    core/process.cpp
+  DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog)
+
+skyswarm_library(swarm_dds
+  SOURCES
+    dds/options.cpp
+    dds/participant.cpp
+  DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)
+target_compile_definitions(swarm_dds PRIVATE SKYSWARM_QOS_FILE="${SKYSWARM_QOS_FILE}")

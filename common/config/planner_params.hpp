@@ -1,0 +1,45 @@
+#pragma once
+// The agent's planning settings (scenario section `planner:`), with the paper's defaults where it gives
+// them (section 5; ../shared/ALGORITHM-NOTES.md lists which ones it leaves open). v_max and a_max are the
+// dynamic limits for the whole agent: the front end's time allocation, the back end's soft limits and the
+// controller's reference all read them from here.
+
+#include <string>
+
+namespace swarm::config {
+
+struct PlannerParams {
+  std::string front_end = "priority";   // "priority" (Alg. 1) or "plain" (RRT without path checks, Fig. 7)
+  std::string back_end = "proposed";    // "proposed" (with Q_c, eq. 11) or "usenko" (Usenko et al. 2017)
+  double v_max = 1.5;                   // [m/s]
+  double a_max = 3.0;                   // [m/s^2]
+  double replan_rate_hz = 2.0;          // receding-horizon replanning [Hz]
+  double grid_cell = 0.5;               // 2-D global grid resolution [m] (paper: 1 m; finer allowed)
+  double r_thr = 5.0;                   // path checks only inside this circle around the vehicle [m]
+  double d_che = 10.0;                  // path checks only against vehicles closer than this [m]
+  double d_uav = 1.0;                   // reciprocal term's safe distance between vehicle centres [m]
+  double tau = 0.5;                     // reciprocal term's length scale, eq. (11) [m^2]
+  double lambda_c = 10.0;               // weight of the reciprocal term Q_c
+  double knot_interval = 0.5;           // B-spline knot spacing [s]
+  double frontend_budget_ms = 50.0;     // front-end time budget per search [ms of CPU time]
+
+  template <class Self, class V>
+  static void fields(Self& s, V& v) {
+    v.choice("front_end", s.front_end, {"priority", "plain"});
+    v.choice("back_end", s.back_end, {"proposed", "usenko"});
+    v.number("v_max", s.v_max, "m/s", 0.1, 20.0);
+    v.number("a_max", s.a_max, "m/s^2", 0.1, 50.0);
+    v.number("replan_rate_hz", s.replan_rate_hz, "Hz", 0.1, 50.0);
+    v.number("grid_cell_m", s.grid_cell, "m", 0.05, 5.0);
+    v.number("r_thr", s.r_thr, "m", 0.5, 100.0);
+    v.number("d_che", s.d_che, "m", 0.5, 200.0);
+    v.number("d_uav", s.d_uav, "m", 0.1, 10.0);
+    v.number("tau", s.tau, "m^2", 1e-3, 100.0);
+    v.number("lambda_c", s.lambda_c, "", 0.0, 1e9);
+    v.number("knot_interval_s", s.knot_interval, "s", 0.05, 5.0);
+    v.number("frontend_budget_ms", s.frontend_budget_ms, "ms", 0.1, 10000.0);
+  }
+  void validate() const;
+};
+
+}  // namespace swarm::config

@@ -1,0 +1,85 @@
+#include "common/dds/options.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <stdexcept>
+
+#ifndef SKYSWARM_QOS_FILE
+#error "SKYSWARM_QOS_FILE must be defined by the build"
+#endif
+
+namespace swarm::dds {
+namespace {
+
+std::string env(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? std::string(v) : std::string();
+}
+
+int parseDomain(const std::string& text, const std::string& where) {
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0) {
+    throw std::invalid_argument(where + ": '" + text + "' is not an integer domain id");
+  }
+  if (v < 0 || v > 232) throw std::invalid_argument(where + ": domain id " + text + " is outside [0, 232]");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+const char* defaultQosFile() { return SKYSWARM_QOS_FILE; }
+
+void DdsOptions::resolve(std::optional<int> domain_flag, const std::string& profile_flag,
+                         const std::string& file_flag) {
+  if (domain_flag) {
+    if (*domain_flag < 0 || *domain_flag > 232) {
+      throw std::invalid_argument("--domain: domain id " + std::to_string(*domain_flag) + " is outside [0, 232]");
+    }
+    domain = *domain_flag;
+  } else if (const std::string text = env("SWARM_DOMAIN"); !text.empty()) {
+    domain = parseDomain(text, "SWARM_DOMAIN");
+  }
+
+  if (!profile_flag.empty()) {
+    profile = profile_flag;
+  } else if (const std::string name = env("SWARM_QOS_PROFILE"); !name.empty()) {
+    profile = name;
+  }
+
+  std::string where = "--qos-file";
+  if (!file_flag.empty()) {
+    qos_file = file_flag;
+  } else if (const std::string swarm_file = env("SWARM_QOS_FILE"); !swarm_file.empty()) {
+    qos_file = swarm_file;
+    where = "SWARM_QOS_FILE";
+  } else if (const std::string fastdds_file = env("FASTRTPS_DEFAULT_PROFILES_FILE"); !fastdds_file.empty()) {
+    qos_file = fastdds_file;
+    where = "FASTRTPS_DEFAULT_PROFILES_FILE";
+  } else {
+    qos_file = defaultQosFile();
+    where = "the built-in QoS file path";
+  }
+  if (!std::ifstream(qos_file).good()) {
+    throw std::invalid_argument(where + ": cannot read QoS profile file '" + qos_file + "'");
+  }
+}
+
+void DdsFlags::addTo(CLI::App& app) {
+  app.add_option("--domain", domain_, "DDS domain id (default: SWARM_DOMAIN or 0)");
+  app.add_option("--qos-profile", profile_,
+                 "participant QoS profile: localhost or network (default: SWARM_QOS_PROFILE or localhost)");
+  app.add_option("--qos-file", file_, "Fast DDS XML profile file (default: SWARM_QOS_FILE or the built-in one)");
+}
+
+DdsOptions DdsFlags::finish() const {
+  DdsOptions o;
+  o.resolve(domain_, profile_, file_);
+  return o;
+}
+
+}  // namespace swarm::dds

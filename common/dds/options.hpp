@@ -1,0 +1,40 @@
+#pragma once
+// Which DDS domain, QoS profile file and participant profile a process uses. Resolved from command-line
+// flags first, then the environment (SWARM_DOMAIN, SWARM_QOS_PROFILE, SWARM_QOS_FILE, Fast DDS's own
+// FASTRTPS_DEFAULT_PROFILES_FILE), then the defaults (domain 0, profile "localhost", the source tree's file).
+
+#include <optional>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace swarm::dds {
+
+struct DdsOptions {
+  int domain = 0;                        // DDS domain id, 0..232 (Fast DDS port mapping limit)
+  std::string profile = "localhost";     // participant profile name in the QoS file
+  std::string qos_file;                  // absolute path of the Fast DDS XML profile file
+
+  // Fills unset values from the environment and the defaults, then validates; throws std::invalid_argument
+  // naming the variable or flag and why.
+  void resolve(std::optional<int> domain_flag, const std::string& profile_flag, const std::string& file_flag);
+};
+
+// Adds --domain, --qos-profile and --qos-file to `app`; after app.parse(), call finish() to resolve them.
+class DdsFlags {
+ public:
+  void addTo(CLI::App& app);
+  DdsOptions finish() const;
+
+ private:
+  std::optional<int> domain_;
+  std::string profile_;
+  std::string file_;
+};
+
+// The compiled-in default QoS file (the source tree's deploy/qos/skyswarm_qos.xml).
+const char* defaultQosFile();
+
+}  // namespace swarm::dds

@@ -1,0 +1,151 @@
+#pragma once
+// Typed DataReader with RAII that only hands samples over (DESIGN.md: callbacks never do work). It keeps
+// the latest sample per key (agent_id) and, if asked, a bounded queue of every sample in arrival order; the
+// process loop reads either and can sleep on a Wakeup that the reader rings on each arrival.
+// QoS: the data_reader profile named after the topic.
+
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/core/wakeup.hpp"
+#include "common/dds/participant.hpp"
+#include "common/dds/topics.hpp"
+
+namespace swarm::dds {
+
+struct ReaderOptions {
+  std::size_t queue_capacity = 0;          // samples kept in arrival order; 0 = latest-per-key only
+  std::optional<std::uint32_t> only_key;   // receive only this agent_id (content filter, applied by the writer)
+  Wakeup* wakeup = nullptr;                // rung after every received sample
+  std::string topic_name;                  // default: the type's topic
+};
+
+template <class T>
+class Reader : private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Traits = TopicTraits<T>;
+
+  explicit Reader(Participant& participant, ReaderOptions options = {})
+      : participant_(participant), options_(std::move(options)) {
+    if (options_.topic_name.empty()) options_.topic_name = Traits::kTopic;
+    auto* topic = participant.topic(options_.topic_name, Traits::kTypeName, &makeType);
+    eprosima::fastdds::dds::TopicDescription* description = topic;
+    if (options_.only_key) {
+      description = participant.filteredTopic(topic, "agent_id = %0", std::to_string(*options_.only_key));
+    }
+    reader_ = participant.subscriber()->create_datareader_with_profile(description, options_.topic_name, this);
+    if (reader_ == nullptr) {
+      throw DdsError("could not create a reader on " + options_.topic_name + " (no data_reader profile '" +
+                     options_.topic_name + "' in " + participant.options().qos_file + "?)");
+    }
+  }
+  ~Reader() override {
+    reader_->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(reader_);
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  // The newest sample received with this key, if any.
+  std::optional<T> latest(std::uint32_t key) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = latest_.find(key);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+
+  // The newest sample of every key seen so far.
+  std::map<std::uint32_t, T> latestAll() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return latest_;
+  }
+
+  // Removes and returns the queued samples, oldest first (needs queue_capacity > 0).
+  std::vector<T> take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<T> out(std::make_move_iterator(queue_.begin()), std::make_move_iterator(queue_.end()));
+    queue_.clear();
+    return out;
+  }
+
+  std::uint64_t received() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return received_;
+  }
+  // Samples pushed out of a full queue before the loop took them.
+  std::uint64_t overflowed() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return overflowed_;
+  }
+
+  int matchedWriters() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return status.current_count;
+  }
+
+  // Writers (peers) currently alive by their liveliness QoS.
+  int aliveWriters() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return alive_writers_;
+  }
+
+  eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
+
+ private:
+  static eprosima::fastdds::dds::TopicDataType* makeType() { return new typename Traits::PubSubType(); }
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    T sample;
+    eprosima::fastdds::dds::SampleInfo info;
+    bool any = false;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++received_;
+      if (options_.queue_capacity > 0) {
+        if (queue_.size() >= options_.queue_capacity) {
+          queue_.pop_front();
+          ++overflowed_;
+        }
+        queue_.push_back(sample);
+      }
+      latest_[Traits::key(sample)] = std::move(sample);
+      any = true;
+    }
+    if (any && options_.wakeup != nullptr) options_.wakeup->notify();
+  }
+
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      alive_writers_ = status.alive_count;
+    }
+    if (options_.wakeup != nullptr) options_.wakeup->notify();
+  }
+
+  Participant& participant_;
+  ReaderOptions options_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  mutable std::mutex mutex_;
+  std::map<std::uint32_t, T> latest_;
+  std::deque<T> queue_;
+  std::uint64_t received_ = 0;
+  std::uint64_t overflowed_ = 0;
+  int alive_writers_ = 0;
+};
+
+}  // namespace swarm::dds

@@ -1,0 +1,39 @@
+#pragma once
+// The DDS contract of DESIGN.md in one place: which IDL type travels on which topic. Writers and readers take
+// their QoS from the profile of the same name in deploy/qos/skyswarm_qos.xml.
+
+#include <cstdint>
+
+#include "idl/agent.h"
+#include "idl/agentPubSubTypes.h"
+#include "idl/world.h"
+#include "idl/worldPubSubTypes.h"
+
+namespace swarm::dds {
+
+template <class T>
+struct TopicTraits;
+
+#define SKYSWARM_TOPIC(Type, topic_name)                                                        \
+  template <>                                                                                   \
+  struct TopicTraits<::swarm::Type> {                                                          \
+    using PubSubType = ::swarm::Type##PubSubType;                                              \
+    static constexpr const char* kTopic = topic_name;                                          \
+    static constexpr const char* kTypeName = "swarm::" #Type;                                  \
+    static std::uint32_t key(const ::swarm::Type& sample) { return sample.agent_id(); }        \
+  };
+
+SKYSWARM_TOPIC(Clock, "swarm/clock")
+SKYSWARM_TOPIC(GroundTruth, "swarm/ground_truth")
+SKYSWARM_TOPIC(LidarScan, "swarm/lidar")
+SKYSWARM_TOPIC(ControlCommand, "swarm/control")
+SKYSWARM_TOPIC(CollisionEvent, "swarm/collision")
+SKYSWARM_TOPIC(Pose, "swarm/pose")
+SKYSWARM_TOPIC(Path, "swarm/path")
+SKYSWARM_TOPIC(Priority, "swarm/priority")
+SKYSWARM_TOPIC(Trajectory, "swarm/trajectory")
+SKYSWARM_TOPIC(Status, "swarm/status")
+
+#undef SKYSWARM_TOPIC
+
+}  // namespace swarm::dds

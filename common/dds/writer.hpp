@@ -1,0 +1,58 @@
+#pragma once
+// Typed DataWriter with RAII. QoS: the data_writer profile named after the topic.
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include <string>
+
+#include "common/dds/participant.hpp"
+#include "common/dds/topics.hpp"
+
+namespace swarm::dds {
+
+template <class T>
+class Writer {
+ public:
+  using Traits = TopicTraits<T>;
+
+  explicit Writer(Participant& participant, const std::string& topic_name = Traits::kTopic)
+      : participant_(participant) {
+    auto* topic = participant.topic(topic_name, Traits::kTypeName, &makeType);
+    writer_ = participant.publisher()->create_datawriter_with_profile(topic, profileFor(topic_name));
+    if (writer_ == nullptr) {
+      throw DdsError("could not create a writer on " + topic_name + " (no data_writer profile '" +
+                     profileFor(topic_name) + "' in " + participant.options().qos_file + "?)");
+    }
+  }
+  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // Returns false when the middleware refused the sample (history full past its blocking time).
+  bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+
+  // Readers currently matched (for start-up barriers and tests).
+  int matchedReaders() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return status.current_count;
+  }
+
+  // Blocks until every sample written so far is acknowledged by all reliable readers, or `seconds` pass.
+  bool waitForAcknowledgments(double seconds) {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)) == ReturnCode_t::RETCODE_OK;
+  }
+
+  eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
+
+ private:
+  static eprosima::fastdds::dds::TopicDataType* makeType() { return new typename Traits::PubSubType(); }
+  static std::string profileFor(const std::string& topic_name) { return topic_name; }
+
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+}  // namespace swarm::dds

@@ -1,0 +1,1 @@
+# simulator/: swarm-world (arrives with issue [2])

@@ -1,0 +1,95 @@
+// The second process of the DDS tests. Modes:
+//   echo           republish every swarm/pose sample with agent_id k < 100 as agent_id k + 100
+//   publish-paths  publish swarm/path versions 1..5 for agents 1..3, print "PUBLISHED", then stay up
+//   publish-scans  publish a swarm/lidar scan for agents 1..3 every 50 ms
+// Each mode runs until SIGTERM or --seconds pass. Uses the localhost profile and the given domain.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "common/dds/reader.hpp"
+#include "common/dds/writer.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+swarm::LidarScan makeScan(std::uint32_t id, unsigned long long seq) {
+  swarm::LidarScan s;
+  s.agent_id(id);
+  s.header().seq(seq);
+  s.header().stamp(0.1 * static_cast<double>(seq));
+  s.channels(16);
+  s.azimuth_count(360);
+  s.range_max(30.0);
+  s.ranges().assign(16 * 360, static_cast<float>(id));
+  s.points().resize(16 * 360);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("skyswarm DDS test peer");
+  std::string mode;
+  double seconds = 30.0;
+  swarm::dds::DdsFlags dds_flags;
+  app.add_option("mode", mode)->required()->check(CLI::IsMember({"echo", "publish-paths", "publish-scans"}));
+  app.add_option("--seconds", seconds);
+  dds_flags.addTo(app);
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGTERM, onSignal);
+  std::signal(SIGINT, onSignal);
+
+  swarm::dds::Participant participant(dds_flags.finish(), "swarm_test_peer");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  auto running = [&] { return !g_stop && std::chrono::steady_clock::now() < deadline; };
+
+  if (mode == "echo") {
+    swarm::Wakeup wakeup;
+    swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, &wakeup, ""});
+    swarm::dds::Writer<swarm::Pose> writer(participant);
+    std::cout << "READY" << std::endl;
+    while (running()) {
+      wakeup.waitFor([&] { return reader.received() > 0 || !running(); }, std::chrono::milliseconds(100));
+      for (swarm::Pose p : reader.take()) {
+        if (p.agent_id() >= 100) continue;
+        p.agent_id(p.agent_id() + 100);
+        writer.write(p);
+      }
+    }
+  } else if (mode == "publish-paths") {
+    swarm::dds::Writer<swarm::Path> writer(participant);
+    for (std::uint32_t version = 1; version <= 5; ++version) {
+      for (std::uint32_t id = 1; id <= 3; ++id) {
+        swarm::Path p;
+        p.agent_id(id);
+        p.header().seq(version);
+        p.version(version);
+        p.priority(static_cast<int>(id));
+        for (std::uint32_t w = 0; w < version; ++w) {
+          swarm::Vec3 v;
+          v.x(id);
+          v.y(w);
+          p.waypoints().push_back(v);
+        }
+        writer.write(p);
+      }
+    }
+    std::cout << "PUBLISHED" << std::endl;
+    while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  } else {
+    swarm::dds::Writer<swarm::LidarScan> writer(participant);
+    std::cout << "READY" << std::endl;
+    for (unsigned long long seq = 1; running(); ++seq) {
+      for (std::uint32_t id = 1; id <= 3; ++id) writer.write(makeScan(id, seq));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  return 0;
+}
