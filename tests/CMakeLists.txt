@@ -25,3 +25,6 @@ skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
 # The second process of the DDS tests.
 skyswarm_executable(swarm_test_peer SOURCES common/dds_peer.cpp DEPS swarm_dds swarm_test_support)
 add_dependencies(test_dds swarm_test_peer)
+
+skyswarm_test(test_physics SOURCES simulator/test_physics.cpp DEPS swarm_sim LABELS unit)
+skyswarm_test(test_lidar SOURCES simulator/test_lidar.cpp DEPS swarm_sim LABELS unit)
