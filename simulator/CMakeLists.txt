@@ -7,5 +7,12 @@ skyswarm_library(swarm_sim
     physics/physics_world.cpp
     sensors/lidar.cpp
     sim/world_sim.cpp
-  DEPS swarm_common swarm_control PkgConfig::ODE Eigen3::Eigen)
+    report/mission_recorder.cpp
+  DEPS swarm_common swarm_control PkgConfig::ODE Eigen3::Eigen nlohmann_json::nlohmann_json)
 # ODE's public header uses dSINGLE/dDOUBLE from its pkg-config flags; Debian builds double precision.
+
+skyswarm_library(swarm_world_node
+  SOURCES node/world_node.cpp
+  DEPS swarm_sim swarm_dds spdlog::spdlog)
+
+skyswarm_executable(swarm-world SOURCES main.cpp DEPS swarm_world_node swarm_common CLI11::CLI11)

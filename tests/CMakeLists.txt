@@ -3,8 +3,8 @@ include(GoogleTest)
 
 # Test helpers: a private DDS domain per test process, paths of test data.
 skyswarm_library(swarm_test_support
-  SOURCES support/test_domain.cpp
-  DEPS swarm_common)
+  SOURCES support/test_domain.cpp support/mission_runner.cpp
+  DEPS swarm_common nlohmann_json::nlohmann_json)
 target_compile_definitions(swarm_test_support PUBLIC
   SKYSWARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SKYSWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
@@ -20,6 +20,7 @@ endfunction()
 skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_config SOURCES common/test_config.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_idl_roundtrip SOURCES common/test_idl_roundtrip.cpp DEPS swarm_dds LABELS unit)
+skyswarm_test(test_timing_and_filter SOURCES common/test_timing_and_filter.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
 
 # The second process of the DDS tests.
@@ -28,3 +29,10 @@ add_dependencies(test_dds swarm_test_peer)
 
 skyswarm_test(test_physics SOURCES simulator/test_physics.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_lidar SOURCES simulator/test_lidar.cpp DEPS swarm_sim LABELS unit)
+
+# The world's process-level tests: swarm-world with scripted agents over DDS.
+skyswarm_executable(swarm_scripted_agent SOURCES simulator/scripted_agent.cpp
+  DEPS swarm_agent_node swarm_control swarm_common CLI11::CLI11)
+skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS swarm_common LABELS process)
+add_dependencies(test_world_process swarm-world swarm_scripted_agent)
+add_subdirectory(bench)

@@ -11,6 +11,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "common/dds/agent_filter.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
@@ -67,6 +68,12 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : o
     throw DdsError("could not create a DDS participant on domain " + std::to_string(options_.domain) +
                    " with profile '" + options_.profile + "'");
   }
+  // Registered on every participant, so that writers filter on their side (see agent_filter.hpp).
+  static AgentIdFilterFactory agent_filter;
+  if (participant_->register_content_filter_factory(kAgentFilterClass, &agent_filter) != ReturnCode_t::RETCODE_OK) {
+    factory->delete_participant(participant_);
+    throw DdsError("could not register the agent_id content filter");
+  }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
@@ -106,7 +113,7 @@ fdds::ContentFilteredTopic* Participant::filteredTopic(fdds::Topic* topic, const
                                                        const std::string& parameter) {
   std::lock_guard<std::mutex> lock(mutex_);
   const std::string name = topic->get_name() + "/filtered" + std::to_string(++filtered_count_);
-  auto* cft = participant_->create_contentfilteredtopic(name, topic, expression, {parameter});
+  auto* cft = participant_->create_contentfilteredtopic(name, topic, expression, {parameter}, kAgentFilterClass);
   if (cft == nullptr) {
     throw DdsError("could not create a content filter '" + expression + "' on " + topic->get_name());
   }

@@ -45,7 +45,8 @@ class Participant {
   eprosima::fastdds::dds::Topic* topic(const std::string& topic_name, const std::string& type_name,
                                        eprosima::fastdds::dds::TopicDataType* (*make_type)());
 
-  // A content-filtered view of `topic_name` (SQL-like expression, e.g. "agent_id = %0").
+  // A view of `topic` with only the samples whose agent_id equals `parameter` (common/dds/agent_filter.hpp);
+  // `expression` documents the filter for tools ("agent_id = %0").
   eprosima::fastdds::dds::ContentFilteredTopic* filteredTopic(eprosima::fastdds::dds::Topic* topic,
                                                               const std::string& expression,
                                                               const std::string& parameter);

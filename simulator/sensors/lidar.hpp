@@ -35,10 +35,19 @@ class Lidar {
   const config::LidarParams& params() const { return params_; }
 
  private:
+  // Broad phase for one scan: the geoms within range, binned by the world-frame azimuth sector their
+  // bounding sphere covers as seen from the sensor, so that each ray is narrow-phased (dCollide) only against
+  // the few geoms in its sector. Geoms without a bounding box (the ground plane) go in `unbounded_`.
+  void buildSectors(const Eigen::Vector3d& origin, dxGeom* exclude);
+
+  static constexpr int kSectors = 720;
   config::LidarParams params_;
   dxSpace* space_;
   dxGeom* ray_;
   std::vector<Eigen::Vector3d> directions_;  // sensor frame, ray order
+  std::vector<std::vector<dxGeom*>> sectors_;
+  std::vector<dxGeom*> everywhere_;          // bounded geoms around the sensor itself: in every sector
+  std::vector<dxGeom*> unbounded_;
 };
 
 }  // namespace swarm::sim

@@ -1,0 +1,57 @@
+// swarm-world: the one process that knows the truth. See simulator/node/world_node.hpp.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+
+#include "common/log/log.hpp"
+#include "common/scenario/scenario.hpp"
+#include "simulator/node/world_node.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("swarm-world: ODE physics, lidar, collisions, clock and mission report for a skyswarm mission");
+  std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
+  double realtime_factor = 1.0, timeout = 0.0;
+  swarm::dds::DdsFlags dds_flags;
+  app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("--clock", clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
+      ->check(CLI::Range(0.01, 1000.0));
+  app.add_option("--out", out_dir, "output folder (default out/<scenario name>)");
+  app.add_option("--timeout", timeout, "override the scenario's mission timeout [s of sim time]")
+      ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  dds_flags.addTo(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    swarm::log::init("swarm-world", log_level);
+    const swarm::Scenario scenario = swarm::loadScenarioFile(scenario_file);
+    const swarm::dds::DdsOptions dds = dds_flags.finish();
+    swarm::sim::WorldOptions options;
+    options.lockstep = clock == "lockstep";
+    options.realtime_factor = realtime_factor;
+    options.out_dir = out_dir.empty() ? "out/" + scenario.name : out_dir;
+    options.timeout_s = timeout;
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    spdlog::info("scenario '{}' from {}: {} agents, {} obstacles; DDS domain {} ({})", scenario.name, scenario_file,
+                 scenario.agents.size(), scenario.obstacles.size(), dds.domain, dds.profile);
+    return static_cast<int>(swarm::sim::runWorld(scenario, dds, options, g_stop));
+  } catch (const swarm::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,484 @@
+#include "simulator/node/world_node.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "common/dds/reader.hpp"
+#include "common/dds/writer.hpp"
+#include "simulator/report/mission_recorder.hpp"
+#include "simulator/sim/world_sim.hpp"
+
+namespace swarm::sim {
+namespace {
+
+using WallClock = std::chrono::steady_clock;
+
+Vec3 toIdl(const Eigen::Vector3d& e) {
+  Vec3 v;
+  v.x(e.x());
+  v.y(e.y());
+  v.z(e.z());
+  return v;
+}
+Quat toIdl(const Eigen::Quaterniond& q) {
+  Quat o;
+  o.w(q.w());
+  o.x(q.x());
+  o.y(q.y());
+  o.z(q.z());
+  return o;
+}
+
+::swarm::VehicleState toIdl(VehicleMode m) {
+  switch (m) {
+    case VehicleMode::kLanded: return VEHICLE_LANDED;
+    case VehicleMode::kFlying: return VEHICLE_FLYING;
+    case VehicleMode::kFailsafe: return VEHICLE_FAILSAFE;
+    case VehicleMode::kCrashed: return VEHICLE_CRASHED;
+    case VehicleMode::kLost: return VEHICLE_LOST;
+  }
+  return VEHICLE_LOST;
+}
+
+double seconds(WallClock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+// One agent as the world sees it.
+struct Slot {
+  bool joined = false;
+  bool lost = false;
+  bool has_command = false;        // a valid command for the tick being waited on
+  std::uint64_t command_tick = 0;
+  VehicleCommand command;
+  std::uint64_t last_seq = 0;
+  std::uint32_t path_version = 0, trajectory_version = 0, priority_version = 0, status_version = 0;
+  std::uint64_t scan_seq = 0;
+  std::uint32_t status_seen = 0;   // newest swarm/status version applied
+  std::vector<Status> pending_status;  // received, not yet covered by an accepted command
+  bool done = false;               // its status says goal reached
+  WallClock::time_point last_heard;
+};
+
+class WorldNode {
+ public:
+  WorldNode(const Scenario& sc, const dds::DdsOptions& dds_options, const WorldOptions& options)
+      : sc_(sc),
+        options_(options),
+        sim_(sc),
+        recorder_(sc),
+        participant_(dds_options, "swarm-world"),
+        clock_w_(participant_),
+        ground_truth_w_(participant_),
+        lidar_w_(participant_),
+        collision_w_(participant_),
+        command_r_(participant_, {65536, std::nullopt, &wakeup_, ""}),
+        status_r_(participant_, {4096, std::nullopt, &wakeup_, ""}),
+        slots_(sc.agents.size()),
+        scans_(sc.agents.size()) {
+    timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
+    std::filesystem::create_directories(options.out_dir);
+    gt_log_ = std::fopen((options.out_dir + "/ground_truth.csv").c_str(), "w");
+    if (gt_log_ == nullptr) throw std::runtime_error("cannot write " + options.out_dir + "/ground_truth.csv");
+    std::fprintf(gt_log_, "t,id,x,y,z,vx,vy,vz,qw,qx,qy,qz,mode\n");
+  }
+  ~WorldNode() {
+    if (gt_log_ != nullptr) std::fclose(gt_log_);
+  }
+
+  WorldExit run(const std::atomic<bool>& stop) {
+    const auto wall_start = WallClock::now();
+    if (!waitForAgents(stop)) return WorldExit::kCouldNotStart;
+    spdlog::info("all {} agents joined; mission '{}' starts ({} clock)", sc_.agents.size(), sc_.name,
+                 options_.lockstep ? "lockstep" : "realtime");
+    const auto run_start = WallClock::now();
+    std::string end_reason;
+    bool timed_out = false;
+    double next_progress = 5.0;
+    while (true) {
+      // Each command is applied once; the world holds the vehicle's last rotor command until the next one.
+      for (std::size_t i = 0; i < slots_.size(); ++i) {
+        if (slots_[i].has_command) sim_.command(i, slots_[i].command);
+        slots_[i].has_command = false;
+      }
+      for (const ContactEpisode& e : sim_.advance()) onCollision(e);
+      recordTick();
+      readStatus();
+      if (stop) {
+        end_reason = "stopped by a signal";
+        break;
+      }
+      if (missionComplete(end_reason)) break;
+      if (sim_.time() >= timeout_s_ - 1e-9) {
+        end_reason = "timeout";
+        timed_out = true;
+        break;
+      }
+      if (sim_.time() >= next_progress) {
+        next_progress += 5.0;
+        logProgress(run_start);
+      }
+      publishTick(PHASE_RUNNING);
+      if (options_.lockstep) {
+        waitForCommands(stop);
+      } else {
+        const double wall_target = sim_.time() / options_.realtime_factor;
+        std::this_thread::sleep_until(run_start + std::chrono::duration_cast<WallClock::duration>(
+                                                      std::chrono::duration<double>(wall_target)));
+        collectCommands();
+      }
+    }
+    publishTick(PHASE_ENDED);
+    clock_w_.waitForAcknowledgments(1.0);
+    MissionRecorder::Context ctx;
+    ctx.clock = options_.lockstep ? "lockstep" : "realtime";
+    ctx.sim_time_s = sim_.time();
+    ctx.wall_time_s = seconds(WallClock::now() - wall_start);
+    ctx.timed_out = timed_out;
+    ctx.end_reason = end_reason;
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      if (slots_[i].lost) ctx.lost_agents.push_back(sc_.agents[i].id);
+    }
+    nlohmann::json report = recorder_.report(ctx);
+    report["events"] = events_;
+    writeJson(options_.out_dir + "/report.json", report);
+    std::fflush(gt_log_);
+    const bool ok = recorder_.success() && end_reason != "stopped by a signal";
+    spdlog::info("mission ended ({}): {}; sim {:.2f} s, wall {:.2f} s; report in {}/report.json", end_reason,
+                 ok ? "success" : "failed", ctx.sim_time_s, ctx.wall_time_s, options_.out_dir);
+    return ok ? WorldExit::kSuccess : WorldExit::kMissionFailed;
+  }
+
+ private:
+  // The waiting phase: republish tick 0 until every agent has answered it.
+  bool waitForAgents(const std::atomic<bool>& stop) {
+    const auto deadline = WallClock::now() + std::chrono::duration_cast<WallClock::duration>(
+                                                 std::chrono::duration<double>(sc_.world.start_timeout_s));
+    castScansIfDue();
+    while (true) {
+      publishTick(PHASE_WAITING);
+      wakeup_.waitFor([&] { return allJoined(); }, std::chrono::milliseconds(200));
+      collectCommands();
+      if (allJoined()) return true;
+      if (stop) {
+        spdlog::error("stopped while waiting for agents");
+        return false;
+      }
+      if (WallClock::now() > deadline) {
+        std::string missing;
+        for (std::size_t i = 0; i < slots_.size(); ++i) {
+          if (!slots_[i].joined) missing += (missing.empty() ? "" : ", ") + std::to_string(sc_.agents[i].id);
+        }
+        spdlog::error("agents {} did not join within {} s (world.start_timeout_s)", missing,
+                      sc_.world.start_timeout_s);
+        return false;
+      }
+    }
+  }
+
+  bool allJoined() {
+    collectCommands();
+    for (const Slot& s : slots_) {
+      if (!s.joined) return false;
+    }
+    return true;
+  }
+
+  // Lockstep: wait until every agent still flying answered the current tick, and the world holds the status
+  // version that answer announced (the mission's end depends on it); declare silent agents lost.
+  void waitForCommands(const std::atomic<bool>& stop) {
+    const auto timeout = std::chrono::duration<double>(sc_.world.lost_agent_timeout_s);
+    const auto start = WallClock::now();
+    auto all = [&] {
+      collectCommands();
+      readStatus();
+      for (std::size_t i = 0; i < slots_.size(); ++i) {
+        if (waitingOn(i) && (!slots_[i].has_command || slots_[i].status_seen < slots_[i].status_version)) {
+          return false;
+        }
+      }
+      return true;
+    };
+    while (!all()) {
+      if (stop) return;
+      wakeup_.waitFor(all, std::chrono::milliseconds(100));
+      if (WallClock::now() - start > timeout) {
+        for (std::size_t i = 0; i < slots_.size(); ++i) {
+          if (waitingOn(i) && (!slots_[i].has_command || slots_[i].status_seen < slots_[i].status_version)) {
+            spdlog::warn("agent {} silent for {} s at tick {}: declared lost, its vehicle goes to failsafe",
+                         sc_.agents[i].id, sc_.world.lost_agent_timeout_s, sim_.tick());
+            slots_[i].lost = true;
+            sim_.declareLost(i);
+          }
+        }
+        return;
+      }
+    }
+  }
+
+  bool waitingOn(std::size_t i) const { return !slots_[i].lost && sim_.inMission(i); }
+
+  void reject(std::uint32_t id, const std::string& reason) {
+    recorder_.rejectedCommand(sim_.indexOf(id) >= 0 ? id : 0, reason);
+    spdlog::warn("rejected swarm/control sample from agent {}: {}", id, reason);
+  }
+
+  void collectCommands() {
+    for (const ControlCommand& c : command_r_.take()) {
+      const int index = sim_.indexOf(c.agent_id());
+      if (index < 0) {
+        reject(c.agent_id(), "unknown agent id");
+        continue;
+      }
+      Slot& s = slots_[static_cast<std::size_t>(index)];
+      std::string why;
+      const double max = sc_.vehicle.rotor_speed_max;
+      for (double w : c.rotor_speed()) {
+        if (!std::isfinite(w)) why = "non-finite rotor speed";
+        else if (w < 0.0) why = "negative rotor speed";
+        else if (w > max + 1e-6) why = "rotor speed above the maximum";
+        if (!why.empty()) break;
+      }
+      if (why.empty() && !std::isfinite(c.header().stamp())) why = "non-finite stamp";
+      if (why.empty() && c.header().seq() <= s.last_seq) why = "sequence number not newer than the last one";
+      if (why.empty() && c.tick() > sim_.tick()) why = "answers a tick that has not happened";
+      if (!why.empty()) {
+        reject(c.agent_id(), why);
+        continue;
+      }
+      s.last_seq = c.header().seq();
+      s.last_heard = WallClock::now();
+      s.path_version = c.path_version();
+      s.trajectory_version = c.trajectory_version();
+      s.priority_version = c.priority_version();
+      s.status_version = c.status_version();
+      if (c.tick() == 0) s.joined = true;
+      if (options_.lockstep && c.tick() != sim_.tick()) continue;  // a stale answer to an earlier tick
+      s.has_command = true;
+      s.command_tick = c.tick();
+      s.command.rotor_speed = c.rotor_speed();
+      s.command.armed = c.armed();
+    }
+  }
+
+  // Status samples take effect in lockstep only up to the version the agent's last accepted command
+  // announced, so that the mission's end never depends on when a later sample happens to arrive.
+  void readStatus() {
+    for (Status& st : status_r_.take()) {
+      const int index = sim_.indexOf(st.agent_id());
+      if (index < 0) {
+        spdlog::warn("swarm/status from unknown agent {} ignored", st.agent_id());
+        continue;
+      }
+      slots_[static_cast<std::size_t>(index)].pending_status.push_back(std::move(st));
+    }
+    for (Slot& slot : slots_) {
+      auto& pending = slot.pending_status;
+      std::sort(pending.begin(), pending.end(), [](const Status& a, const Status& b) { return a.version() < b.version(); });
+      std::size_t used = 0;
+      for (; used < pending.size(); ++used) {
+        const Status& st = pending[used];
+        if (options_.lockstep && st.version() > slot.status_version) break;
+        if (st.version() <= slot.status_seen) continue;  // an older sample arriving late
+        AgentPlanning p;
+        if (!timing(st.frontend(), p.frontend) || !timing(st.backend(), p.backend)) {
+          spdlog::warn("swarm/status of agent {} has inconsistent timing statistics; ignored", st.agent_id());
+          continue;
+        }
+        slot.status_seen = st.version();
+        recorder_.planning(st.agent_id(), p);
+        slot.done = st.goal_reached() && (st.state() == AGENT_GOAL_REACHED || st.state() == AGENT_LANDED);
+      }
+      pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(used));
+    }
+  }
+
+  static bool timing(const StageTiming& in, TimingStats& out) {
+    if (!std::isfinite(in.total_ms()) || !std::isfinite(in.max_ms()) || in.total_ms() < 0 || in.max_ms() < 0) {
+      return false;
+    }
+    std::uint64_t sum = 0;
+    std::array<std::uint32_t, TimingStats::kBins> bins{};
+    for (std::size_t i = 0; i < bins.size(); ++i) {
+      bins[i] = in.histogram()[i];
+      sum += bins[i];
+    }
+    if (sum != in.count()) return false;
+    out = TimingStats::fromParts(in.count(), in.total_ms(), in.max_ms(), bins);
+    return true;
+  }
+
+  bool missionComplete(std::string& reason) const {
+    bool any_in_mission = false;
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      if (!sim_.inMission(i)) continue;
+      any_in_mission = true;
+      if (!recorder_.reached(sc_.agents[i].id) || !slots_[i].done) return false;
+    }
+    reason = any_in_mission ? "every vehicle reached its goal" : "no vehicle is left in the mission";
+    return true;
+  }
+
+  void onCollision(const ContactEpisode& e) {
+    recorder_.collision(e);
+    CollisionEvent ev;
+    ev.agent_id(e.vehicle);
+    ev.header().stamp(sim_.time());
+    ev.header().seq(++collision_seq_);
+    ev.kind(e.kind == ContactEpisode::Kind::kVehicle
+                ? COLLISION_INTER_AGENT
+                : (e.kind == ContactEpisode::Kind::kGround ? COLLISION_GROUND : COLLISION_OBSTACLE));
+    ev.other_agent_id(e.other_vehicle);
+    ev.obstacle_index(static_cast<std::uint32_t>(e.obstacle_index));
+    ev.position(toIdl(e.position));
+    ev.relative_speed(e.relative_speed);
+    collision_w_.write(ev);
+    const char* kind = e.kind == ContactEpisode::Kind::kVehicle ? "inter_agent"
+                       : e.kind == ContactEpisode::Kind::kGround ? "ground" : "obstacle";
+    nlohmann::json j = {{"t", sim_.time()}, {"kind", kind}, {"agent", e.vehicle},
+                        {"position", {e.position.x(), e.position.y(), e.position.z()}},
+                        {"relative_speed_mps", e.relative_speed}};
+    if (e.kind == ContactEpisode::Kind::kVehicle) j["other_agent"] = e.other_vehicle;
+    if (e.kind == ContactEpisode::Kind::kObstacle) j["obstacle"] = sc_.obstacles[e.obstacle_index].describe();
+    events_.push_back(j);
+    spdlog::warn("collision at t={:.2f} s: agent {} {} ({:.2f} m/s)", sim_.time(), e.vehicle, kind,
+                 e.relative_speed);
+  }
+
+  void recordTick() {
+    std::vector<VehicleState> states;
+    states.reserve(sim_.vehicleCount());
+    for (std::size_t i = 0; i < sim_.vehicleCount(); ++i) states.push_back(sim_.state(i));
+    recorder_.record(sim_.time(), states);
+    for (const VehicleState& s : states) {
+      std::fprintf(gt_log_, "%.17g,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s\n", sim_.time(),
+                   s.id, s.position.x(), s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(),
+                   s.velocity.z(), s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(),
+                   modeName(s.mode));
+    }
+  }
+
+  void castScansIfDue() {
+    if (!sim_.scanDue()) return;
+    for (std::size_t i = 0; i < sim_.vehicleCount(); ++i) {
+      if (sim_.state(i).mode == VehicleMode::kCrashed) continue;
+      LidarScanData data;
+      sim_.scan(i, data);
+      LidarScan& s = scans_[i];
+      s.agent_id(data.agent_id);
+      s.header().stamp(data.stamp);
+      s.header().seq(data.seq);
+      s.sensor_position(toIdl(data.sensor_position));
+      s.sensor_orientation(toIdl(data.sensor_orientation));
+      s.channels(static_cast<std::uint32_t>(data.channels));
+      s.azimuth_count(static_cast<std::uint32_t>(data.azimuth_count));
+      s.elevation_min(data.elevation_min);
+      s.elevation_max(data.elevation_max);
+      s.azimuth_step(data.azimuth_step);
+      s.range_min(data.range_min);
+      s.range_max(data.range_max);
+      s.ranges() = std::move(data.ranges);
+      s.points().resize(data.points.size());
+      for (std::size_t k = 0; k < data.points.size(); ++k) {
+        s.points()[k].x(data.points[k].x());
+        s.points()[k].y(data.points[k].y());
+        s.points()[k].z(data.points[k].z());
+      }
+      slots_[i].scan_seq = data.seq;
+      scans_fresh_ = true;
+    }
+  }
+
+  // Ground truth and due scans of the current tick, then the clock that lists them.
+  void publishTick(MissionPhase phase) {
+    if (phase == PHASE_RUNNING) castScansIfDue();
+    const double t = sim_.time();
+    for (std::size_t i = 0; i < sim_.vehicleCount(); ++i) {
+      const VehicleState s = sim_.state(i);
+      GroundTruth g;
+      g.agent_id(s.id);
+      g.header().stamp(t);
+      g.header().seq(++ground_truth_seq_);
+      g.position(toIdl(s.position));
+      g.velocity(toIdl(s.velocity));
+      g.acceleration(toIdl(s.acceleration));
+      g.orientation(toIdl(s.orientation));
+      g.angular_velocity(toIdl(s.angular_velocity));
+      g.rotor_speed(s.rotor_speed);
+      g.state(toIdl(s.mode));
+      ground_truth_w_.write(g);
+    }
+    // Scans go out once when cast; while waiting for agents they are repeated for late joiners.
+    if (scans_fresh_ || phase == PHASE_WAITING) {
+      for (std::size_t i = 0; i < scans_.size(); ++i) {
+        if (scans_[i].header().seq() > 0) lidar_w_.write(scans_[i]);
+      }
+      scans_fresh_ = false;
+    }
+    Clock c;
+    c.agent_id(0);
+    c.header().stamp(t);
+    c.header().seq(++clock_seq_);
+    c.tick(sim_.tick());
+    c.dt(sim_.dt());
+    c.mode(options_.lockstep ? CLOCK_MODE_LOCKSTEP : CLOCK_MODE_REALTIME);
+    c.realtime_factor(options_.lockstep ? 0.0 : options_.realtime_factor);
+    c.phase(phase);
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      AgentTick a;
+      a.agent_id(sc_.agents[i].id);
+      a.live(!slots_[i].lost && sim_.inMission(i));
+      a.scan_seq(slots_[i].scan_seq);
+      a.path_version(slots_[i].path_version);
+      a.trajectory_version(slots_[i].trajectory_version);
+      a.priority_version(slots_[i].priority_version);
+      a.status_version(slots_[i].status_version);
+      c.agents().push_back(a);
+    }
+    clock_w_.write(c);
+  }
+
+  void logProgress(WallClock::time_point run_start) {
+    int at_goal = 0;
+    for (const AgentSpec& a : sc_.agents) at_goal += recorder_.reached(a.id) ? 1 : 0;
+    const double wall = seconds(WallClock::now() - run_start);
+    spdlog::info("t={:.1f} s  at goal {}/{}  real-time factor {:.1f}", sim_.time(), at_goal, sc_.agents.size(),
+                 wall > 0 ? sim_.time() / wall : 0.0);
+  }
+
+  const Scenario& sc_;
+  WorldOptions options_;
+  double timeout_s_ = 0.0;
+  WorldSim sim_;
+  MissionRecorder recorder_;
+  dds::Participant participant_;
+  dds::Writer<Clock> clock_w_;
+  dds::Writer<GroundTruth> ground_truth_w_;
+  dds::Writer<LidarScan> lidar_w_;
+  dds::Writer<CollisionEvent> collision_w_;
+  Wakeup wakeup_;
+  dds::Reader<ControlCommand> command_r_;
+  dds::Reader<Status> status_r_;
+  std::vector<Slot> slots_;
+  std::vector<LidarScan> scans_;
+  bool scans_fresh_ = false;
+  std::uint64_t clock_seq_ = 0, ground_truth_seq_ = 0, collision_seq_ = 0;
+  nlohmann::json events_ = nlohmann::json::array();
+  std::FILE* gt_log_ = nullptr;
+};
+
+}  // namespace
+
+WorldExit runWorld(const Scenario& scenario, const dds::DdsOptions& dds, const WorldOptions& options,
+                   const std::atomic<bool>& stop) {
+  WorldNode node(scenario, dds, options);
+  return node.run(stop);
+}
+
+}  // namespace swarm::sim

@@ -1,0 +1,28 @@
+#pragma once
+// swarm-world's DDS node: runs a WorldSim under the lockstep or realtime clock, converts and validates
+// commands and status samples, publishes clock, ground truth, scans and collision events, and writes the
+// mission report and the ground-truth log when the mission ends.
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "common/dds/options.hpp"
+#include "common/scenario/scenario.hpp"
+
+namespace swarm::sim {
+
+struct WorldOptions {
+  bool lockstep = true;
+  double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
+  std::string out_dir;           // report.json, ground_truth.csv
+  double timeout_s = 0.0;        // > 0 overrides the scenario's mission timeout [s of sim time]
+};
+
+enum class WorldExit { kSuccess = 0, kMissionFailed = 1, kCouldNotStart = 2 };
+
+// Runs one mission to its end. `stop` (set from a signal handler) ends it early as a failure.
+WorldExit runWorld(const Scenario& scenario, const dds::DdsOptions& dds, const WorldOptions& options,
+                   const std::atomic<bool>& stop);
+
+}  // namespace swarm::sim

@@ -1,0 +1,173 @@
+#include "simulator/report/mission_recorder.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+namespace swarm::sim {
+namespace {
+
+nlohmann::json finiteOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json timingJson(const TimingStats& s) {
+  return {{"count", s.count()},
+          {"median", s.quantileMs(0.5)},
+          {"p99", s.quantileMs(0.99)},
+          {"max", s.maxMs()},
+          {"mean", s.meanMs()}};
+}
+
+}  // namespace
+
+const char* modeName(VehicleMode mode) {
+  switch (mode) {
+    case VehicleMode::kLanded: return "landed";
+    case VehicleMode::kFlying: return "flying";
+    case VehicleMode::kFailsafe: return "failsafe";
+    case VehicleMode::kCrashed: return "crashed";
+    case VehicleMode::kLost: return "lost";
+  }
+  return "unknown";
+}
+
+MissionRecorder::MissionRecorder(const Scenario& scenario) : scenario_(scenario) {
+  for (const AgentSpec& a : scenario.agents) {
+    Track t;
+    t.id = a.id;
+    t.goal = a.goal;
+    tracks_.push_back(t);
+  }
+}
+
+void MissionRecorder::record(double t, const std::vector<VehicleState>& states) {
+  const double r = scenario_.vehicle.radius;
+  const double tolerance = scenario_.mission.goal_tolerance_m;
+  for (std::size_t i = 0; i < states.size() && i < tracks_.size(); ++i) {
+    const VehicleState& s = states[i];
+    Track& k = tracks_[i];
+    k.last_mode = s.mode;
+    if (s.mode == VehicleMode::kCrashed) k.crashed = true;
+    const bool airborne = s.position.z() > scenario_.bounds.min.z() + r + 0.02;
+    if (!k.takeoff_time && airborne) k.takeoff_time = t;
+    if (!k.goal_time) {
+      if (k.has_last) k.path_length += (s.position - k.last).norm();
+      k.max_speed = std::max(k.max_speed, s.velocity.norm());
+      if (!k.crashed && (s.position - k.goal).norm() <= tolerance) k.goal_time = t;
+    }
+    if (airborne && !scenario_.obstacles.empty()) {
+      k.min_clearance = std::min(k.min_clearance, scenario_.obstacleDistance(s.position) - r);
+    }
+    k.last = s.position;
+    k.has_last = true;
+  }
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    for (std::size_t j = i + 1; j < states.size(); ++j) {
+      min_separation_ = std::min(min_separation_, (states[i].position - states[j].position).norm());
+    }
+  }
+}
+
+void MissionRecorder::collision(const ContactEpisode& e) {
+  if (e.kind == ContactEpisode::Kind::kVehicle) {
+    ++inter_agent_collisions_;
+  } else {
+    ++obstacle_collisions_;
+  }
+  for (Track& k : tracks_) {
+    if (k.id == e.vehicle || (e.kind == ContactEpisode::Kind::kVehicle && k.id == e.other_vehicle)) ++k.collisions;
+  }
+}
+
+void MissionRecorder::rejectedCommand(std::uint32_t agent_id, const std::string& reason) {
+  ++rejected_reasons_[reason];
+  for (Track& k : tracks_) {
+    if (k.id == agent_id) {
+      ++k.rejected;
+      return;
+    }
+  }
+  ++rejected_unknown_;
+}
+
+void MissionRecorder::planning(std::uint32_t agent_id, const AgentPlanning& cumulative) {
+  planning_[agent_id] = cumulative;
+}
+
+bool MissionRecorder::reached(std::uint32_t agent_id) const {
+  for (const Track& k : tracks_) {
+    if (k.id == agent_id) return k.goal_time.has_value();
+  }
+  return false;
+}
+
+std::uint64_t MissionRecorder::rejectedTotal() const {
+  std::uint64_t n = rejected_unknown_;
+  for (const Track& k : tracks_) n += k.rejected;
+  return n;
+}
+
+bool MissionRecorder::success() const {
+  if (obstacle_collisions_ != 0 || inter_agent_collisions_ != 0) return false;
+  for (const Track& k : tracks_) {
+    if (!k.goal_time) return false;
+  }
+  return true;
+}
+
+nlohmann::json MissionRecorder::report(const Context& c) const {
+  nlohmann::json agents = nlohmann::json::array();
+  TimingStats frontend, backend;
+  for (const Track& k : tracks_) {
+    nlohmann::json a;
+    a["id"] = k.id;
+    a["reached_goal"] = k.goal_time.has_value();
+    a["time_to_goal_s"] = k.goal_time ? nlohmann::json(*k.goal_time) : nlohmann::json(nullptr);
+    a["path_length_m"] = k.path_length;
+    const double flight = k.goal_time && k.takeoff_time ? *k.goal_time - *k.takeoff_time : 0.0;
+    a["mean_speed_mps"] = flight > 0 ? nlohmann::json(k.path_length / flight) : nlohmann::json(nullptr);
+    a["max_speed_mps"] = k.max_speed;
+    a["min_obstacle_clearance_m"] = finiteOrNull(k.min_clearance);
+    a["takeoff_time_s"] = k.takeoff_time ? nlohmann::json(*k.takeoff_time) : nlohmann::json(nullptr);
+    a["collisions"] = k.collisions;
+    a["final_state"] = modeName(k.last_mode);
+    a["rejected_commands"] = k.rejected;
+    if (auto it = planning_.find(k.id); it != planning_.end()) {
+      a["planning"] = {{"frontend_ms", timingJson(it->second.frontend)},
+                       {"backend_ms", timingJson(it->second.backend)}};
+      frontend.merge(it->second.frontend);
+      backend.merge(it->second.backend);
+    }
+    agents.push_back(a);
+  }
+  nlohmann::json j;
+  j["scenario"] = scenario_.name;
+  j["success"] = success();
+  j["clock"] = c.clock;
+  j["sim_time_s"] = c.sim_time_s;
+  j["wall_time_s"] = c.wall_time_s;
+  j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};
+  j["min_separation_m"] = finiteOrNull(min_separation_);
+  j["agents"] = agents;
+  j["planning"] = {{"frontend_ms", timingJson(frontend)}, {"backend_ms", timingJson(backend)}};
+  j["end_reason"] = c.end_reason;
+  j["timed_out"] = c.timed_out;
+  j["seed"] = scenario_.seed;
+  j["lost_agents"] = c.lost_agents;
+  j["rejected_commands"] = {{"total", rejectedTotal()}, {"unknown_agent", rejected_unknown_},
+                            {"by_reason", rejected_reasons_}};
+  return j;
+}
+
+void writeJson(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error("write error on " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp + " to " + path);
+}
+
+}  // namespace swarm::sim

@@ -1,0 +1,92 @@
+#pragma once
+// The mission report of DESIGN.md, computed from ground truth only (never from what agents say about
+// themselves), plus the planning statistics the agents publish in swarm/status.
+//   collisions           contact episodes that count (simulator/sim/world_sim.hpp): obstacle (ground outside
+//                        take-off/landing zones included) and inter-agent
+//   min_separation_m     smallest centre-to-centre distance between two vehicles over the mission
+//   reached_goal         centre within goal_tolerance_m of the goal at some tick, before any crash
+//   time_to_goal_s       sim time of that tick (the mission starts at 0)
+//   path_length_m        distance flown until then; mean_speed_mps = path_length / (time_to_goal - take-off)
+//   max_speed_mps        until the goal
+//   min_obstacle_clearance_m  smallest gap between the vehicle's sphere and an obstacle surface while airborne
+//                        (negative = penetration; the ground is not an obstacle here)
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/core/timing_stats.hpp"
+#include "common/scenario/scenario.hpp"
+#include "simulator/physics/physics_world.hpp"
+
+namespace swarm::sim {
+
+struct AgentPlanning {
+  TimingStats frontend;
+  TimingStats backend;
+};
+
+class MissionRecorder {
+ public:
+  explicit MissionRecorder(const Scenario& scenario);
+
+  // Every control tick, after the world advanced to time t.
+  void record(double t, const std::vector<VehicleState>& states);
+  void collision(const ContactEpisode& e);
+  void rejectedCommand(std::uint32_t agent_id, const std::string& reason);  // agent_id 0 = unknown sender
+  void planning(std::uint32_t agent_id, const AgentPlanning& cumulative);   // the agent's latest totals
+
+  bool reached(std::uint32_t agent_id) const;
+  int obstacleCollisions() const { return obstacle_collisions_; }
+  int interAgentCollisions() const { return inter_agent_collisions_; }
+  std::uint64_t rejectedTotal() const;
+
+  struct Context {
+    std::string clock;          // "lockstep" or "realtime"
+    double sim_time_s = 0.0;
+    double wall_time_s = 0.0;
+    bool timed_out = false;
+    std::string end_reason;     // why the mission ended
+    std::vector<std::uint32_t> lost_agents;
+  };
+  bool success() const;
+  nlohmann::json report(const Context& context) const;
+
+ private:
+  struct Track {
+    std::uint32_t id = 0;
+    Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+    bool has_last = false;
+    Eigen::Vector3d last = Eigen::Vector3d::Zero();
+    std::optional<double> takeoff_time;
+    std::optional<double> goal_time;
+    bool crashed = false;
+    double path_length = 0.0;
+    double max_speed = 0.0;
+    double min_clearance = std::numeric_limits<double>::infinity();
+    int collisions = 0;
+    std::uint64_t rejected = 0;
+    VehicleMode last_mode = VehicleMode::kLanded;
+  };
+
+  const Scenario& scenario_;
+  std::vector<Track> tracks_;
+  double min_separation_ = std::numeric_limits<double>::infinity();
+  int obstacle_collisions_ = 0;
+  int inter_agent_collisions_ = 0;
+  std::uint64_t rejected_unknown_ = 0;
+  std::map<std::string, std::uint64_t> rejected_reasons_;
+  std::map<std::uint32_t, AgentPlanning> planning_;
+};
+
+// Writes `j` to `path` atomically (temporary file, then rename), so a reader never sees half a report.
+void writeJson(const std::string& path, const nlohmann::json& j);
+
+const char* modeName(VehicleMode mode);
+
+}  // namespace swarm::sim

@@ -1,0 +1,10 @@
+# Benchmarks: built with the tests, run by `scripts/swarm bench`, never asserted in ctest.
+find_package(benchmark REQUIRED)
+
+function(skyswarm_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  skyswarm_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE SKYSWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
+
+skyswarm_benchmark(bench_world SOURCES bench_world.cpp DEPS swarm_sim)

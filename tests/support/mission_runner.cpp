@@ -1,0 +1,83 @@
+#include "tests/support/mission_runner.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/core/process.hpp"
+#include "tests/support/test_domain.hpp"
+
+namespace swarm::test {
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::string makeTempDir(const std::string& prefix) {
+  std::string pattern = "/tmp/" + prefix + "-XXXXXX";
+  if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+  return pattern;
+}
+
+MissionRun runMission(const MissionSetup& setup) {
+  MissionRun run;
+  run.out_dir = makeTempDir("skyswarm-mission");
+  const std::string domain = std::to_string(claimDomain());
+  const std::string qos = std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml";
+  std::vector<std::string> world = {binPath("swarm-world"), "--scenario", setup.scenario, "--domain", domain,
+                                    "--qos-profile", "localhost", "--qos-file", qos, "--out", run.out_dir};
+  world.insert(world.end(), setup.world_args.begin(), setup.world_args.end());
+  ChildProcess::Options world_opts;
+  world_opts.stdout_file = run.out_dir + "/world.log";
+  auto world_proc = std::make_unique<ChildProcess>(world, world_opts);
+  std::vector<std::unique_ptr<ChildProcess>> agents;
+  for (int i = 1; i <= setup.agents; ++i) {
+    std::vector<std::string> args = {binPath(setup.agent_binary), "--scenario", setup.scenario, "--id",
+                                     std::to_string(i), "--domain", domain, "--qos-profile", "localhost",
+                                     "--qos-file", qos};
+    if (static_cast<std::size_t>(i - 1) < setup.agent_args.size()) {
+      const auto& extra = setup.agent_args[static_cast<std::size_t>(i - 1)];
+      args.insert(args.end(), extra.begin(), extra.end());
+    }
+    ChildProcess::Options o;
+    o.stdout_file = run.out_dir + "/agent" + std::to_string(i) + ".log";
+    agents.push_back(std::make_unique<ChildProcess>(args, o));
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(setup.wall_timeout_s * 1000));
+  const auto status = world_proc->wait(timeout);
+  run.world_exit = status ? *status : world_proc->stop();
+  for (auto& a : agents) {
+    const auto s = a->wait(std::chrono::seconds(10));
+    run.agent_exits.push_back(s ? *s : a->stop());
+  }
+  run.world_log = slurp(run.out_dir + "/world.log");
+  const std::string report = slurp(run.out_dir + "/report.json");
+  if (!report.empty()) run.report = nlohmann::json::parse(report);
+  run.ground_truth_csv = slurp(run.out_dir + "/ground_truth.csv");
+  return run;
+}
+
+std::vector<GtRow> parseGroundTruth(const std::string& csv) {
+  std::vector<GtRow> rows;
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    GtRow r{};
+    if (std::sscanf(line.c_str(), "%lf,%u,%lf,%lf,%lf", &r.t, &r.id, &r.x, &r.y, &r.z) == 5) rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace swarm::test

@@ -1,0 +1,44 @@
+#pragma once
+// Runs swarm-world with one agent process per vehicle on a private DDS domain and collects what the world
+// wrote: its exit status, report.json and ground_truth.csv. Every process it starts is stopped by pid.
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace swarm::test {
+
+struct MissionRun {
+  int world_exit = -1;
+  std::vector<int> agent_exits;
+  nlohmann::json report;
+  std::string ground_truth_csv;
+  std::string out_dir;
+  std::string world_log;
+};
+
+struct MissionSetup {
+  std::string scenario;                        // path
+  std::vector<std::string> world_args;         // e.g. {"--clock", "realtime"}
+  std::string agent_binary = "swarm_scripted_agent";
+  // Extra arguments per agent id (1-based index into the scenario's agent list order).
+  std::vector<std::vector<std::string>> agent_args;
+  int agents = 0;                              // how many agent processes (ids 1..agents)
+  double wall_timeout_s = 240.0;
+};
+
+MissionRun runMission(const MissionSetup& setup);
+
+// A fresh empty directory under /tmp.
+std::string makeTempDir(const std::string& prefix);
+
+// ground_truth.csv parsed: rows of (t, id, x, y, z).
+struct GtRow {
+  double t;
+  unsigned id;
+  double x, y, z;
+};
+std::vector<GtRow> parseGroundTruth(const std::string& csv);
+
+}  // namespace swarm::test
