@@ -6,6 +6,7 @@ skyswarm_library(swarm_common
     scenario/scenario.cpp
     log/log.cpp
     core/process.cpp
+    math/bspline.cpp
   DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog)
 
 skyswarm_library(swarm_dds

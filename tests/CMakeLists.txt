@@ -21,6 +21,7 @@ skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common L
 skyswarm_test(test_config SOURCES common/test_config.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_idl_roundtrip SOURCES common/test_idl_roundtrip.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_timing_and_filter SOURCES common/test_timing_and_filter.cpp DEPS swarm_dds LABELS unit)
+skyswarm_test(test_bspline SOURCES common/test_bspline.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
 
 # The second process of the DDS tests.
@@ -36,3 +37,4 @@ skyswarm_executable(swarm_scripted_agent SOURCES simulator/scripted_agent.cpp
 skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS swarm_common LABELS process)
 add_dependencies(test_world_process swarm-world swarm_scripted_agent)
 add_subdirectory(bench)
+skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_control swarm_sim LABELS unit)

@@ -64,7 +64,7 @@ ControlOutput CascadedController::update(const ControlState& s, const Reference&
   // Position / velocity loop with feed-forward acceleration.
   const Eigen::Vector3d ep = ref.position - s.position;
   const Eigen::Vector3d ev = ref.velocity - s.velocity;
-  integral_ += ep * dt;
+  if (ep.norm() < p_.integral_zone) integral_ += ep * dt;
   Eigen::Vector3d i_term = p_.ki * integral_;
   if (i_term.norm() > p_.integral_limit) {  // anti-windup: hold the integral at the limit
     i_term *= p_.integral_limit / i_term.norm();

@@ -19,8 +19,9 @@ struct ControllerParams {
   double kv_xy = 4.5;           // velocity gain, horizontal [1/s]
   double kp_z = 8.0;            // [1/s^2]
   double kv_z = 5.0;            // [1/s]
-  double ki = 0.4;              // integral gain on position error [1/s^3]
+  double ki = 4.0;              // integral gain on position error [1/s^3]
   double integral_limit = 1.5;  // clamp of the integral's acceleration contribution [m/s^2]
+  double integral_zone = 0.2;   // integrate only while the position error is below this (no wind-up in steps) [m]
   double k_attitude = 60.0;     // attitude gain [1/s^2] (scaled by the inertia)
   double k_rate = 12.0;         // body-rate gain [1/s] (scaled by the inertia)
   double max_tilt_deg = 35.0;   // thrust vector tilt limit [deg]
@@ -34,6 +35,7 @@ struct ControllerParams {
     v.number("kv_z", s.kv_z, "1/s", 0.0, 100.0);
     v.number("ki", s.ki, "1/s^3", 0.0, 100.0);
     v.number("integral_limit", s.integral_limit, "m/s^2", 0.0, 20.0);
+    v.number("integral_zone", s.integral_zone, "m", 0.0, 10.0);
     v.number("k_attitude", s.k_attitude, "1/s^2", 0.1, 1000.0);
     v.number("k_rate", s.k_rate, "1/s", 0.1, 200.0);
     v.number("max_tilt_deg", s.max_tilt_deg, "deg", 1.0, 80.0);
