@@ -7,3 +7,15 @@ skyswarm_library(swarm_control
 skyswarm_library(swarm_agent_node
   SOURCES node/agent_link.cpp
   DEPS swarm_dds swarm_common spdlog::spdlog)
+
+skyswarm_library(swarm_mission
+  SOURCES mission/mission_fsm.cpp mission/reference_file.cpp
+  DEPS swarm_control swarm_common nlohmann_json::nlohmann_json)
+
+skyswarm_executable(swarm-agent SOURCES main.cpp
+  DEPS swarm_agent_node swarm_mission swarm_control swarm_common CLI11::CLI11)
+
+skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
+  DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(swarm-launch PRIVATE SKYSWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(swarm-launch swarm-world swarm-agent)

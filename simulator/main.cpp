@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 
+#include "common/core/process.hpp"
 #include "common/log/log.hpp"
 #include "common/scenario/scenario.hpp"
 #include "simulator/node/world_node.hpp"
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
     options.realtime_factor = realtime_factor;
     options.out_dir = out_dir.empty() ? "out/" + scenario.name : out_dir;
     options.timeout_s = timeout;
+    swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     spdlog::info("scenario '{}' from {}: {} agents, {} obstacles; DDS domain {} ({})", scenario.name, scenario_file,

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Test helpers: a private DDS domain per test process, paths of test data.
 skyswarm_library(swarm_test_support
   SOURCES support/test_domain.cpp support/mission_runner.cpp
-  DEPS swarm_common nlohmann_json::nlohmann_json)
+  DEPS swarm_common swarm_dds nlohmann_json::nlohmann_json)
 target_compile_definitions(swarm_test_support PUBLIC
   SKYSWARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SKYSWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
@@ -38,3 +38,6 @@ skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS s
 add_dependencies(test_world_process swarm-world swarm_scripted_agent)
 add_subdirectory(bench)
 skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_control swarm_sim LABELS unit)
+skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
+skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_mission swarm_dds swarm_common LABELS process)
+add_dependencies(test_launch_process swarm-launch swarm-world swarm-agent)

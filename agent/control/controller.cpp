@@ -65,12 +65,14 @@ ControlOutput CascadedController::update(const ControlState& s, const Reference&
   const Eigen::Vector3d ep = ref.position - s.position;
   const Eigen::Vector3d ev = ref.velocity - s.velocity;
   if (ep.norm() < p_.integral_zone) integral_ += ep * dt;
-  Eigen::Vector3d i_term = p_.ki * integral_;
+  const Eigen::Vector3d ki(p_.ki_xy, p_.ki_xy, p_.ki_z);
+  Eigen::Vector3d i_term = ki.cwiseProduct(integral_);
   if (i_term.norm() > p_.integral_limit) {  // anti-windup: hold the integral at the limit
     i_term *= p_.integral_limit / i_term.norm();
-    integral_ = p_.ki > 0 ? Eigen::Vector3d(i_term / p_.ki) : Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) integral_[k] = ki[k] > 0 ? i_term[k] / ki[k] : 0.0;
   }
-  Eigen::Vector3d a_cmd = ref.acceleration + i_term;
+  // Feed-forward: the reference's acceleration plus what the vehicle's linear drag will take at its velocity.
+  Eigen::Vector3d a_cmd = ref.acceleration + (vehicle_.linear_drag / vehicle_.mass) * ref.velocity + i_term;
   a_cmd.x() += p_.kp_xy * ep.x() + p_.kv_xy * ev.x();
   a_cmd.y() += p_.kp_xy * ep.y() + p_.kv_xy * ev.y();
   a_cmd.z() += p_.kp_z * ep.z() + p_.kv_z * ev.z();
@@ -98,7 +100,11 @@ ControlOutput CascadedController::update(const ControlState& s, const Reference&
   // Geometric attitude control (Lee et al. 2010, eqs. 10-12), gains scaled by the inertia.
   const Eigen::Matrix3d r = s.orientation.toRotationMatrix();
   const Eigen::Vector3d e_r = 0.5 * vee(r_des.transpose() * r - r.transpose() * r_des);
-  const Eigen::Vector3d omega_des = r.transpose() * r_des * Eigen::Vector3d(0, 0, ref.yaw_rate);
+  // Body-rate reference from the reference's jerk (differential flatness, Mellinger & Kumar 2011):
+  // h = m / |f| (j - (b3 . j) b3), omega_des = (-h . b2, h . b1, yaw_rate b3_z) in the desired frame.
+  const Eigen::Vector3d h = m / f.norm() * (ref.jerk - b3.dot(ref.jerk) * b3);
+  const Eigen::Vector3d omega_ref(-h.dot(b2), h.dot(b1), ref.yaw_rate * b3.z());
+  const Eigen::Vector3d omega_des = r.transpose() * r_des * omega_ref;
   const Eigen::Vector3d e_w = s.angular_velocity - omega_des;
   const Eigen::Vector3d torque = inertia_ * (-p_.k_attitude * e_r - p_.k_rate * e_w) +
                                  s.angular_velocity.cross(inertia_ * s.angular_velocity);

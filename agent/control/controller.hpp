@@ -19,11 +19,12 @@ struct ControllerParams {
   double kv_xy = 4.5;           // velocity gain, horizontal [1/s]
   double kp_z = 8.0;            // [1/s^2]
   double kv_z = 5.0;            // [1/s]
-  double ki = 4.0;              // integral gain on position error [1/s^3]
+  double ki_xy = 0.5;           // integral gain on the horizontal position error [1/s^3]
+  double ki_z = 4.0;            // integral gain on the vertical position error (payload, thrust model) [1/s^3]
   double integral_limit = 1.5;  // clamp of the integral's acceleration contribution [m/s^2]
   double integral_zone = 0.2;   // integrate only while the position error is below this (no wind-up in steps) [m]
-  double k_attitude = 60.0;     // attitude gain [1/s^2] (scaled by the inertia)
-  double k_rate = 12.0;         // body-rate gain [1/s] (scaled by the inertia)
+  double k_attitude = 150.0;    // attitude gain [1/s^2] (scaled by the inertia)
+  double k_rate = 22.0;         // body-rate gain [1/s] (scaled by the inertia)
   double max_tilt_deg = 35.0;   // thrust vector tilt limit [deg]
   double max_acceleration = 8.0;  // limit of the commanded acceleration's norm [m/s^2]
 
@@ -33,7 +34,8 @@ struct ControllerParams {
     v.number("kv_xy", s.kv_xy, "1/s", 0.0, 100.0);
     v.number("kp_z", s.kp_z, "1/s^2", 0.0, 100.0);
     v.number("kv_z", s.kv_z, "1/s", 0.0, 100.0);
-    v.number("ki", s.ki, "1/s^3", 0.0, 100.0);
+    v.number("ki_xy", s.ki_xy, "1/s^3", 0.0, 100.0);
+    v.number("ki_z", s.ki_z, "1/s^3", 0.0, 100.0);
     v.number("integral_limit", s.integral_limit, "m/s^2", 0.0, 20.0);
     v.number("integral_zone", s.integral_zone, "m", 0.0, 10.0);
     v.number("k_attitude", s.k_attitude, "1/s^2", 0.1, 1000.0);
@@ -57,6 +59,7 @@ struct Reference {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();      // [m]
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();      // [m/s]
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();  // [m/s^2]
+  Eigen::Vector3d jerk = Eigen::Vector3d::Zero();          // [m/s^3], feeds the body-rate reference
   double yaw = 0.0;                                        // [rad]
   double yaw_rate = 0.0;                                   // [rad/s]
 };

@@ -40,8 +40,15 @@ void fillTiming(StageTiming& out, const TimingStats& s) {
 
 }  // namespace
 
-AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max)
-    : id_(agent_id), rotor_speed_max_(rotor_speed_max) {
+AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
+                     const std::vector<std::uint32_t>& agent_ids)
+    : id_(agent_id), rotor_speed_max_(rotor_speed_max), agent_ids_(agent_ids) {
+  for (std::uint32_t id : agent_ids) {
+    if (id == agent_id) continue;
+    PeerState p;
+    p.id = id;
+    peers_.push_back(p);
+  }
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
   dds::ReaderOptions clock_options;
   clock_options.queue_capacity = 1024;
@@ -52,6 +59,10 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
   own.wakeup = &wakeup_;
   ground_truth_ = std::make_unique<dds::Reader<GroundTruth>>(*participant_, own);
   lidar_ = std::make_unique<dds::Reader<LidarScan>>(*participant_, own);
+  dds::ReaderOptions peers;
+  peers.queue_capacity = 4096;
+  peers.wakeup = &wakeup_;
+  peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers);
   control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_);
   pose_ = std::make_unique<dds::Writer<Pose>>(*participant_);
   status_ = std::make_unique<dds::Writer<Status>>(*participant_);
@@ -61,7 +72,8 @@ AgentLink::~AgentLink() = default;
 
 void AgentLink::reject(const std::string& what) {
   ++rejected_;
-  spdlog::warn("rejected sample: {}", what);
+  // The first few in full, then a reminder every thousand (a flood must not drown the log).
+  if (rejected_ <= 10 || rejected_ % 1000 == 0) spdlog::warn("rejected sample #{}: {}", rejected_, what);
 }
 
 bool AgentLink::convertGroundTruth(const GroundTruth& g, OwnState& out) {
@@ -135,6 +147,28 @@ bool AgentLink::convertScan(const LidarScan& s, LidarScanData& out) {
   return true;
 }
 
+void AgentLink::takePeerPoses() {
+  for (const Pose& p : peer_poses_->take()) {
+    if (p.agent_id() == id_) continue;  // our own, echoed by the middleware
+    auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == p.agent_id(); });
+    if (it == peers_.end()) {
+      reject("swarm/pose from agent " + std::to_string(p.agent_id()) + ", which is not in the scenario");
+      continue;
+    }
+    if (!std::isfinite(p.header().stamp()) || !finite(p.position()) || !finite(p.velocity()) ||
+        !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
+      reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");
+      continue;
+    }
+    if (p.header().seq() <= it->seq) continue;  // not newer
+    it->seq = p.header().seq();
+    it->stamp = p.header().stamp();
+    it->position = toEigen(p.position());
+    it->velocity = toEigen(p.velocity());
+    it->position_sigma = p.position_sigma();
+  }
+}
+
 TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out) {
   TickStatus result = TickStatus::kTimeout;
   auto ready = [&]() {
@@ -147,11 +181,16 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         continue;
       }
       std::uint64_t scan_seq = 0;
+      std::vector<PeerTick> peer_ticks;
       for (const AgentTick& a : c.agents()) {
-        if (a.agent_id() == id_) scan_seq = a.scan_seq();
+        if (a.agent_id() == id_) {
+          scan_seq = a.scan_seq();
+        } else {
+          peer_ticks.push_back({a.agent_id(), a.live(), a.pose_seq()});
+        }
       }
       pending_.push_back({c.tick(), c.header().stamp(), c.dt(), c.mode() == CLOCK_MODE_LOCKSTEP,
-                          static_cast<int>(c.phase()), scan_seq});
+                          static_cast<int>(c.phase()), scan_seq, std::move(peer_ticks)});
     }
     if (pending_.empty()) return false;
     // The world says it is over: nothing else matters.
@@ -185,6 +224,14 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     OwnState own;
     if (!convertGroundTruth(*g, own)) return false;
     if (p.lockstep ? std::abs(own.stamp - p.stamp) > 1e-9 : own.stamp < p.stamp - 1e-9) return false;
+    // Lockstep: every live peer's pose that the world listed for this tick.
+    takePeerPoses();
+    for (const PeerTick& pt : p.peers) {
+      auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == pt.id; });
+      if (it == peers_.end()) continue;
+      it->live = pt.live;
+      if (p.lockstep && pt.live && it->seq < pt.pose_seq) return false;
+    }
     std::optional<LidarScanData> scan;
     if (p.scan_seq > last_scan_seq_) {
       const auto s = lidar_->latest(id_);
@@ -201,6 +248,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     out.running = p.phase == PHASE_RUNNING;
     out.own = own;
     out.scan = std::move(scan);
+    out.peers = peers_;
     if (p.phase == PHASE_RUNNING) {
       last_tick_ = p.tick;
       have_tick_ = true;
@@ -216,7 +264,7 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   ControlCommand c;
   c.agent_id(id_);
   c.header().stamp(tick.time);
-  c.header().seq(++seq_);
+  c.header().seq(++command_seq_);
   c.tick(tick.tick);
   std::array<double, 4> w;
   for (int i = 0; i < 4; ++i) {
@@ -228,6 +276,7 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.rotor_speed(w);
   c.armed(armed);
   c.status_version(status_version_);
+  c.pose_seq(pose_seq_);
   control_->write(c);
 }
 
@@ -235,7 +284,7 @@ void AgentLink::publishPose(double stamp, const OwnState& e, double position_sig
   Pose p;
   p.agent_id(id_);
   p.header().stamp(stamp);
-  p.header().seq(++seq_);
+  p.header().seq(++pose_seq_);
   p.position(toIdl(e.position));
   p.velocity(toIdl(e.velocity));
   Quat q;
@@ -252,7 +301,7 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   Status s;
   s.agent_id(id_);
   s.header().stamp(stamp);
-  s.header().seq(++seq_);
+  s.header().seq(++status_seq_);
   s.version(++status_version_);
   s.state(static_cast<AgentState>(r.state));
   s.goal_reached(r.goal_reached);

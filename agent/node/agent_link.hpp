@@ -52,6 +52,17 @@ struct OwnState {
   VehicleCondition condition = VehicleCondition::kLanded;
 };
 
+// A peer as this agent knows it: its last valid swarm/pose, and whether the world still counts it in.
+struct PeerState {
+  std::uint32_t id = 0;
+  double stamp = -1.0;                                  // sim time of the pose; < 0 = never heard [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();   // [m]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();   // [m/s]
+  double position_sigma = 0.0;                          // [m]
+  bool live = true;                                     // per the world's clock
+  std::uint64_t seq = 0;
+};
+
 struct TickInput {
   std::uint64_t tick = 0;
   double time = 0.0;             // sim time of the tick [s]
@@ -60,6 +71,7 @@ struct TickInput {
   bool running = false;          // false while the world waits for agents to join
   OwnState own;
   std::optional<LidarScanData> scan;  // a scan newer than any handed over before
+  std::vector<PeerState> peers;       // every other agent of the scenario
 };
 
 enum class TickStatus { kTick, kEnded, kTimeout };
@@ -76,7 +88,9 @@ struct StatusReport {
 
 class AgentLink {
  public:
-  AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max);
+  // `agent_ids`: every agent of the scenario (samples from other ids are rejected).
+  AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
+            const std::vector<std::uint32_t>& agent_ids);
   ~AgentLink();
   AgentLink(const AgentLink&) = delete;
   AgentLink& operator=(const AgentLink&) = delete;
@@ -97,6 +111,7 @@ class AgentLink {
  private:
   bool convertGroundTruth(const GroundTruth& g, OwnState& out);
   bool convertScan(const LidarScan& s, LidarScanData& out);
+  void takePeerPoses();
   void reject(const std::string& what);
 
   std::uint32_t id_;
@@ -106,9 +121,15 @@ class AgentLink {
   std::unique_ptr<dds::Reader<Clock>> clock_;
   std::unique_ptr<dds::Reader<GroundTruth>> ground_truth_;
   std::unique_ptr<dds::Reader<LidarScan>> lidar_;
+  std::unique_ptr<dds::Reader<Pose>> peer_poses_;
   std::unique_ptr<dds::Writer<ControlCommand>> control_;
   std::unique_ptr<dds::Writer<Pose>> pose_;
   std::unique_ptr<dds::Writer<Status>> status_;
+  struct PeerTick {
+    std::uint32_t id;
+    bool live;
+    std::uint64_t pose_seq;
+  };
   struct PendingTick {
     std::uint64_t tick;
     double stamp;
@@ -116,12 +137,15 @@ class AgentLink {
     bool lockstep;
     int phase;                 // swarm::MissionPhase
     std::uint64_t scan_seq;    // own scan listed for this tick
+    std::vector<PeerTick> peers;
   };
+  std::vector<std::uint32_t> agent_ids_;
+  std::vector<PeerState> peers_;
   std::vector<PendingTick> pending_;
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;
   std::uint64_t last_scan_seq_ = 0;
-  std::uint64_t seq_ = 0;
+  std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0;
   std::uint32_t status_version_ = 0;
   std::uint64_t rejected_ = 0;
 };

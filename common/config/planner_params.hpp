@@ -22,6 +22,8 @@ struct PlannerParams {
   double lambda_c = 10.0;               // weight of the reciprocal term Q_c
   double knot_interval = 0.5;           // B-spline knot spacing [s]
   double frontend_budget_ms = 50.0;     // front-end time budget per search [ms of CPU time]
+  double emergency_distance = 0.6;      // a peer closer than this (centre to centre) makes the agent brake [m]
+  double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -38,6 +40,8 @@ struct PlannerParams {
     v.number("lambda_c", s.lambda_c, "", 0.0, 1e9);
     v.number("knot_interval_s", s.knot_interval, "s", 0.05, 5.0);
     v.number("frontend_budget_ms", s.frontend_budget_ms, "ms", 0.1, 10000.0);
+    v.number("emergency_distance_m", s.emergency_distance, "m", 0.0, 10.0);
+    v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
   }
   void validate() const;
 };

@@ -60,11 +60,13 @@ struct WorldParams {
 struct MissionParams {
   double timeout_s = 120.0;             // sim time after which the mission ends unsuccessfully [s]
   double goal_tolerance_m = 0.5;        // distance to the goal that counts as reached [m]
+  bool land_at_goal = false;            // land once the goal is reached (else hover there)
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v.number("timeout_s", s.timeout_s, "s", 1.0, 86400.0);
     v.number("goal_tolerance_m", s.goal_tolerance_m, "m", 0.01, 10.0);
+    v.flag("land_at_goal", s.land_at_goal);
   }
   void validate() const;
 };

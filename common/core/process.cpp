@@ -3,11 +3,13 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -144,6 +146,14 @@ std::optional<std::string> ChildProcess::readLine(std::chrono::milliseconds time
     if (n <= 0) return std::nullopt;
     buffer_.append(chunk, static_cast<std::size_t>(n));
   }
+}
+
+void terminateWithLauncher() {
+  const char* launcher = std::getenv("SWARM_LAUNCHER_PID");
+  if (launcher == nullptr) return;
+  const long pid = std::strtol(launcher, nullptr, 10);
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() != pid) ::raise(SIGTERM);  // the launcher died before we got here
 }
 
 }  // namespace swarm

@@ -50,4 +50,8 @@ class ChildProcess {
   std::optional<int> status_;
 };
 
+// For processes started by swarm-launch (which sets SWARM_LAUNCHER_PID): ask the kernel for SIGTERM when
+// the launcher dies, however it dies, so that no process is orphaned. A no-op otherwise.
+void terminateWithLauncher();
+
 }  // namespace swarm

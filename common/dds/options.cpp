@@ -2,6 +2,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
@@ -33,6 +37,20 @@ int parseDomain(const std::string& text, const std::string& where) {
 }  // namespace
 
 const char* defaultQosFile() { return SKYSWARM_QOS_FILE; }
+
+int claimFreeDomain(int lo, int hi) {
+  const int span = hi - lo + 1;
+  const int first = static_cast<int>(getpid() % span);
+  for (int i = 0; i < span; ++i) {
+    const int domain = lo + (first + i) % span;
+    const std::string path = "/tmp/skyswarm-domain-" + std::to_string(domain) + ".lock";
+    const int fd = open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (flock(fd, LOCK_EX | LOCK_NB) == 0) return domain;  // fd stays open: released when the process exits
+    close(fd);
+  }
+  throw std::runtime_error("no free DDS domain id in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
 
 void DdsOptions::resolve(std::optional<int> domain_flag, const std::string& profile_flag,
                          const std::string& file_flag) {

@@ -34,6 +34,11 @@ class DdsFlags {
   std::string file_;
 };
 
+// Claims a DDS domain id in [lo, hi] that no other process of this machine has claimed through this function
+// (a lock file per id under /tmp, held until the process exits), so that simultaneous missions and tests
+// never see each other. Throws std::runtime_error when all are taken.
+int claimFreeDomain(int lo, int hi);
+
 // The compiled-in default QoS file (the source tree's deploy/qos/skyswarm_qos.xml).
 const char* defaultQosFile();
 

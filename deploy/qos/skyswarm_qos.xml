@@ -60,6 +60,29 @@
       </rtps>
     </participant>
 
+    <!-- Tools that watch a mission (the launcher's progress display, spies): loopback UDP without shared
+         memory, so that a tool killed with SIGKILL leaves no segment behind. -->
+    <participant profile_name="localhost-udp">
+      <rtps>
+        <userTransports>
+          <transport_id>skyswarm_loopback_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
     <participant profile_name="network">
       <rtps>
         <useBuiltinTransports>true</useBuiltinTransports>

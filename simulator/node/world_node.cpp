@@ -50,6 +50,36 @@ Quat toIdl(const Eigen::Quaterniond& q) {
 
 double seconds(WallClock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// The world as flown (the forest generated), for plots and tools.
+nlohmann::json worldJson(const Scenario& sc) {
+  nlohmann::json obstacles = nlohmann::json::array();
+  for (const Obstacle& o : sc.obstacles) {
+    nlohmann::json j = {{"center", vec(o.center)}, {"from_forest", o.from_forest}};
+    if (o.shape == Obstacle::Shape::kBox) {
+      j["type"] = "box";
+      j["size"] = vec(o.size);
+    } else {
+      j["type"] = "cylinder";
+      j["radius"] = o.radius;
+      j["height"] = o.height;
+    }
+    obstacles.push_back(j);
+  }
+  nlohmann::json agents = nlohmann::json::array();
+  for (const AgentSpec& a : sc.agents) {
+    agents.push_back({{"id", a.id}, {"priority", a.priority}, {"start", vec(a.start)}, {"goal", vec(a.goal)}});
+  }
+  return {{"scenario", sc.name},
+          {"seed", sc.seed},
+          {"bounds", {{"min", vec(sc.bounds.min)}, {"max", vec(sc.bounds.max)}}},
+          {"vehicle_radius_m", sc.vehicle.radius},
+          {"goal_tolerance_m", sc.mission.goal_tolerance_m},
+          {"obstacles", obstacles},
+          {"agents", agents}};
+}
+
 // One agent as the world sees it.
 struct Slot {
   bool joined = false;
@@ -59,6 +89,7 @@ struct Slot {
   VehicleCommand command;
   std::uint64_t last_seq = 0;
   std::uint32_t path_version = 0, trajectory_version = 0, priority_version = 0, status_version = 0;
+  std::uint64_t pose_seq = 0;
   std::uint64_t scan_seq = 0;
   std::uint32_t status_seen = 0;   // newest swarm/status version applied
   std::vector<Status> pending_status;  // received, not yet covered by an accepted command
@@ -84,6 +115,7 @@ class WorldNode {
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
     std::filesystem::create_directories(options.out_dir);
+    writeJson(options.out_dir + "/world.json", worldJson(sc));
     gt_log_ = std::fopen((options.out_dir + "/ground_truth.csv").c_str(), "w");
     if (gt_log_ == nullptr) throw std::runtime_error("cannot write " + options.out_dir + "/ground_truth.csv");
     std::fprintf(gt_log_, "t,id,x,y,z,vx,vy,vz,qw,qx,qy,qz,mode\n");
@@ -226,7 +258,8 @@ class WorldNode {
 
   void reject(std::uint32_t id, const std::string& reason) {
     recorder_.rejectedCommand(sim_.indexOf(id) >= 0 ? id : 0, reason);
-    spdlog::warn("rejected swarm/control sample from agent {}: {}", id, reason);
+    const std::uint64_t n = recorder_.rejectedTotal();
+    if (n <= 10 || n % 1000 == 0) spdlog::warn("rejected swarm/control sample #{} from agent {}: {}", n, id, reason);
   }
 
   void collectCommands() {
@@ -258,6 +291,7 @@ class WorldNode {
       s.trajectory_version = c.trajectory_version();
       s.priority_version = c.priority_version();
       s.status_version = c.status_version();
+      s.pose_seq = c.pose_seq();
       if (c.tick() == 0) s.joined = true;
       if (options_.lockstep && c.tick() != sim_.tick()) continue;  // a stale answer to an earlier tick
       s.has_command = true;
@@ -293,6 +327,7 @@ class WorldNode {
         }
         slot.status_seen = st.version();
         recorder_.planning(st.agent_id(), p);
+        recorder_.agentRejected(st.agent_id(), st.rejected_samples());
         slot.done = st.goal_reached() && (st.state() == AGENT_GOAL_REACHED || st.state() == AGENT_LANDED);
       }
       pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(used));
@@ -439,6 +474,7 @@ class WorldNode {
       a.trajectory_version(slots_[i].trajectory_version);
       a.priority_version(slots_[i].priority_version);
       a.status_version(slots_[i].status_version);
+      a.pose_seq(slots_[i].pose_seq);
       c.agents().push_back(a);
     }
     clock_w_.write(c);

@@ -94,6 +94,10 @@ void MissionRecorder::planning(std::uint32_t agent_id, const AgentPlanning& cumu
   planning_[agent_id] = cumulative;
 }
 
+void MissionRecorder::agentRejected(std::uint32_t agent_id, std::uint64_t samples) {
+  agent_rejected_[agent_id] = samples;
+}
+
 bool MissionRecorder::reached(std::uint32_t agent_id) const {
   for (const Track& k : tracks_) {
     if (k.id == agent_id) return k.goal_time.has_value();
@@ -132,6 +136,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
     a["collisions"] = k.collisions;
     a["final_state"] = modeName(k.last_mode);
     a["rejected_commands"] = k.rejected;
+    if (auto it = agent_rejected_.find(k.id); it != agent_rejected_.end()) a["agent_rejected_samples"] = it->second;
     if (auto it = planning_.find(k.id); it != planning_.end()) {
       a["planning"] = {{"frontend_ms", timingJson(it->second.frontend)},
                        {"backend_ms", timingJson(it->second.backend)}};

@@ -40,6 +40,8 @@ class MissionRecorder {
   void collision(const ContactEpisode& e);
   void rejectedCommand(std::uint32_t agent_id, const std::string& reason);  // agent_id 0 = unknown sender
   void planning(std::uint32_t agent_id, const AgentPlanning& cumulative);   // the agent's latest totals
+  // What the agent says it dropped of what it received (its own count, reported for diagnosis).
+  void agentRejected(std::uint32_t agent_id, std::uint64_t samples);
 
   bool reached(std::uint32_t agent_id) const;
   int obstacleCollisions() const { return obstacle_collisions_; }
@@ -82,6 +84,7 @@ class MissionRecorder {
   std::uint64_t rejected_unknown_ = 0;
   std::map<std::string, std::uint64_t> rejected_reasons_;
   std::map<std::uint32_t, AgentPlanning> planning_;
+  std::map<std::uint32_t, std::uint64_t> agent_rejected_;
 };
 
 // Writes `j` to `path` atomically (temporary file, then rename), so a reader never sees half a report.

@@ -91,12 +91,16 @@ TEST(Controller, TracksACircleAtOnePointFiveMetresPerSecond) {
     r.position = Eigen::Vector3d(radius * std::cos(w * t), radius * std::sin(w * t), 2.0);
     r.velocity = Eigen::Vector3d(-radius * w * std::sin(w * t), radius * w * std::cos(w * t), 0.0);
     r.acceleration = Eigen::Vector3d(-radius * w * w * std::cos(w * t), -radius * w * w * std::sin(w * t), 0.0);
+    r.jerk = Eigen::Vector3d(radius * w * w * w * std::sin(w * t), -radius * w * w * w * std::cos(w * t), 0.0);
     return r;
   };
   const TrackingResult r = track(circle, 2.0 + 2 * 2 * M_PI / w, 2.0);
   EXPECT_LE(r.rms, 0.10) << "max " << r.max_error;
   EXPECT_TRUE(r.finite);
   EXPECT_LT(r.max_tilt_deg, 20.0);
+  // And with 150 g the controller does not know of.
+  const TrackingResult heavy = track(circle, 2.0 + 2 * 2 * M_PI / w, 2.0, 0.15);
+  EXPECT_LE(heavy.rms, 0.10) << "max " << heavy.max_error;
 }
 
 TEST(Controller, TracksAFigureEight) {
@@ -106,6 +110,7 @@ TEST(Controller, TracksAFigureEight) {
     r.position = Eigen::Vector3d(a * std::sin(w * t), 0.5 * a * std::sin(2 * w * t), 2.0);
     r.velocity = Eigen::Vector3d(a * w * std::cos(w * t), a * w * std::cos(2 * w * t), 0.0);
     r.acceleration = Eigen::Vector3d(-a * w * w * std::sin(w * t), -2 * a * w * w * std::sin(2 * w * t), 0.0);
+    r.jerk = Eigen::Vector3d(-a * w * w * w * std::cos(w * t), -4 * a * w * w * w * std::cos(2 * w * t), 0.0);
     return r;
   };
   const TrackingResult r = track(eight, 2.0 + 2 * 2 * M_PI / w, 2.0);
@@ -138,6 +143,7 @@ TEST(Controller, TracksAQuinticBSplineReference) {
     r.position = s.evaluate(t, 0);
     r.velocity = s.evaluate(t, 1);
     r.acceleration = s.evaluate(t, 2);
+    r.jerk = s.evaluate(t, 3);
     return r;
   };
   const TrackingResult r = track(ref, s.endTime() + 2.0, 1.0);

@@ -55,7 +55,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const swarm::dds::DdsOptions dds = dds_flags.finish();
-  swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max);
+  std::vector<std::uint32_t> ids;
+  for (const auto& a : sc.agents) ids.push_back(a.id);
+  swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, ids);
   swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
   std::unique_ptr<swarm::dds::Participant> rogue;
   std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> rogue_writer;

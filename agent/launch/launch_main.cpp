@@ -1,0 +1,297 @@
+// swarm-launch SCENARIO: the whole mission on this host. Validates the scenario (exit 2 before anything
+// starts), starts one swarm-world and one swarm-agent per vehicle on a DDS domain of their own with the
+// localhost profile, shows progress, stops every process it started on exit or Ctrl-C (by pid; the children
+// also get SIGTERM from the kernel should the launcher die), cleans shared memory, plots, prints a summary,
+// and exits like the world: 0 success, 1 mission failed, 2 bad input or a process that could not start.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+#include "agent/mission/reference_file.hpp"
+#include "common/core/process.hpp"
+#include "common/dds/options.hpp"
+#include "common/dds/reader.hpp"
+#include "common/log/log.hpp"
+#include "common/scenario/scenario.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+using WallClock = std::chrono::steady_clock;
+
+std::string binDir(const char* argv0) {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path(argv0).parent_path().string() : self.parent_path().string();
+}
+
+std::string fmtOr(const nlohmann::json& j, const char* format, const char* none = "-") {
+  if (j.is_null()) return none;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, j.get<double>());
+  return buf;
+}
+
+std::string lastLine(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+void printSummary(const nlohmann::json& r, const std::string& out_dir) {
+  std::printf("\n%s: %s  (%s clock, %.1f s sim in %.1f s wall; %s)\n", r.value("scenario", "?").c_str(),
+              r.value("success", false) ? "SUCCESS" : "FAILED", r.value("clock", "?").c_str(),
+              r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0), r.value("end_reason", "").c_str());
+  std::printf("collisions: obstacle %d, inter-agent %d;  min separation %s m\n",
+              r["collisions"].value("obstacle", 0), r["collisions"].value("inter_agent", 0),
+              fmtOr(r["min_separation_m"], "%.2f").c_str());
+  std::printf("%5s %7s %9s %9s %10s %9s %10s  %s\n", "agent", "goal", "time [s]", "path [m]", "mean [m/s]",
+              "max [m/s]", "clear. [m]", "final state");
+  for (const auto& a : r["agents"]) {
+    std::printf("%5d %7s %9s %9s %10s %9s %10s  %s\n", a.value("id", 0), a.value("reached_goal", false) ? "yes" : "NO",
+                fmtOr(a["time_to_goal_s"], "%.1f").c_str(), fmtOr(a["path_length_m"], "%.1f").c_str(),
+                fmtOr(a["mean_speed_mps"], "%.2f").c_str(), fmtOr(a["max_speed_mps"], "%.2f").c_str(),
+                fmtOr(a["min_obstacle_clearance_m"], "%.2f").c_str(), a.value("final_state", "?").c_str());
+  }
+  const auto& p = r["planning"];
+  std::printf("planning: front end %s ms median (%d runs), back end %s ms median (%d runs)\n",
+              fmtOr(p["frontend_ms"]["median"], "%.2f").c_str(), p["frontend_ms"].value("count", 0),
+              fmtOr(p["backend_ms"]["median"], "%.2f").c_str(), p["backend_ms"].value("count", 0));
+  std::printf("output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, logs/)\n", out_dir.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("swarm-launch: run a skyswarm mission on this host (one world, one agent process per vehicle)");
+  std::string scenario_file, out_dir, clock = "lockstep", references, log_level = "info";
+  double realtime_factor = 1.0, timeout = 0.0;
+  std::optional<int> domain;
+  bool no_plot = false;
+  app.add_option("scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("--out", out_dir, "output folder (default out/<scenario name>)");
+  app.add_option("--clock", clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
+      ->check(CLI::Range(0.01, 1000.0));
+  app.add_option("--domain", domain, "DDS domain id (default: a free one in [1, 99])")->check(CLI::Range(0, 232));
+  app.add_option("--timeout", timeout, "mission timeout [s of sim time] (default: the scenario's)")
+      ->check(CLI::Range(0.0, 1e6));
+  app.add_option("--references", references,
+                 "fly given trajectories: DIR/agent-<id>.json per agent (agent/mission/reference_file.hpp)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  app.add_flag("--no-plot", no_plot, "do not draw trajectories.png");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  swarm::log::init("swarm-launch", log_level);
+
+  // Everything that can be checked is checked before any process starts.
+  swarm::Scenario sc;
+  try {
+    sc = swarm::loadScenarioFile(scenario_file);
+    if (!references.empty()) {
+      for (const swarm::AgentSpec& a : sc.agents) {
+        swarm::agent::loadReferenceFile(references + "/agent-" + std::to_string(a.id) + ".json");
+      }
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  if (out_dir.empty()) out_dir = "out/" + sc.name;
+  const std::string bin = binDir(argv[0]);
+  for (const char* exe : {"swarm-world", "swarm-agent"}) {
+    if (access((bin + "/" + exe).c_str(), X_OK) != 0) {
+      spdlog::error("{}/{} is missing: build the project first", bin, exe);
+      return 2;
+    }
+  }
+  std::error_code ec;
+  fs::create_directories(out_dir + "/logs", ec);
+  if (ec) {
+    spdlog::error("--out {}: cannot create it: {}", out_dir, ec.message());
+    return 2;
+  }
+  fs::remove(out_dir + "/report.json", ec);
+  swarm::dds::DdsOptions dds;
+  try {
+    dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), "localhost", "");
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  std::signal(SIGHUP, onSignal);
+  const auto wall_start = WallClock::now();
+  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain), "--qos-profile", "localhost",
+                                           "--qos-file", dds.qos_file, "--log-level", log_level};
+  std::map<std::string, std::string> env = {{"SWARM_LAUNCHER_PID", std::to_string(getpid())}};
+  std::vector<std::string> world_cmd = {bin + "/swarm-world", "--scenario", scenario_file, "--out", out_dir,
+                                        "--clock", clock, "--realtime-factor", std::to_string(realtime_factor)};
+  if (timeout > 0) world_cmd.insert(world_cmd.end(), {"--timeout", std::to_string(timeout)});
+  world_cmd.insert(world_cmd.end(), common.begin(), common.end());
+
+  std::unique_ptr<swarm::ChildProcess> world;
+  std::vector<std::unique_ptr<swarm::ChildProcess>> agents;
+  try {
+    swarm::ChildProcess::Options wo;
+    wo.env = env;
+    wo.stdout_file = out_dir + "/logs/world.log";
+    world = std::make_unique<swarm::ChildProcess>(world_cmd, wo);
+    for (const swarm::AgentSpec& a : sc.agents) {
+      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id", std::to_string(a.id)};
+      if (!references.empty()) {
+        cmd.insert(cmd.end(), {"--reference", references + "/agent-" + std::to_string(a.id) + ".json"});
+      }
+      cmd.insert(cmd.end(), common.begin(), common.end());
+      swarm::ChildProcess::Options ao;
+      ao.env = env;
+      ao.stdout_file = out_dir + "/logs/agent-" + std::to_string(a.id) + ".log";
+      agents.push_back(std::make_unique<swarm::ChildProcess>(cmd, ao));
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  spdlog::info("mission '{}': world pid {} and {} agents on DDS domain {}; logs in {}/logs", sc.name, world->pid(),
+               agents.size(), dds.domain, out_dir);
+
+  // Progress from the world's own topics.
+  std::unique_ptr<swarm::dds::Participant> participant;
+  std::unique_ptr<swarm::dds::Reader<swarm::Clock>> clock_reader;
+  std::unique_ptr<swarm::dds::Reader<swarm::GroundTruth>> truth;
+  try {
+    swarm::dds::DdsOptions watch = dds;
+    watch.profile = "localhost-udp";  // no shared memory: nothing left behind should the launcher be killed
+    participant = std::make_unique<swarm::dds::Participant>(watch, "swarm-launch");
+    clock_reader = std::make_unique<swarm::dds::Reader<swarm::Clock>>(*participant);
+    truth = std::make_unique<swarm::dds::Reader<swarm::GroundTruth>>(*participant);
+  } catch (const std::exception& e) {
+    spdlog::warn("no progress display: {}", e.what());
+  }
+  const bool tty = isatty(STDOUT_FILENO) != 0;
+  int exit_code = 2;
+  bool aborted = false;
+  auto last_print = WallClock::now() - std::chrono::seconds(10);
+  std::vector<bool> reported(agents.size(), false);
+  while (true) {
+    if (const auto status = world->poll()) {
+      exit_code = *status;
+      break;
+    }
+    if (g_stop) {
+      aborted = true;  // exit 1 (mission failed) unless something could not start
+      spdlog::warn("interrupted: stopping the mission");
+      world->stop(std::chrono::seconds(10));  // SIGTERM: the world still writes its report
+      exit_code = 1;
+      break;
+    }
+    bool could_not_start = false;
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      const auto s = agents[i]->poll();
+      if (!s || *s == 0 || *s == 128 + SIGTERM || reported[i]) continue;
+      reported[i] = true;
+      spdlog::error("agent {} exited with status {}: {} (see {}/logs/agent-{}.log)", sc.agents[i].id, *s,
+                    lastLine(out_dir + "/logs/agent-" + std::to_string(sc.agents[i].id) + ".log"), out_dir,
+                    sc.agents[i].id);
+      could_not_start = could_not_start || *s == 2;
+    }
+    if (could_not_start) {  // bad input to an agent: the mission cannot happen
+      world->stop(std::chrono::seconds(10));
+      exit_code = 2;
+      aborted = true;
+      break;
+    }
+    const auto now = WallClock::now();
+    if (clock_reader && now - last_print >= std::chrono::milliseconds(tty ? 500 : 5000)) {
+      last_print = now;
+      if (const auto c = clock_reader->latest(0)) {
+        int at_goal = 0;
+        for (const swarm::AgentSpec& a : sc.agents) {
+          const auto g = truth->latest(a.id);
+          if (g && (Eigen::Vector3d(g->position().x(), g->position().y(), g->position().z()) - a.goal).norm() <=
+                       sc.mission.goal_tolerance_m) {
+            ++at_goal;
+          }
+        }
+        const double wall = std::chrono::duration<double>(now - wall_start).count();
+        std::printf("%st=%6.1f s  at goal %d/%zu  real-time factor %5.1fx  [%s]%s", tty ? "\r" : "",
+                    c->header().stamp(), at_goal, sc.agents.size(), wall > 0 ? c->header().stamp() / wall : 0.0,
+                    c->phase() == swarm::PHASE_WAITING ? "waiting for agents" : clock.c_str(), tty ? "   " : "\n");
+        std::fflush(stdout);
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (tty) std::printf("\n");
+  // The agents leave on the world's end-of-mission clock; whoever does not is stopped.
+  for (auto& a : agents) {
+    if (!a->wait(std::chrono::seconds(aborted ? 2 : 10))) a->stop();
+  }
+  clock_reader.reset();
+  truth.reset();
+  participant.reset();
+  // Shared-memory segments of processes that died abruptly (only segments nobody holds are removed).
+  {
+    swarm::ChildProcess::Options o;
+    o.stdout_file = out_dir + "/logs/shm-clean.log";
+    try {
+      swarm::ChildProcess clean({"fastdds", "shm", "clean"}, o);
+      clean.wait(std::chrono::seconds(10));
+    } catch (const std::exception&) {
+      // fastdds-tools absent: nothing to clean with.
+    }
+  }
+
+  std::ifstream in(out_dir + "/report.json");
+  if (!in) {
+    spdlog::error("the world wrote no report (exit status {}); see {}/logs/world.log", exit_code, out_dir);
+    return exit_code == 0 ? 2 : exit_code;
+  }
+  nlohmann::json report;
+  try {
+    report = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    spdlog::error("{}/report.json: {}", out_dir, e.what());
+    return 2;
+  }
+  if (!no_plot) {
+    const fs::path script = fs::path(bin).parent_path().parent_path() / "scripts" / "plot_mission.py";
+    const std::string source_script = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/plot_mission.py";
+    swarm::ChildProcess::Options o;
+    o.stdout_file = out_dir + "/logs/plot.log";
+    o.env = {{"MPLBACKEND", "Agg"}};
+    try {
+      swarm::ChildProcess plot({"/usr/bin/python3", fs::exists(script) ? script.string() : source_script, out_dir}, o);
+      const auto s = plot.wait(std::chrono::seconds(60));
+      if (!s || *s != 0) spdlog::warn("no trajectories.png (see {}/logs/plot.log)", out_dir);
+    } catch (const std::exception& e) {
+      spdlog::warn("no trajectories.png: {}", e.what());
+    }
+  }
+  printSummary(report, out_dir);
+  return aborted ? std::max(exit_code, 1) : exit_code;
+}

@@ -1,0 +1,178 @@
+// swarm-agent: one quadrotor. Its loop runs on the world's sim time: every tick it takes the own state
+// (and scan) from the DDS boundary, steps the mission state machine, runs the controller and answers with
+// a command. See agent/node/agent_link.hpp (DDS), agent/mission/mission_fsm.hpp, agent/control/.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <time.h>
+
+#include <atomic>
+#include <csignal>
+#include <optional>
+
+#include "agent/control/controller.hpp"
+#include "agent/mission/mission_fsm.hpp"
+#include "agent/mission/reference_file.hpp"
+#include "agent/node/agent_link.hpp"
+#include "common/core/process.hpp"
+#include "common/core/random.hpp"
+#include "common/core/timing_stats.hpp"
+#include "common/log/log.hpp"
+#include "common/scenario/scenario.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+double yawOf(const Eigen::Quaterniond& q) {
+  const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("swarm-agent: one quadrotor of a skyswarm mission (mapping, planning, control)");
+  std::string scenario_file, reference_file, log_level = "info";
+  std::uint32_t id = 0;
+  swarm::dds::DdsFlags dds_flags;
+  app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("--id", id, "this agent's id in the scenario")->required();
+  app.add_option("--reference", reference_file,
+                 "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  dds_flags.addTo(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  swarm::terminateWithLauncher();
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+
+  try {
+    swarm::log::init("swarm-agent-" + std::to_string(id), log_level);
+    const swarm::Scenario sc = swarm::loadScenarioFile(scenario_file);
+    const swarm::AgentSpec* me = sc.findAgent(id);
+    if (me == nullptr) {
+      spdlog::error("{}: agents: no agent with id {}", scenario_file, id);
+      return 2;
+    }
+    std::optional<swarm::UniformBSpline> reference;
+    if (!reference_file.empty()) {
+      reference = swarm::agent::loadReferenceFile(reference_file);
+    } else {
+      // The planner (issues [4]-[6]: mapping, priority RRT, B-spline optimisation) is not in this build yet.
+      spdlog::error("this build has no planner yet: give --reference FILE with the trajectory to fly");
+      return 2;
+    }
+    const swarm::dds::DdsOptions dds = dds_flags.finish();
+    std::vector<std::uint32_t> ids;
+    for (const swarm::AgentSpec& a : sc.agents) ids.push_back(a.id);
+    swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, ids);
+
+    swarm::agent::MissionConfig mc;
+    mc.start = me->start;
+    mc.goal = me->goal;
+    mc.ground_z = sc.bounds.min.z() + sc.vehicle.radius;
+    mc.goal_tolerance = sc.mission.goal_tolerance_m;
+    mc.v_max = sc.planner.v_max;
+    mc.a_max = sc.planner.a_max;
+    mc.emergency_distance = sc.planner.emergency_distance;
+    mc.land_at_goal = sc.mission.land_at_goal;
+    swarm::agent::MissionFsm fsm(mc);
+    swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
+    swarm::Rng noise = swarm::Rng::forStream(sc.seed, id);
+    std::optional<swarm::UniformBSpline> trajectory;
+    swarm::agent::StatusReport status;
+    swarm::TimingStats control_ms;
+    double last_status = -1e9;
+    spdlog::info("agent {} up: start [{:.1f}, {:.1f}, {:.1f}] goal [{:.1f}, {:.1f}, {:.1f}], DDS domain {}", id,
+                 me->start.x(), me->start.y(), me->start.z(), me->goal.x(), me->goal.y(), me->goal.z(), dds.domain);
+
+    swarm::agent::TickInput in;
+    while (!g_stop) {
+      const auto got = link.waitTick(std::chrono::seconds(30), in);
+      if (got == swarm::agent::TickStatus::kEnded) {
+        spdlog::info("the world ended the mission; exiting");
+        break;
+      }
+      if (got == swarm::agent::TickStatus::kTimeout) {
+        if (g_stop) break;
+        spdlog::error("no clock from the world for 30 s; giving up");
+        return 1;
+      }
+      const double t0 = threadCpuMs();
+      // Own state estimate: ground truth with optional Gaussian position noise (the paper's localisation).
+      swarm::agent::OwnState est = in.own;
+      const double sigma = sc.planner.localization_noise;
+      if (sigma > 0) est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
+
+      double nearest = 1e9;
+      for (const swarm::agent::PeerState& p : in.peers) {
+        if (p.live && p.stamp >= 0) nearest = std::min(nearest, (p.position - est.position).norm());
+      }
+      if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
+
+      swarm::agent::MissionInputs mi;
+      mi.time = in.time;
+      mi.world_running = in.running;
+      mi.position = est.position;
+      mi.velocity = est.velocity;
+      mi.yaw = yawOf(est.orientation);
+      mi.state_age = in.time - in.own.stamp;
+      mi.vehicle_out = in.own.condition == swarm::agent::VehicleCondition::kCrashed ||
+                       in.own.condition == swarm::agent::VehicleCondition::kLost ||
+                       in.own.condition == swarm::agent::VehicleCondition::kFailsafe;
+      mi.on_ground = est.position.z() < mc.ground_z + 0.05;
+      mi.trajectory = trajectory ? &*trajectory : nullptr;
+      mi.nearest_peer = nearest;
+      const swarm::agent::MissionOutput out = fsm.step(mi);
+      if (out.changed) {
+        spdlog::info("t={:.2f} s: {} ({})", in.time, swarm::agent::stateName(out.state), out.detail);
+        if (out.state == swarm::agent::MissionState::kTakingOff) controller.reset();
+      }
+
+      std::array<double, 4> rotors{};
+      if (out.fly) {
+        rotors = controller
+                     .update({est.position, est.velocity, est.orientation, est.angular_velocity}, out.reference, in.dt)
+                     .rotor_speed;
+      }
+      control_ms.add(threadCpuMs() - t0);
+
+      // Pose and status first: the command announces their versions (the lockstep barrier).
+      link.publishPose(in.time, est, sigma);
+      if (out.changed || in.time - last_status >= 1.0 || !in.running) {
+        status.state = static_cast<int>(out.state);
+        status.goal_reached = out.state == swarm::agent::MissionState::kGoalReached ||
+                              out.state == swarm::agent::MissionState::kLanding ||
+                              out.state == swarm::agent::MissionState::kLanded;
+        status.distance_to_goal = (est.position - me->goal).norm();
+        status.detail = out.detail;
+        status.control = control_ms;
+        link.publishStatus(in.time, status);
+        last_status = in.time;
+      }
+      link.sendCommand(in, rotors, out.armed);
+    }
+    spdlog::info("control: {} ticks, median {:.3f} ms, p99 {:.3f} ms, max {:.3f} ms of CPU; {} samples rejected",
+                 control_ms.count(), control_ms.quantileMs(0.5), control_ms.quantileMs(0.99), control_ms.maxMs(),
+                 link.rejectedSamples());
+    return 0;
+  } catch (const swarm::ScenarioError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+}

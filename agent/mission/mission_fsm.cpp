@@ -1,0 +1,176 @@
+#include "agent/mission/mission_fsm.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace swarm::agent {
+namespace {
+
+// Minimum-jerk blend from a to b over T seconds, at time t since its start.
+control::Reference minJerk(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double T, double t) {
+  const double tau = std::clamp(t / T, 0.0, 1.0);
+  const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+  const double ds = 30 * tau * tau * (1 - tau) * (1 - tau) / T;
+  const double dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / (T * T);
+  control::Reference r;
+  r.position = a + s * (b - a);
+  r.velocity = ds * (b - a);
+  r.acceleration = dds * (b - a);
+  r.jerk = 60 * (1 - 6 * tau + 6 * tau * tau) / (T * T * T) * (b - a);
+  return r;
+}
+
+}  // namespace
+
+const char* stateName(MissionState s) {
+  switch (s) {
+    case MissionState::kStarting: return "starting";
+    case MissionState::kTakingOff: return "taking_off";
+    case MissionState::kFlying: return "flying";
+    case MissionState::kGoalReached: return "goal_reached";
+    case MissionState::kLanding: return "landing";
+    case MissionState::kLanded: return "landed";
+    case MissionState::kEmergency: return "emergency";
+    case MissionState::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+MissionFsm::MissionFsm(const MissionConfig& config) : cfg_(config) {}
+
+void MissionFsm::enter(MissionState s, double time, const std::string& why, MissionOutput& out) {
+  if (s == state_ && why == detail_) return;
+  out.changed = out.changed || s != state_;
+  state_ = s;
+  detail_ = why;
+  entered_at_ = time;
+}
+
+control::Reference MissionFsm::hold(const Eigen::Vector3d& p, double yaw) const {
+  control::Reference r;
+  r.position = p;
+  r.yaw = yaw;
+  return r;
+}
+
+control::Reference MissionFsm::climb(double time) const {
+  control::Reference r = minJerk(ground_point_, cfg_.start, climb_duration_, time - entered_at_);
+  r.yaw = hold_yaw_;
+  return r;
+}
+
+MissionOutput MissionFsm::step(const MissionInputs& in) {
+  MissionOutput out;
+  const bool airborne_state = state_ == MissionState::kTakingOff || state_ == MissionState::kFlying ||
+                              state_ == MissionState::kGoalReached || state_ == MissionState::kEmergency ||
+                              state_ == MissionState::kLanding;
+
+  // Terminal: the world took the vehicle out of our hands.
+  if (in.vehicle_out && state_ != MissionState::kFailed) {
+    enter(MissionState::kFailed, in.time, "the vehicle crashed, was lost or is in failsafe", out);
+  }
+
+  // Emergencies, checked in every airborne state.
+  if (airborne_state && state_ != MissionState::kFailed) {
+    std::string cause;
+    if (in.state_age > cfg_.localization_timeout_s) {
+      cause = "lost localisation";
+    } else if (in.nearest_peer < cfg_.emergency_distance) {
+      cause = "a peer is too close";
+    } else if (state_ == MissionState::kFlying &&
+               ((in.trajectory != nullptr && !in.trajectory_safe) ||
+                (in.trajectory == nullptr && in.time - entered_at_ > cfg_.trajectory_timeout_s))) {
+      cause = "no safe trajectory";
+    }
+    if (!cause.empty()) {
+      if (state_ != MissionState::kEmergency) {
+        resume_ = state_ == MissionState::kTakingOff ? MissionState::kTakingOff : MissionState::kFlying;
+        // Brake: hold where the vehicle can stop at a_max.
+        const double v = in.velocity.norm();
+        hold_point_ = in.position;
+        if (v > 1e-6) hold_point_ += in.velocity * (v / (2.0 * cfg_.a_max));
+        hold_yaw_ = in.yaw;
+      }
+      enter(MissionState::kEmergency, in.time, "braking to a hover: " + cause, out);
+      clear_since_ = -1.0;
+    } else if (state_ == MissionState::kEmergency) {
+      if (clear_since_ < 0) clear_since_ = in.time;
+      if (in.time - clear_since_ >= cfg_.emergency_clear_s) {
+        enter(resume_, in.time, "emergency cleared", out);
+        if (resume_ == MissionState::kTakingOff) ground_point_ = in.position;
+      }
+    }
+  }
+
+  switch (state_) {
+    case MissionState::kStarting:
+      if (in.world_running) {
+        ground_point_ = in.position;
+        hold_yaw_ = in.yaw;
+        const double climb = std::abs(cfg_.start.z() - in.position.z()) + (cfg_.start - in.position).head<2>().norm();
+        climb_duration_ = std::max(2.0, 1.875 * climb / (0.5 * cfg_.v_max));
+        enter(MissionState::kTakingOff, in.time, "climbing to the start altitude", out);
+      } else {
+        out.detail = detail_;
+        out.state = state_;
+        return out;  // rotors off
+      }
+      [[fallthrough]];
+    case MissionState::kTakingOff:
+      out.reference = climb(in.time);
+      if (in.time - entered_at_ >= climb_duration_ && (in.position - cfg_.start).norm() < 0.15) {
+        flying_since_ = flying_since_ < 0 ? in.time : flying_since_;
+        enter(MissionState::kFlying, in.time, "following the trajectory", out);
+      }
+      break;
+    default:
+      break;
+  }
+
+  switch (state_) {
+    case MissionState::kFlying:
+      if (in.trajectory != nullptr) {
+        out.reference.position = in.trajectory->evaluate(in.time, 0);
+        out.reference.velocity = in.trajectory->evaluate(in.time, 1);
+        out.reference.acceleration = in.trajectory->evaluate(in.time, 2);
+        out.reference.jerk = in.trajectory->evaluate(in.time, 3);
+        out.reference.yaw = hold_yaw_;
+      } else {
+        out.reference = hold(cfg_.start, hold_yaw_);  // waiting for the first trajectory
+      }
+      if ((in.position - cfg_.goal).norm() <= cfg_.goal_tolerance &&
+          (in.trajectory == nullptr || in.time >= in.trajectory->endTime())) {
+        enter(MissionState::kGoalReached, in.time, "holding at the goal", out);
+      }
+      break;
+    case MissionState::kGoalReached:
+      out.reference = hold(cfg_.goal, hold_yaw_);
+      if (cfg_.land_at_goal && in.time - entered_at_ > 1.0) {
+        enter(MissionState::kLanding, in.time, "landing at the goal", out);
+        hold_point_ = cfg_.goal;
+      }
+      break;
+    case MissionState::kLanding: {
+      const double descent = 0.5 * cfg_.v_max * (in.time - entered_at_);
+      out.reference = hold(Eigen::Vector3d(cfg_.goal.x(), cfg_.goal.y(),
+                                           std::max(cfg_.ground_z - 0.1, cfg_.goal.z() - descent)),
+                           hold_yaw_);
+      out.reference.velocity.z() = out.reference.position.z() > cfg_.ground_z ? -0.5 * cfg_.v_max : 0.0;
+      if (in.on_ground && in.time - entered_at_ > 1.0) enter(MissionState::kLanded, in.time, "landed", out);
+      break;
+    }
+    case MissionState::kEmergency:
+      out.reference = hold(hold_point_, hold_yaw_);
+      break;
+    default:
+      break;
+  }
+
+  out.state = state_;
+  out.detail = detail_;
+  out.fly = state_ != MissionState::kStarting && state_ != MissionState::kLanded && state_ != MissionState::kFailed;
+  out.armed = out.fly;
+  return out;
+}
+
+}  // namespace swarm::agent
