@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <sys/resource.h>
 #include <time.h>
 
 #include <atomic>
@@ -164,8 +165,14 @@ int main(int argc, char** argv) {
       }
       link.sendCommand(in, rotors, out.armed);
     }
-    spdlog::info("control: {} ticks, median {:.3f} ms, p99 {:.3f} ms, max {:.3f} ms of CPU; {} samples rejected",
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+    spdlog::info("control: {} ticks, median {:.3f} ms, p99 {:.3f} ms, max {:.3f} ms of CPU; whole process "
+                 "{:.3f} ms of CPU per tick (DDS threads included); {} samples rejected",
                  control_ms.count(), control_ms.quantileMs(0.5), control_ms.quantileMs(0.99), control_ms.maxMs(),
+                 control_ms.count() ? 1e3 * cpu_s / static_cast<double>(control_ms.count()) : 0.0,
                  link.rejectedSamples());
     return 0;
   } catch (const swarm::ScenarioError& e) {

@@ -21,6 +21,7 @@
 
 #include "agent/mission/reference_file.hpp"
 #include "common/core/process.hpp"
+#include "common/dds/convert.hpp"
 #include "common/dds/options.hpp"
 #include "common/dds/reader.hpp"
 #include "common/log/log.hpp"
@@ -232,8 +233,7 @@ int main(int argc, char** argv) {
         int at_goal = 0;
         for (const swarm::AgentSpec& a : sc.agents) {
           const auto g = truth->latest(a.id);
-          if (g && (Eigen::Vector3d(g->position().x(), g->position().y(), g->position().z()) - a.goal).norm() <=
-                       sc.mission.goal_tolerance_m) {
+          if (g && (swarm::dds::toEigen(g->position()) - a.goal).norm() <= sc.mission.goal_tolerance_m) {
             ++at_goal;
           }
         }

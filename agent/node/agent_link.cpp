@@ -5,24 +5,16 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
 
 namespace swarm::agent {
 namespace {
 
-bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
-bool finite(const Quat& q) {
-  return std::isfinite(q.w()) && std::isfinite(q.x()) && std::isfinite(q.y()) && std::isfinite(q.z());
-}
-Eigen::Vector3d toEigen(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
-Vec3 toIdl(const Eigen::Vector3d& e) {
-  Vec3 v;
-  v.x(e.x());
-  v.y(e.y());
-  v.z(e.z());
-  return v;
-}
+using dds::finite;
+using dds::toEigen;
+using dds::toIdl;
 
 constexpr std::size_t kMaxRays = 4'000'000;
 constexpr std::size_t kMaxAgentsInClock = 4096;
@@ -83,7 +75,7 @@ bool AgentLink::convertGroundTruth(const GroundTruth& g, OwnState& out) {
     reject("swarm/ground_truth with a non-finite field");
     return false;
   }
-  const Eigen::Quaterniond q(g.orientation().w(), g.orientation().x(), g.orientation().y(), g.orientation().z());
+  const Eigen::Quaterniond q = toEigen(g.orientation());
   if (std::abs(q.norm() - 1.0) > 1e-3) {
     reject("swarm/ground_truth with a non-unit quaternion");
     return false;
@@ -125,8 +117,7 @@ bool AgentLink::convertScan(const LidarScan& s, LidarScanData& out) {
   out.seq = s.header().seq();
   out.stamp = s.header().stamp();
   out.sensor_position = toEigen(s.sensor_position());
-  const Quat& q = s.sensor_orientation();
-  out.sensor_orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized();
+  out.sensor_orientation = toEigen(s.sensor_orientation()).normalized();
   out.channels = static_cast<int>(s.channels());
   out.azimuth_count = static_cast<int>(s.azimuth_count());
   out.elevation_min = s.elevation_min();
@@ -287,12 +278,7 @@ void AgentLink::publishPose(double stamp, const OwnState& e, double position_sig
   p.header().seq(++pose_seq_);
   p.position(toIdl(e.position));
   p.velocity(toIdl(e.velocity));
-  Quat q;
-  q.w(e.orientation.w());
-  q.x(e.orientation.x());
-  q.y(e.orientation.y());
-  q.z(e.orientation.z());
-  p.orientation(q);
+  p.orientation(toIdl(e.orientation));
   p.position_sigma(position_sigma);
   pose_->write(p);
 }

@@ -11,6 +11,7 @@
 #include <memory>
 #include <thread>
 
+#include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
 #include "simulator/report/mission_recorder.hpp"
@@ -21,21 +22,7 @@ namespace {
 
 using WallClock = std::chrono::steady_clock;
 
-Vec3 toIdl(const Eigen::Vector3d& e) {
-  Vec3 v;
-  v.x(e.x());
-  v.y(e.y());
-  v.z(e.z());
-  return v;
-}
-Quat toIdl(const Eigen::Quaterniond& q) {
-  Quat o;
-  o.w(q.w());
-  o.x(q.x());
-  o.y(q.y());
-  o.z(q.z());
-  return o;
-}
+using dds::toIdl;
 
 ::swarm::VehicleState toIdl(VehicleMode m) {
   switch (m) {
