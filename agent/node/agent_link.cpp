@@ -191,11 +191,14 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         return true;
       }
     }
-    // Which tick to act on: waiting-phase repeats of tick 0 are each answered; running ticks are taken in
+    // Which tick to act on: the newest waiting-phase repeat of tick 0 is answered; running ticks are taken in
     // order in lockstep, and the newest one in realtime (a slow agent falls behind, as on hardware).
     std::size_t pick = pending_.size();
     for (std::size_t i = 0; i < pending_.size(); ++i) {
       const PendingTick& p = pending_[i];
+      // A waiting-phase clock is worth answering only while it is the newest: once anything newer is here,
+      // the world has moved on and its ground truth with it.
+      if (p.phase == PHASE_WAITING && i + 1 < pending_.size()) continue;
       const bool fresh = p.phase == PHASE_WAITING || !have_tick_ || p.tick > last_tick_;
       if (!fresh) continue;
       if (p.lockstep) {
