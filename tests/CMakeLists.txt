@@ -14,7 +14,13 @@ target_compile_definitions(swarm_test_support PUBLIC
 function(skyswarm_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   skyswarm_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} swarm_test_support GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
+  # Whole missions run one at a time: on two cores, two realtime missions side by side starve each other
+  # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware).
+  set(lock)
+  if("process" IN_LIST ARG_LABELS)
+    set(lock RESOURCE_LOCK mission)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}" ${lock})
 endfunction()
 
 skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common LABELS unit)
@@ -41,3 +47,4 @@ skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_contr
 skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
 skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_mission swarm_dds swarm_common LABELS process)
 add_dependencies(test_launch_process swarm-launch swarm-world swarm-agent)
+add_subdirectory(interop)

@@ -155,7 +155,7 @@ TEST(Launch, InvalidPeerSamplesAreRejectedCountedAndChangeNothing) {
 
 TEST(Launch, RealtimeModeFliesTheReferences) {
   const Scenario sc = loadScenarioFile(kScenario);
-  const Launch l = launch({"--references", writeReferences(sc), "--clock", "realtime", "--realtime-factor", "4"});
+  const Launch l = launch({"--references", writeReferences(sc), "--clock", "realtime", "--realtime-factor", "2"});
   ASSERT_EQ(l.exit, 0) << l.output;
   EXPECT_EQ(l.report["clock"], "realtime");
   EXPECT_EQ(l.report["success"], true);

@@ -194,7 +194,7 @@ TEST(IdlRoundTrip, Priority) {
   p.agent_id(3);
   p.header(header(7.5, 2));
   p.version(2);
-  p.priority(3);
+  p.level(3);
   p.kind(PRIORITY_REPLAN_REQUEST);
   p.target_agent_id(1);
   p.conflict_path_version(4);

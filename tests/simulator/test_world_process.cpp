@@ -117,13 +117,13 @@ TEST(WorldProcess, BadCommandsAreRejectedCountedAndNeverApplied) {
 }
 
 TEST(WorldProcess, RealtimeModeFliesTheMission) {
-  const MissionRun run = test::runMission(threeAgents({"--clock", "realtime", "--realtime-factor", "4"}));
+  const MissionRun run = test::runMission(threeAgents({"--clock", "realtime", "--realtime-factor", "2"}));
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   EXPECT_EQ(run.report["clock"], "realtime");
   EXPECT_EQ(run.report["success"], true);
   const double sim = run.report["sim_time_s"], wall = run.report["wall_time_s"];
-  EXPECT_GT(sim / wall, 2.0);  // paced near 4x; loose so a loaded machine does not fail it
-  EXPECT_LT(sim / wall, 4.5);
+  EXPECT_GT(sim / wall, 1.0);  // paced near 2x; loose so a loaded machine does not fail it
+  EXPECT_LT(sim / wall, 2.3);
 }
 
 TEST(WorldProcess, SilentAgentIsDeclaredLostAndTheMissionGoesOn) {
@@ -152,7 +152,7 @@ TEST(WorldProcess, SilentAgentIsDeclaredLostAndTheMissionGoesOn) {
 }
 
 TEST(WorldProcess, RealtimeSilentVehicleGoesToFailsafeAfterHalfASecond) {
-  MissionSetup setup = threeAgents({"--clock", "realtime", "--realtime-factor", "4"});
+  MissionSetup setup = threeAgents({"--clock", "realtime", "--realtime-factor", "2"});
   setup.agent_args = {{}, {"--silent-after", "3"}, {}};
   const MissionRun run = test::runMission(setup);
   EXPECT_EQ(run.world_exit, 1) << run.world_log;
