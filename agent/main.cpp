@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
     mc.emergency_distance = sc.planner.emergency_distance;
     mc.land_at_goal = sc.mission.land_at_goal;
     swarm::agent::MissionFsm fsm(mc);
-    swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
+    swarm::control::CascadedController controller(sc.planner.controller, sc.vehicle);
     swarm::Rng noise = swarm::Rng::forStream(sc.seed, id);
     std::optional<swarm::UniformBSpline> trajectory;
     swarm::agent::StatusReport status;

@@ -15,8 +15,6 @@ double span(const Eigen::Vector4d& u) { return u.maxCoeff() - u.minCoeff(); }
 
 }  // namespace
 
-void ControllerParams::validate() const { config::validateRanges(*this, "controller"); }
-
 MixResult mix(const config::VehicleParams& vehicle, double thrust, const Eigen::Vector3d& torque) {
   const Eigen::Matrix4d inv = allocationMatrix(vehicle).inverse();
   const double cap = vehicle.rotor_speed_max * vehicle.rotor_speed_max;  // limit on w^2

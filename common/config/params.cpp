@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include "common/config/controller_params.hpp"
 #include "common/config/fields.hpp"
 #include "common/config/planner_params.hpp"
 #include "common/config/vehicle_params.hpp"
@@ -56,6 +57,8 @@ void WorldParams::validate() const {
 }
 
 void MissionParams::validate() const { validateRanges(*this, "mission"); }
+
+void ControllerParams::validate() const { validateRanges(*this, "planner.controller"); }
 
 void PlannerParams::validate() const { validateRanges(*this, "planner"); }
 

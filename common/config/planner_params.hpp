@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "common/config/controller_params.hpp"
+
 namespace swarm::config {
 
 struct PlannerParams {
@@ -24,6 +26,7 @@ struct PlannerParams {
   double frontend_budget_ms = 50.0;     // front-end time budget per search [ms of CPU time]
   double emergency_distance = 0.6;      // a peer closer than this (centre to centre) makes the agent brake [m]
   double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
+  ControllerParams controller;          // the cascaded controller's gains and limits
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -42,6 +45,7 @@ struct PlannerParams {
     v.number("frontend_budget_ms", s.frontend_budget_ms, "ms", 0.1, 10000.0);
     v.number("emergency_distance_m", s.emergency_distance, "m", 0.0, 10.0);
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
+    v.section("controller", s.controller);
   }
   void validate() const;
 };

@@ -85,6 +85,10 @@ const BadCase kBadCases[] = {
     {"unknown_obstacle", replaced(kBase, "{type: box,", "{type: box, yaw: 1,"), "world.obstacles[0].yaw",
      "unknown key"},
     {"unknown_planner", std::string(kBase) + "planner: {vmax: 2}\n", "planner.vmax", "unknown key"},
+    {"unknown_controller", std::string(kBase) + "planner: {controller: {gain: 3}}\n", "planner.controller.gain",
+     "unknown key"},
+    {"controller_out_of_range", std::string(kBase) + "planner: {controller: {max_tilt_deg: 95}}\n",
+     "planner.controller.max_tilt_deg", "outside"},
     {"unknown_lidar", replaced(kBase, "world:\n", "world:\n  lidar: {beams: 3}\n"), "world.lidar.beams",
      "unknown key"},
     {"unknown_obstacle_type", replaced(kBase, "type: box", "type: sphere"), "world.obstacles[0].type",
@@ -212,6 +216,8 @@ TEST(Scenario, ValidFileLoadsWithTheRightValues) {
   EXPECT_DOUBLE_EQ(sc.planner.v_max, 2.0);
   EXPECT_EQ(sc.planner.front_end, "plain");
   EXPECT_EQ(sc.planner.back_end, "proposed");
+  EXPECT_DOUBLE_EQ(sc.planner.controller.kp_xy, 5.0);
+  EXPECT_DOUBLE_EQ(sc.planner.controller.kv_xy, config::ControllerParams().kv_xy);  // default kept
   ASSERT_NE(sc.findAgent(3), nullptr);
   EXPECT_EQ(sc.findAgent(3)->priority, 3);
   EXPECT_EQ(sc.findAgent(9), nullptr);

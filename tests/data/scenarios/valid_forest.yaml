@@ -14,4 +14,4 @@ agents:
   - {id: 2, priority: 2, start: [0, 0, 1.2], goal: [40, 0, 1.2]}
   - {id: 3, priority: 3, start: [0, 6, 1.0], goal: [40, -6, 1.0]}
 mission: {timeout_s: 90, goal_tolerance_m: 0.4}
-planner: {v_max: 2.0, front_end: plain}
+planner: {v_max: 2.0, front_end: plain, controller: {kp_xy: 5.0}}
