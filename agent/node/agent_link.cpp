@@ -216,7 +216,11 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     const auto g = ground_truth_->latest(id_);
     if (!g) return false;
     OwnState own;
-    if (!convertGroundTruth(*g, own)) return false;
+    if (g->header().seq() == bad_ground_truth_seq_) return false;  // rejected (and counted) already
+    if (!convertGroundTruth(*g, own)) {
+      bad_ground_truth_seq_ = g->header().seq();
+      return false;
+    }
     if (p.lockstep ? std::abs(own.stamp - p.stamp) > 1e-9 : own.stamp < p.stamp - 1e-9) return false;
     // Lockstep: every live peer's pose that the world listed for this tick.
     takePeerPoses();

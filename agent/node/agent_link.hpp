@@ -145,6 +145,7 @@ class AgentLink {
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;
   std::uint64_t last_scan_seq_ = 0;
+  std::uint64_t bad_ground_truth_seq_ = 0;  // the last ground-truth sample rejected, so it counts once
   std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0;
   std::uint32_t status_version_ = 0;
   std::uint64_t rejected_ = 0;
