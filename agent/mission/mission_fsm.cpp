@@ -3,24 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "agent/control/min_jerk.hpp"
+
 namespace swarm::agent {
-namespace {
-
-// Minimum-jerk blend from a to b over T seconds, at time t since its start.
-control::Reference minJerk(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double T, double t) {
-  const double tau = std::clamp(t / T, 0.0, 1.0);
-  const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-  const double ds = 30 * tau * tau * (1 - tau) * (1 - tau) / T;
-  const double dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / (T * T);
-  control::Reference r;
-  r.position = a + s * (b - a);
-  r.velocity = ds * (b - a);
-  r.acceleration = dds * (b - a);
-  r.jerk = 60 * (1 - 6 * tau + 6 * tau * tau) / (T * T * T) * (b - a);
-  return r;
-}
-
-}  // namespace
 
 const char* stateName(MissionState s) {
   switch (s) {
@@ -54,7 +39,7 @@ control::Reference MissionFsm::hold(const Eigen::Vector3d& p, double yaw) const 
 }
 
 control::Reference MissionFsm::climb(double time) const {
-  control::Reference r = minJerk(ground_point_, cfg_.start, climb_duration_, time - entered_at_);
+  control::Reference r = control::minimumJerk(ground_point_, cfg_.start, climb_duration_, time - entered_at_);
   r.yaw = hold_yaw_;
   return r;
 }

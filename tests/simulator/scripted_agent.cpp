@@ -3,34 +3,18 @@
 // the real DDS boundary (agent/node). Modes for the world's tests:
 //   --bad-commands        before each good command, send bad ones (NaN, negative, huge, unknown id, future tick)
 //   --silent-after S      stop answering after S seconds of sim time (the process stays up)
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <limits>
 
 #include "agent/control/controller.hpp"
+#include "agent/control/min_jerk.hpp"
 #include "agent/node/agent_link.hpp"
 #include "common/dds/writer.hpp"
 #include "common/log/log.hpp"
 #include "common/scenario/scenario.hpp"
-
-namespace {
-
-// Minimum-jerk blend from a to b over duration T, evaluated at time t since its start.
-swarm::control::Reference minJerk(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double T, double t) {
-  const double tau = std::clamp(t / T, 0.0, 1.0);
-  const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-  const double ds = 30 * tau * tau * (1 - tau) * (1 - tau) / T;
-  const double dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / (T * T);
-  swarm::control::Reference r;
-  r.position = a + s * (b - a);
-  r.velocity = ds * (b - a);
-  r.acceleration = dds * (b - a);
-  return r;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app("scripted agent (test fixture)");
@@ -86,8 +70,9 @@ int main(int argc, char** argv) {
     if (in.running) {
       if (start_time < 0) start_time = in.time;
       const double t = in.time - start_time;
-      swarm::control::Reference ref = t < climb_time ? minJerk(ground, me->start, climb_time, t)
-                                                     : minJerk(me->start, me->goal, cruise_time, t - climb_time);
+      swarm::control::Reference ref =
+          t < climb_time ? swarm::control::minimumJerk(ground, me->start, climb_time, t)
+                         : swarm::control::minimumJerk(me->start, me->goal, cruise_time, t - climb_time);
       const swarm::control::ControlState cs{in.own.position, in.own.velocity, in.own.orientation,
                                             in.own.angular_velocity};
       rotors = controller.update(cs, ref, in.dt).rotor_speed;
@@ -109,8 +94,8 @@ int main(int argc, char** argv) {
       bad(-100.0, id, in.tick);
       bad(1e9, id, in.tick);
       bad(std::numeric_limits<double>::infinity(), id, in.tick);
-      bad(500.0, 999, in.tick);       // unknown agent id
-      bad(500.0, id, in.tick + 5);    // answers a future tick
+      bad(500.0, 999, in.tick);     // unknown agent id
+      bad(500.0, id, in.tick + 5);  // answers a future tick
     }
     // Status first: the command announces the status version it follows (the lockstep barrier).
     if (in.tick % 50 == 0 || !in.running) {
