@@ -12,8 +12,19 @@ skyswarm_library(swarm_mission
   SOURCES mission/mission_fsm.cpp mission/reference_file.cpp
   DEPS swarm_control swarm_common nlohmann_json::nlohmann_json)
 
+# Perception (paper section 3.1): PCL filter, rolling buffer, distance field, OctoMap, 2-D grid.
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters)
+find_package(octomap REQUIRED)
+find_package(PNG REQUIRED)
+skyswarm_library(swarm_mapping
+  SOURCES mapping/scan_filter.cpp mapping/voxel_map.cpp mapping/distance_field.cpp mapping/grid2d.cpp
+          mapping/persistent_map.cpp mapping/perception.cpp
+  DEPS swarm_common Eigen3::Eigen ${PCL_LIBRARIES} ${OCTOMAP_LIBRARIES} PNG::PNG)
+target_include_directories(swarm_mapping SYSTEM PUBLIC ${PCL_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+target_compile_definitions(swarm_mapping PUBLIC ${PCL_DEFINITIONS})
+
 skyswarm_executable(swarm-agent SOURCES main.cpp
-  DEPS swarm_agent_node swarm_mission swarm_control swarm_common CLI11::CLI11)
+  DEPS swarm_agent_node swarm_mission swarm_mapping swarm_control swarm_common CLI11::CLI11)
 
 skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
   DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)

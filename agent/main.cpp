@@ -9,9 +9,11 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <optional>
 
 #include "agent/control/controller.hpp"
+#include "agent/mapping/perception.hpp"
 #include "agent/mission/mission_fsm.hpp"
 #include "agent/mission/reference_file.hpp"
 #include "agent/node/agent_link.hpp"
@@ -41,13 +43,14 @@ double yawOf(const Eigen::Quaterniond& q) {
 
 int main(int argc, char** argv) {
   CLI::App app("swarm-agent: one quadrotor of a skyswarm mission (mapping, planning, control)");
-  std::string scenario_file, reference_file, log_level = "info";
+  std::string scenario_file, reference_file, out_dir, log_level = "info";
   std::uint32_t id = 0;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
   app.add_option("--id", id, "this agent's id in the scenario")->required();
   app.add_option("--reference", reference_file,
                  "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning");
+  app.add_option("--out", out_dir, "write this agent's maps here at the end (map3d-agent-K.bt, grid2d-agent-K.png)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   dds_flags.addTo(app);
   try {
@@ -79,6 +82,11 @@ int main(int argc, char** argv) {
     std::vector<std::uint32_t> ids;
     for (const swarm::AgentSpec& a : sc.agents) ids.push_back(a.id);
     swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, ids);
+    swarm::mapping::Perception perception(sc.planner.mapping, sc.planner.grid_cell, sc.bounds.min, sc.bounds.max,
+                                          sc.vehicle.radius);
+    std::vector<Eigen::Vector3d> live_peers;
+    std::vector<swarm::mapping::GlobalGrid2D::Mark> flown;  // for the grid's picture
+    swarm::TimingStats mapping_ms;
 
     swarm::agent::MissionConfig mc;
     mc.start = me->start;
@@ -118,8 +126,20 @@ int main(int argc, char** argv) {
       if (sigma > 0) est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
 
       double nearest = 1e9;
+      live_peers.clear();
       for (const swarm::agent::PeerState& p : in.peers) {
-        if (p.live && p.stamp >= 0) nearest = std::min(nearest, (p.position - est.position).norm());
+        if (p.live && p.stamp >= 0) {
+          nearest = std::min(nearest, (p.position - est.position).norm());
+          live_peers.push_back(p.position);
+        }
+      }
+      double scan_ms = 0.0;
+      if (in.scan) {
+        const double m0 = threadCpuMs();
+        perception.integrate(*in.scan, live_peers);
+        scan_ms = threadCpuMs() - m0;
+        mapping_ms.add(scan_ms);
+        if (perception.scans() % 5 == 0) flown.push_back({est.position.head<2>(), 0x2060ff});
       }
       if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
 
@@ -148,7 +168,7 @@ int main(int argc, char** argv) {
                      .update({est.position, est.velocity, est.orientation, est.angular_velocity}, out.reference, in.dt)
                      .rotor_speed;
       }
-      control_ms.add(threadCpuMs() - t0);
+      control_ms.add(threadCpuMs() - t0 - scan_ms);
 
       // Pose and status first: the command announces their versions (the lockstep barrier).
       link.publishPose(in.time, est, sigma);
@@ -160,11 +180,30 @@ int main(int argc, char** argv) {
         status.distance_to_goal = (est.position - me->goal).norm();
         status.detail = out.detail;
         status.control = control_ms;
+        status.mapping = mapping_ms;
         link.publishStatus(in.time, status);
         last_status = in.time;
       }
       link.sendCommand(in, rotors, out.armed);
     }
+    if (!out_dir.empty()) {
+      flown.push_back({me->start.head<2>(), 0x00c000});
+      flown.push_back({me->goal.head<2>(), 0xff0000});
+      try {
+        std::filesystem::create_directories(out_dir);
+        perception.save(out_dir + "/map3d-agent-" + std::to_string(id) + ".bt",
+                        out_dir + "/grid2d-agent-" + std::to_string(id) + ".png", flown);
+      } catch (const std::exception& e) {
+        spdlog::error("could not write the maps: {}", e.what());
+      }
+    }
+    spdlog::info("mapping: {} scans, median {:.2f} ms, p99 {:.2f} ms of CPU; maps {:.1f} MB, OctoMap {} occupied "
+                 "leaves, 2-D grid {} occupied / {} free / {} unknown cells",
+                 mapping_ms.count(), mapping_ms.quantileMs(0.5), mapping_ms.quantileMs(0.99),
+                 static_cast<double>(perception.memoryBytes()) / 1e6, perception.persistent().occupiedLeaves(),
+                 perception.grid().count(swarm::mapping::Cell::kOccupied),
+                 perception.grid().count(swarm::mapping::Cell::kFree),
+                 perception.grid().count(swarm::mapping::Cell::kUnknown));
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +

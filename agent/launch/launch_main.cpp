@@ -77,7 +77,7 @@ void printSummary(const nlohmann::json& r, const std::string& out_dir) {
   std::printf("planning: front end %s ms median (%d runs), back end %s ms median (%d runs)\n",
               fmtOr(p["frontend_ms"]["median"], "%.2f").c_str(), p["frontend_ms"].value("count", 0),
               fmtOr(p["backend_ms"]["median"], "%.2f").c_str(), p["backend_ms"].value("count", 0));
-  std::printf("output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, logs/)\n", out_dir.c_str());
+  std::printf("output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, map3d-agent-K.bt, grid2d-agent-K.png, logs/)\n", out_dir.c_str());
 }
 
 }  // namespace
@@ -163,7 +163,8 @@ int main(int argc, char** argv) {
     wo.stdout_file = out_dir + "/logs/world.log";
     world = std::make_unique<swarm::ChildProcess>(world_cmd, wo);
     for (const swarm::AgentSpec& a : sc.agents) {
-      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id", std::to_string(a.id)};
+      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id", std::to_string(a.id),
+                                      "--out", out_dir};
       if (!references.empty()) {
         cmd.insert(cmd.end(), {"--reference", references + "/agent-" + std::to_string(a.id) + ".json"});
       }

@@ -60,6 +60,20 @@ void MissionParams::validate() const { validateRanges(*this, "mission"); }
 
 void ControllerParams::validate() const { validateRanges(*this, "planner.controller"); }
 
-void PlannerParams::validate() const { validateRanges(*this, "planner"); }
+void MappingParams::validate() const {
+  validateRanges(*this, "planner.mapping");
+  if (esdf_size_xy + 2 * esdf_max_distance > local_size_xy) {
+    throw ConfigError("planner.mapping.esdf_size_xy_m",
+                      "the distance field's box plus its margin must fit inside local_size_xy_m");
+  }
+  if (band_max <= band_min_above_ground) {
+    throw ConfigError("planner.mapping.band_max_m", "must be above band_min_above_ground_m");
+  }
+}
+
+void PlannerParams::validate() const {
+  validateRanges(*this, "planner");
+  mapping.validate();
+}
 
 }  // namespace swarm::config

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/config/controller_params.hpp"
+#include "common/config/mapping_params.hpp"
 
 namespace swarm::config {
 
@@ -27,6 +28,7 @@ struct PlannerParams {
   double emergency_distance = 0.6;      // a peer closer than this (centre to centre) makes the agent brake [m]
   double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
   ControllerParams controller;          // the cascaded controller's gains and limits
+  MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -46,6 +48,7 @@ struct PlannerParams {
     v.number("emergency_distance_m", s.emergency_distance, "m", 0.0, 10.0);
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
     v.section("controller", s.controller);
+    v.section("mapping", s.mapping);
   }
   void validate() const;
 };

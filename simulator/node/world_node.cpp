@@ -308,7 +308,7 @@ class WorldNode {
         if (options_.lockstep && st.version() > slot.status_version) break;
         if (st.version() <= slot.status_seen) continue;  // an older sample arriving late
         AgentPlanning p;
-        if (!timing(st.frontend(), p.frontend) || !timing(st.backend(), p.backend)) {
+        if (!timing(st.mapping(), p.mapping) || !timing(st.frontend(), p.frontend) || !timing(st.backend(), p.backend)) {
           spdlog::warn("swarm/status of agent {} has inconsistent timing statistics; ignored", st.agent_id());
           continue;
         }

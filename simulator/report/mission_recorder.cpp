@@ -121,7 +121,7 @@ bool MissionRecorder::success() const {
 
 nlohmann::json MissionRecorder::report(const Context& c) const {
   nlohmann::json agents = nlohmann::json::array();
-  TimingStats frontend, backend;
+  TimingStats mapping, frontend, backend;
   for (const Track& k : tracks_) {
     nlohmann::json a;
     a["id"] = k.id;
@@ -138,8 +138,10 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
     a["rejected_commands"] = k.rejected;
     if (auto it = agent_rejected_.find(k.id); it != agent_rejected_.end()) a["agent_rejected_samples"] = it->second;
     if (auto it = planning_.find(k.id); it != planning_.end()) {
-      a["planning"] = {{"frontend_ms", timingJson(it->second.frontend)},
+      a["planning"] = {{"mapping_ms", timingJson(it->second.mapping)},
+                       {"frontend_ms", timingJson(it->second.frontend)},
                        {"backend_ms", timingJson(it->second.backend)}};
+      mapping.merge(it->second.mapping);
       frontend.merge(it->second.frontend);
       backend.merge(it->second.backend);
     }
@@ -154,7 +156,8 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};
   j["min_separation_m"] = finiteOrNull(min_separation_);
   j["agents"] = agents;
-  j["planning"] = {{"frontend_ms", timingJson(frontend)}, {"backend_ms", timingJson(backend)}};
+  j["planning"] = {{"mapping_ms", timingJson(mapping)}, {"frontend_ms", timingJson(frontend)},
+                   {"backend_ms", timingJson(backend)}};
   j["end_reason"] = c.end_reason;
   j["timed_out"] = c.timed_out;
   j["seed"] = scenario_.seed;

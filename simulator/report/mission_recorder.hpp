@@ -27,6 +27,7 @@
 namespace swarm::sim {
 
 struct AgentPlanning {
+  TimingStats mapping;   // per scan
   TimingStats frontend;
   TimingStats backend;
 };

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -85,6 +86,20 @@ TEST(Launch, ReferenceMissionSucceedsAndTheReportMatchesTheFixture) {
   EXPECT_EQ(r["collisions"]["inter_agent"], 0);
   EXPECT_TRUE(std::filesystem::exists(l.out + "/trajectories.png")) << l.output;
   EXPECT_NE(l.output.find("SUCCESS"), std::string::npos);  // the summary
+  // Every agent mapped its scans online and left its 3-D map and 2-D grid; agent 3 flew past the wall.
+  for (const AgentSpec& spec : sc.agents) {
+    const std::string k = std::to_string(spec.id);
+    EXPECT_GT(std::filesystem::file_size(l.out + "/map3d-agent-" + k + ".bt"), 100u) << k;
+    EXPECT_GT(std::filesystem::file_size(l.out + "/grid2d-agent-" + k + ".png"), 100u) << k;
+  }
+  for (const nlohmann::json& a : r["agents"]) {
+    EXPECT_GT(a["planning"]["mapping_ms"]["count"].get<int>(), 50) << a.dump();  // 10 Hz over > 5 s
+  }
+  std::ifstream log3(l.out + "/logs/agent-3.log");
+  const std::string text3((std::istreambuf_iterator<char>(log3)), std::istreambuf_iterator<char>());
+  const auto at = text3.find("OctoMap ");
+  ASSERT_NE(at, std::string::npos) << text3;
+  EXPECT_GT(std::stoi(text3.substr(at + 8)), 100) << "the wall beside agent 3 is not in its map";
   for (const auto& a : r["agents"]) {
     const AgentSpec& spec = *sc.findAgent(a["id"].get<std::uint32_t>());
     const UniformBSpline ref = agent::loadReferenceFile(refs + "/agent-" + std::to_string(spec.id) + ".json");

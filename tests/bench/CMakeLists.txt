@@ -8,3 +8,4 @@ function(skyswarm_benchmark name)
 endfunction()
 
 skyswarm_benchmark(bench_world SOURCES bench_world.cpp DEPS swarm_sim)
+skyswarm_benchmark(bench_mapping SOURCES bench_mapping.cpp DEPS swarm_mapping swarm_sim)

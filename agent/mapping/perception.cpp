@@ -1,0 +1,125 @@
+#include "agent/mapping/perception.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace swarm::mapping {
+
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point& t) {
+  const auto now = std::chrono::steady_clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+  t = now;
+  return ms;
+}
+
+}  // namespace
+
+Perception::Perception(const config::MappingParams& params, double grid_cell, const Eigen::Vector3d& area_min,
+                       const Eigen::Vector3d& area_max, double vehicle_radius)
+    : params_(params),
+      ground_z_(area_min.z()),
+      filter_(params, vehicle_radius + 0.05, area_min.z()),
+      local_(params, area_min.z() - 2 * params.voxel, area_max.z() + params.voxel),
+      field_(params, area_min.z()),
+      persistent_(params.voxel),
+      grid_(area_min.head<2>(), area_max.head<2>(), grid_cell, vehicle_radius + params.inflation_margin),
+      clearance_(grid_, field_) {
+  band_z0_ = static_cast<int>(std::ceil((ground_z_ + params.band_min_above_ground) / params.voxel - 0.5));
+  band_z1_ = static_cast<int>(std::ceil((ground_z_ + params.band_max) / params.voxel - 0.5));
+}
+
+ScanUpdate Perception::integrate(const LidarScanData& scan, const std::vector<Eigen::Vector3d>& peers) {
+  ScanUpdate u;
+  auto t = std::chrono::steady_clock::now();
+  filter_.apply(scan, peers, filtered_);
+  u.returns = filtered_.returns_in;
+  u.hits = static_cast<int>(filtered_.hits.size());
+  u.free_rays = static_cast<int>(filtered_.free_ends.size());
+  u.dropped_peer = filtered_.dropped_peer;
+  u.filter_ms = msSince(t);
+
+  std::vector<std::pair<VoxelIndex, VoxelIndex>> entered;
+  if (local_.follow(scan.sensor_position, &entered)) {
+    for (const auto& [lo, hi] : entered) persistent_.seed(local_, lo, hi);
+  }
+  local_.integrate(filtered_.origin, filtered_.hits, filtered_.free_ends);
+  u.carve_ms = msSince(t);
+
+  const std::vector<VoxelIndex> flips = local_.takeFlips();
+  u.flips = static_cast<int>(flips.size());
+  persistent_.apply(local_, flips);
+  u.octomap_ms = msSince(t);
+
+  field_.update(local_, scan.sensor_position);
+  u.field_ms = msSince(t);
+
+  const std::vector<Eigen::Vector2i> columns = local_.takeTouchedColumns();
+  u.columns = static_cast<int>(columns.size());
+  project(columns);
+  u.grid_ms = msSince(t);
+  ++scans_;
+  return u;
+}
+
+// Re-derives every 2-D cell under a touched voxel column from the band of the rolling buffer: occupied when
+// any voxel in the band is; free when the band was seen and nothing in it is occupied. A cell that was
+// occupied is cleared only when at least half of its band has been seen free (a slab that has just re-entered
+// the window and is only partly observed does not erase a remembered obstacle).
+void Perception::project(const std::vector<Eigen::Vector2i>& columns) {
+  const double v = params_.voxel, c = grid_.cellSize();
+  std::vector<Eigen::Vector2i> cells;
+  cells.reserve(columns.size());
+  for (const Eigen::Vector2i& col : columns) {
+    cells.push_back(grid_.cellOf((col.cast<double>().array() + 0.5).matrix() * v));
+  }
+  std::sort(cells.begin(), cells.end(), [](const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  for (const Eigen::Vector2i& cell : cells) {
+    if (!grid_.inside(cell)) continue;
+    const Eigen::Vector2d lo = grid_.centerOf(cell) - Eigen::Vector2d::Constant(0.5 * c);
+    // Voxel columns whose centres lie in the cell.
+    const int x0 = static_cast<int>(std::ceil(lo.x() / v - 0.5)), x1 = static_cast<int>(std::ceil((lo.x() + c) / v - 0.5));
+    const int y0 = static_cast<int>(std::ceil(lo.y() / v - 0.5)), y1 = static_cast<int>(std::ceil((lo.y() + c) / v - 0.5));
+    int occupied = 0, free = 0, total = 0;
+    const int z0 = std::max(band_z0_ - local_.windowMin().z(), 0);
+    const int z1 = std::min(band_z1_ - local_.windowMin().z(), local_.windowSize().z());
+    for (int x = x0; x < x1 && occupied == 0; ++x) {
+      for (int y = y0; y < y1 && occupied == 0; ++y) {
+        const std::int8_t* col = local_.column(x, y);
+        if (col == nullptr) continue;
+        for (int z = z0; z < z1; ++z) {
+          ++total;
+          if (RollingVoxelMap::occupied(col[z])) {
+            ++occupied;
+            break;
+          }
+          free += !RollingVoxelMap::unknown(col[z]);
+        }
+      }
+    }
+    const Cell before = grid_.cell(cell);
+    if (occupied > 0) {
+      grid_.set(cell, Cell::kOccupied);
+    } else if (free > 0 && (before != Cell::kOccupied || 2 * free >= total)) {
+      grid_.set(cell, Cell::kFree);
+    }
+  }
+}
+
+std::size_t Perception::memoryBytes() const {
+  return local_.memoryBytes() + field_.memoryBytes() + persistent_.memoryBytes() + grid_.memoryBytes() +
+         (filtered_.hits.capacity() + filtered_.free_ends.capacity()) * sizeof(Eigen::Vector3f);
+}
+
+void Perception::save(const std::string& octree_path, const std::string& grid_png_path,
+                      const std::vector<GlobalGrid2D::Mark>& marks) {
+  persistent_.save(octree_path);
+  grid_.writePng(grid_png_path, marks);
+}
+
+}  // namespace swarm::mapping

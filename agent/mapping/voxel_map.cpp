@@ -1,0 +1,260 @@
+#include "agent/mapping/voxel_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace swarm::mapping {
+
+namespace {
+
+int positiveMod(int a, int b) {
+  const int m = a % b;
+  return m < 0 ? m + b : m;
+}
+std::int8_t quantize(double log_odds, double quantum) {
+  return static_cast<std::int8_t>(std::clamp(std::lround(log_odds / quantum), -127L, 127L));
+}
+
+}  // namespace
+
+RollingVoxelMap::RollingVoxelMap(const config::MappingParams& params, double z_min, double z_max)
+    : voxel_(params.voxel), recenter_(params.local_recenter) {
+  const int nxy = static_cast<int>(std::ceil(params.local_size_xy / voxel_));
+  const int z0 = static_cast<int>(std::floor(z_min / voxel_));
+  const int z1 = static_cast<int>(std::ceil(z_max / voxel_));
+  size_ = VoxelIndex(nxy, nxy, std::max(1, z1 - z0));
+  origin_ = VoxelIndex(-nxy / 2, -nxy / 2, z0);
+  phase_ = Eigen::Vector2i(positiveMod(origin_.x(), nxy), positiveMod(origin_.y(), nxy));
+  hit_ = quantize(params.hit_log_odds, kQuantum);
+  miss_ = quantize(params.miss_log_odds, kQuantum);
+  min_ = quantize(params.min_log_odds, kQuantum);
+  max_ = quantize(params.max_log_odds, kQuantum);
+  if (hit_ == 0) hit_ = 1;
+  if (miss_ == 0) miss_ = -1;
+  const std::size_t n = static_cast<std::size_t>(size_.x()) * size_.y() * size_.z();
+  log_odds_.assign(n, kUnknownValue);
+  stamp_.assign(n, 0);
+  column_seen_.assign(static_cast<std::size_t>(size_.x()) * size_.y(), 0);
+}
+
+bool RollingVoxelMap::inWindow(const VoxelIndex& v) const {
+  return (v.array() >= origin_.array()).all() && (v.array() < (origin_ + size_).array()).all();
+}
+
+// Ring position without a division per voxel: v - origin is in [0, size), shifted by the origin's phase.
+std::size_t RollingVoxelMap::columnSlot(int x, int y) const {
+  int rx = x - origin_.x() + phase_.x();
+  int ry = y - origin_.y() + phase_.y();
+  if (rx >= size_.x()) rx -= size_.x();
+  if (ry >= size_.y()) ry -= size_.y();
+  return static_cast<std::size_t>(rx) * size_.y() + static_cast<std::size_t>(ry);
+}
+
+std::size_t RollingVoxelMap::slot(const VoxelIndex& v) const {
+  return columnSlot(v.x(), v.y()) * size_.z() + static_cast<std::size_t>(v.z() - origin_.z());
+}
+
+const std::int8_t* RollingVoxelMap::column(int x, int y) const {
+  if (x < origin_.x() || y < origin_.y() || x >= origin_.x() + size_.x() || y >= origin_.y() + size_.y()) {
+    return nullptr;
+  }
+  return &log_odds_[columnSlot(x, y) * size_.z()];
+}
+
+VoxelIndex RollingVoxelMap::indexOf(const Eigen::Vector3d& p) const {
+  return (p / voxel_).array().floor().cast<int>();
+}
+
+Eigen::Vector3d RollingVoxelMap::centerOf(const VoxelIndex& v) const {
+  return (v.cast<double>().array() + 0.5) * voxel_;
+}
+
+Occupancy RollingVoxelMap::state(const VoxelIndex& v) const {
+  if (!inWindow(v)) return Occupancy::kUnknown;
+  const std::int8_t lo = log_odds_[slot(v)];
+  if (lo == kUnknownValue) return Occupancy::kUnknown;
+  return lo > 0 ? Occupancy::kOccupied : Occupancy::kFree;
+}
+
+double RollingVoxelMap::logOdds(const VoxelIndex& v) const {
+  if (!inWindow(v)) return 0.0;
+  const std::int8_t lo = log_odds_[slot(v)];
+  return lo == kUnknownValue ? 0.0 : lo * kQuantum;
+}
+
+void RollingVoxelMap::seed(const VoxelIndex& v, double log_odds) {
+  if (!inWindow(v)) return;
+  log_odds_[slot(v)] = std::clamp(quantize(log_odds, kQuantum), min_, max_);
+}
+
+bool RollingVoxelMap::follow(const Eigen::Vector3d& p, std::vector<std::pair<VoxelIndex, VoxelIndex>>* entered) {
+  const Eigen::Vector2d centre = (origin_.head<2>().cast<double>() + 0.5 * size_.head<2>().cast<double>()) * voxel_;
+  if ((p.head<2>() - centre).cwiseAbs().maxCoeff() <= recenter_) return false;
+  const VoxelIndex at = indexOf(p);
+  VoxelIndex next = origin_;
+  next.x() = at.x() - size_.x() / 2;
+  next.y() = at.y() - size_.y() / 2;
+  // Slots are shared modulo the size: what enters takes the slots of what leaves. Clear the entering
+  // boxes (two slabs, x first, then y on the already moved x range).
+  const VoxelIndex old = origin_;
+  origin_ = next;
+  phase_ = Eigen::Vector2i(positiveMod(next.x(), size_.x()), positiveMod(next.y(), size_.y()));
+  auto clearAxis = [&](int axis, const VoxelIndex& box_min, const VoxelIndex& box_max) {
+    VoxelIndex lo = box_min, hi = box_max;
+    const int shift = next[axis] - old[axis];
+    if (shift == 0) return;
+    if (std::abs(shift) >= size_[axis]) {
+      lo[axis] = next[axis];
+      hi[axis] = next[axis] + size_[axis];
+    } else if (shift > 0) {
+      lo[axis] = old[axis] + size_[axis];
+      hi[axis] = next[axis] + size_[axis];
+    } else {
+      lo[axis] = next[axis];
+      hi[axis] = old[axis];
+    }
+    clearSlab(lo, hi);
+    if (entered != nullptr) entered->emplace_back(lo, hi);
+  };
+  VoxelIndex box_min = next, box_max = next + size_;
+  // x slab over the full new y range; y slab over the new x range minus the x slab (cleared twice is harmless)
+  clearAxis(0, box_min, box_max);
+  clearAxis(1, box_min, box_max);
+  return true;
+}
+
+void RollingVoxelMap::clearSlab(const VoxelIndex& min, const VoxelIndex& max) {
+  for (int x = min.x(); x < max.x(); ++x) {
+    for (int y = min.y(); y < max.y(); ++y) {
+      const std::size_t c = columnSlot(x, y);
+      std::fill_n(log_odds_.begin() + static_cast<std::ptrdiff_t>(c * size_.z()), size_.z(), kUnknownValue);
+      column_seen_[c] = 0;
+    }
+  }
+}
+
+void RollingVoxelMap::update(const VoxelIndex& v, std::int8_t delta, bool hit) {
+  updateSlot(slot(v), v, delta, hit);
+}
+
+void RollingVoxelMap::updateSlot(std::size_t s, const VoxelIndex& v, std::int8_t delta, bool hit) {
+  if (stamp_[s] == scan_) return;  // once per scan; the returns went first
+  stamp_[s] = scan_;
+  std::int8_t& lo = log_odds_[s];
+  const bool was_occupied = lo != kUnknownValue && lo > 0;
+  const int base = lo == kUnknownValue ? 0 : lo;
+  lo = static_cast<std::int8_t>(std::clamp<int>(base + delta, min_, max_));
+  if (hit && lo <= 0) lo = 1;  // a return always leaves its voxel occupied
+  if ((lo > 0) != was_occupied) flips_.push_back(v);
+  std::uint8_t& seen = column_seen_[s / static_cast<std::size_t>(size_.z())];
+  if (seen == 0) {
+    seen = 1;
+    touched_.emplace_back(v.x(), v.y());
+  }
+}
+
+// 3-D digital differential analyser (Amanatides & Woo) over the voxels from origin to end, clipped to the
+// window; the end voxel gets the hit, every voxel before it a miss. The clipped segment's voxel count is known
+// up front, and the ring slot is advanced with the voxel, so a step costs no bounds check and no division.
+void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit) {
+  const Eigen::Vector3d lo = origin_.cast<double>() * voxel_;
+  const Eigen::Vector3d hi = (origin_ + size_).cast<double>() * voxel_;
+  const Eigen::Vector3d d = end - origin;
+  // Clip the segment [0, 1] to the window (slab method).
+  double t0 = 0.0, t1 = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12) {
+      if (origin[a] < lo[a] || origin[a] >= hi[a]) return;
+      continue;
+    }
+    double ta = (lo[a] - origin[a]) / d[a], tb = (hi[a] - origin[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (t0 >= t1) return;
+  const bool end_inside = t1 >= 1.0;
+  const Eigen::Vector3d a = origin + d * t0;
+  const Eigen::Vector3d b = origin + d * std::min(t1, 1.0);
+  const VoxelIndex top = origin_ + size_ - VoxelIndex::Ones();
+  VoxelIndex v = indexOf(a).cwiseMax(origin_).cwiseMin(top);
+  const VoxelIndex last = indexOf(b).cwiseMax(origin_).cwiseMin(top);
+  VoxelIndex step;
+  Eigen::Vector3d t_max, t_delta;
+  const Eigen::Vector3d dir = d.normalized();
+  for (int k = 0; k < 3; ++k) {
+    if (dir[k] > 0) {
+      step[k] = 1;
+      t_delta[k] = voxel_ / dir[k];
+      t_max[k] = ((v[k] + 1) * voxel_ - a[k]) / dir[k];
+    } else if (dir[k] < 0) {
+      step[k] = -1;
+      t_delta[k] = -voxel_ / dir[k];
+      t_max[k] = (v[k] * voxel_ - a[k]) / dir[k];
+    } else {
+      step[k] = 0;
+      t_delta[k] = t_max[k] = std::numeric_limits<double>::infinity();
+    }
+  }
+  // Ring coordinates of v, advanced with it.
+  const int nx = size_.x(), ny = size_.y(), nz = size_.z();
+  int rx = v.x() - origin_.x() + phase_.x(), ry = v.y() - origin_.y() + phase_.y(), rz = v.z() - origin_.z();
+  if (rx >= nx) rx -= nx;
+  if (ry >= ny) ry -= ny;
+  const int steps = (last - v).cwiseAbs().sum();
+  for (int i = 0; i < steps; ++i) {
+    updateSlot((static_cast<std::size_t>(rx) * ny + ry) * nz + rz, v, miss_, false);
+    int k = 0;
+    if (t_max[1] < t_max[k]) k = 1;
+    if (t_max[2] < t_max[k]) k = 2;
+    v[k] += step[k];
+    t_max[k] += t_delta[k];
+    if (k == 0) {
+      rx += step[0];
+      rx = rx < 0 ? rx + nx : (rx >= nx ? rx - nx : rx);
+    } else if (k == 1) {
+      ry += step[1];
+      ry = ry < 0 ? ry + ny : (ry >= ny ? ry - ny : ry);
+    } else {
+      rz += step[2];
+    }
+    if (rz < 0 || rz >= nz) return;  // numerical drift at the window's floor or ceiling
+  }
+  if (hit && end_inside) return;  // the hit itself was applied before the rays
+  if (inWindow(v)) update(v, miss_, false);
+}
+
+void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
+                                const std::vector<Eigen::Vector3f>& free_ends) {
+  if (++scan_ == 0) {  // the stamp wrapped: forget old stamps so that none collides with this scan's
+    std::fill(stamp_.begin(), stamp_.end(), 0);
+    scan_ = 1;
+  }
+  for (const Eigen::Vector3f& p : hits) {
+    const VoxelIndex v = indexOf(p.cast<double>());
+    if (inWindow(v)) update(v, hit_, true);
+  }
+  for (const Eigen::Vector3f& p : hits) castRay(origin, p.cast<double>(), true);
+  for (const Eigen::Vector3f& p : free_ends) castRay(origin, p.cast<double>(), false);
+}
+
+std::vector<VoxelIndex> RollingVoxelMap::takeFlips() {
+  std::vector<VoxelIndex> out;
+  out.swap(flips_);
+  return out;
+}
+
+std::vector<Eigen::Vector2i> RollingVoxelMap::takeTouchedColumns() {
+  std::fill(column_seen_.begin(), column_seen_.end(), 0);
+  std::vector<Eigen::Vector2i> out;
+  out.swap(touched_);
+  return out;
+}
+
+std::size_t RollingVoxelMap::memoryBytes() const {
+  return log_odds_.capacity() + stamp_.capacity() + column_seen_.capacity() +
+         (flips_.capacity() + touched_.capacity()) * sizeof(VoxelIndex) + sizeof(*this);
+}
+
+}  // namespace swarm::mapping
