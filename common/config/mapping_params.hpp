@@ -28,10 +28,10 @@ struct MappingParams {
     v.number("max_range_m", s.max_range, "m", 1.0, 200.0);
     v.number("esdf_size_xy_m", s.esdf_size_xy, "m", 1.0, 50.0);
     v.number("esdf_max_distance_m", s.esdf_max_distance, "m", 0.2, 10.0);
-    v.number("hit_log_odds", s.hit_log_odds, "", 0.01, 10.0);
-    v.number("miss_log_odds", s.miss_log_odds, "", -10.0, -0.01);
-    v.number("min_log_odds", s.min_log_odds, "", -20.0, -0.01);
-    v.number("max_log_odds", s.max_log_odds, "", 0.01, 20.0);
+    v.number("hit_log_odds", s.hit_log_odds, "", 0.05, 6.0);  // stored in steps of 0.05 in one byte
+    v.number("miss_log_odds", s.miss_log_odds, "", -6.0, -0.05);
+    v.number("min_log_odds", s.min_log_odds, "", -6.0, -0.05);
+    v.number("max_log_odds", s.max_log_odds, "", 0.05, 6.0);
     v.number("band_min_above_ground_m", s.band_min_above_ground, "m", 0.0, 10.0);
     v.number("band_max_m", s.band_max, "m", 0.1, 100.0);
     v.number("inflation_margin_m", s.inflation_margin, "m", 0.0, 5.0);

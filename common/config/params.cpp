@@ -71,9 +71,12 @@ void MappingParams::validate() const {
   }
 }
 
+void RrtParams::validate() const { validateRanges(*this, "planner.rrt"); }
+
 void PlannerParams::validate() const {
   validateRanges(*this, "planner");
   mapping.validate();
+  rrt.validate();
 }
 
 }  // namespace swarm::config

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/config/controller_params.hpp"
+#include "common/config/front_end_params.hpp"
 #include "common/config/mapping_params.hpp"
 
 namespace swarm::config {
@@ -29,6 +30,7 @@ struct PlannerParams {
   double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
+  RrtParams rrt;                        // the front end's search
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -49,6 +51,7 @@ struct PlannerParams {
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
+    v.section("rrt", s.rrt);
   }
   void validate() const;
 };
