@@ -9,3 +9,6 @@ endfunction()
 
 skyswarm_benchmark(bench_world SOURCES bench_world.cpp DEPS swarm_sim)
 skyswarm_benchmark(bench_mapping SOURCES bench_mapping.cpp DEPS swarm_mapping swarm_sim)
+find_package(ompl REQUIRED)
+skyswarm_benchmark(bench_front_end SOURCES bench_front_end.cpp DEPS swarm_front_end ${OMPL_LIBRARIES})
+target_include_directories(bench_front_end SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
