@@ -122,6 +122,21 @@ TEST(Config, CrossFieldRules) {
   v = VehicleParams();
   v.radius = 0.1;  // smaller than the arm
   EXPECT_THROW(v.validate(), ConfigError);
+
+  PlannerParams p;
+  p.mapping.esdf_size_xy = 40;  // the distance field's box would not fit in the rolling buffer
+  try {
+    p.validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "planner.mapping.esdf_size_xy_m");
+  }
+  p = PlannerParams();
+  p.mapping.band_max = 0.2;  // below the band's bottom
+  EXPECT_THROW(p.validate(), ConfigError);
+  p = PlannerParams();
+  p.rrt.attempts = 0;
+  EXPECT_THROW(p.validate(), ConfigError);
 }
 
 TEST(Config, HoverRotorSpeedCarriesTheWeight) {
