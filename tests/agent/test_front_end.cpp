@@ -213,10 +213,13 @@ TEST(FrontEnd, TwoEqualVehiclesHeadOnNeverDeadlock) {
   params.frontend_budget_ms = 200;
   PriorityPlanner a(params, 1), b(params, 2);
   // Same priority number: the tie goes to the smaller id, so exactly one of them defers.
+  // Their straight lines cross at (2, 0.5), inside r_thr of both.
   std::vector<PeerPath> paths = {{1, 5, {0, 0}, {}, 0}, {2, 5, {4, 0}, {}, 0}};
+  int b_conflicts = 0;
   for (int round = 0; round < 10; ++round) {
-    const PriorityDecision da = a.plan(m.clearance, 1, 5, {0, 0}, {4, 0.2}, {paths[1]}, round);
-    const PriorityDecision db = b.plan(m.clearance, 2, 5, {4, 0}, {0, -0.2}, {paths[0]}, round);
+    const PriorityDecision da = a.plan(m.clearance, 1, 5, {0, 0}, {4, 1}, {paths[1]}, round);
+    const PriorityDecision db = b.plan(m.clearance, 2, 5, {4, 0}, {0, 1}, {paths[0]}, round);
+    b_conflicts += db.conflict;
     ASSERT_EQ(da.plan.status, PlanStatus::kSolved);
     ASSERT_EQ(db.plan.status, PlanStatus::kSolved);
     EXPECT_FALSE(da.conflict);                 // agent 1 outranks agent 2: it never checks
@@ -227,6 +230,7 @@ TEST(FrontEnd, TwoEqualVehiclesHeadOnNeverDeadlock) {
     paths[1].path = db.plan.path;
     paths[1].version++;
   }
+  EXPECT_GT(b_conflicts, 0) << "the set-up must make agent 2 defer, or the test proves nothing";
 }
 
 }  // namespace
