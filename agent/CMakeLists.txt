@@ -24,7 +24,7 @@ target_include_directories(swarm_mapping SYSTEM PUBLIC ${PCL_INCLUDE_DIRS} ${OCT
 target_compile_definitions(swarm_mapping PUBLIC ${PCL_DEFINITIONS})
 
 skyswarm_executable(swarm-agent SOURCES main.cpp
-  DEPS swarm_agent_node swarm_mission swarm_mapping swarm_control swarm_common CLI11::CLI11)
+  DEPS swarm_agent_node swarm_mission swarm_planning swarm_mapping swarm_control swarm_common CLI11::CLI11)
 
 skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
   DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -35,3 +35,14 @@ add_dependencies(swarm-launch swarm-world swarm-agent)
 skyswarm_library(swarm_front_end
   SOURCES front_end/path_geometry.cpp front_end/rrt_star.cpp front_end/priority_planner.cpp
   DEPS swarm_mapping swarm_common Eigen3::Eigen)
+
+# Back end (paper section 4.2): min-snap polynomial, B-spline optimisation with NLopt, receding horizon.
+find_package(NLopt CONFIG REQUIRED PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
+skyswarm_library(swarm_back_end
+  SOURCES back_end/min_snap.cpp back_end/bspline_optimizer.cpp back_end/receding_horizon.cpp
+  DEPS swarm_common Eigen3::Eigen NLopt::nlopt_cxx)
+
+# The agent's planning pipeline: front end and back end between the maps and the controller.
+skyswarm_library(swarm_planning
+  SOURCES planning/agent_planner.cpp
+  DEPS swarm_front_end swarm_back_end swarm_mapping swarm_common)

@@ -1,11 +1,12 @@
 // swarm-agent: one quadrotor. Its loop runs on the world's sim time: every tick it takes the own state
-// (and scan) from the DDS boundary, steps the mission state machine, runs the controller and answers with
-// a command. See agent/node/agent_link.hpp (DDS), agent/mission/mission_fsm.hpp, agent/control/.
+// (and scan, and what peers shared) from the DDS boundary, maps, plans (front end and back end, at their
+// rates), steps the mission state machine, runs the controller and answers with a command. See
+// agent/node/agent_link.hpp (DDS), agent/mapping/, agent/planning/agent_planner.hpp, agent/mission/,
+// agent/control/.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
 #include <sys/resource.h>
-#include <time.h>
 
 #include <atomic>
 #include <csignal>
@@ -17,6 +18,7 @@
 #include "agent/mission/mission_fsm.hpp"
 #include "agent/mission/reference_file.hpp"
 #include "agent/node/agent_link.hpp"
+#include "agent/planning/agent_planner.hpp"
 #include "common/core/process.hpp"
 #include "common/core/random.hpp"
 #include "common/core/timing_stats.hpp"
@@ -27,12 +29,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
-
-double threadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 double yawOf(const Eigen::Quaterniond& q) {
   const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
@@ -49,7 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
   app.add_option("--id", id, "this agent's id in the scenario")->required();
   app.add_option("--reference", reference_file,
-                 "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning");
+                 "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning; the "
+                 "front end still plans and shares paths");
   app.add_option("--out", out_dir, "write this agent's maps here at the end (map3d-agent-K.bt, grid2d-agent-K.png)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   dds_flags.addTo(app);
@@ -71,22 +68,15 @@ int main(int argc, char** argv) {
       return 2;
     }
     std::optional<swarm::UniformBSpline> reference;
-    if (!reference_file.empty()) {
-      reference = swarm::agent::loadReferenceFile(reference_file);
-    } else {
-      // The planner (issues [4]-[6]: mapping, priority RRT, B-spline optimisation) is not in this build yet.
-      spdlog::error("this build has no planner yet: give --reference FILE with the trajectory to fly");
-      return 2;
-    }
+    if (!reference_file.empty()) reference = swarm::agent::loadReferenceFile(reference_file);
     const swarm::dds::DdsOptions dds = dds_flags.finish();
-    std::vector<std::uint32_t> ids;
-    for (const swarm::AgentSpec& a : sc.agents) ids.push_back(a.id);
-    swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, ids);
+    swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, swarm::agent::AgentLink::membersOf(sc));
     swarm::mapping::Perception perception(sc.planner.mapping, sc.planner.grid_cell, sc.bounds.min, sc.bounds.max,
                                           sc.vehicle.radius);
     std::vector<Eigen::Vector3d> live_peers;
     std::vector<swarm::mapping::GlobalGrid2D::Mark> flown;  // for the grid's picture
-    swarm::TimingStats mapping_ms;
+    swarm::TimingStats mapping_ms, frontend_ms, backend_ms;
+    std::string last_planner_detail;
 
     swarm::agent::MissionConfig mc;
     mc.start = me->start;
@@ -100,7 +90,11 @@ int main(int argc, char** argv) {
     swarm::agent::MissionFsm fsm(mc);
     swarm::control::CascadedController controller(sc.planner.controller, sc.vehicle);
     swarm::Rng noise = swarm::Rng::forStream(sc.seed, id);
+    // Predicted separations below the emergency distance are refused by the back end as well.
+    swarm::planning::AgentPlanner planner(sc.planner, {id, me->priority, me->goal}, sc.planner.emergency_distance,
+                                          sc.seed ^ (0x9e3779b97f4a7c15ULL * (id + 1)));
     std::optional<swarm::UniformBSpline> trajectory;
+    bool trajectory_safe = true;
     swarm::agent::StatusReport status;
     swarm::TimingStats control_ms;
     double last_status = -1e9;
@@ -119,7 +113,7 @@ int main(int argc, char** argv) {
         spdlog::error("no clock from the world for 30 s; giving up");
         return 1;
       }
-      const double t0 = threadCpuMs();
+      const double t0 = swarm::threadCpuMs();
       // Own state estimate: ground truth with optional Gaussian position noise (the paper's localisation).
       swarm::agent::OwnState est = in.own;
       const double sigma = sc.planner.localization_noise;
@@ -135,13 +129,37 @@ int main(int argc, char** argv) {
       }
       double scan_ms = 0.0;
       if (in.scan) {
-        const double m0 = threadCpuMs();
+        const double m0 = swarm::threadCpuMs();
         perception.integrate(*in.scan, live_peers);
-        scan_ms = threadCpuMs() - m0;
+        scan_ms = swarm::threadCpuMs() - m0;
         mapping_ms.add(scan_ms);
         if (perception.scans() % 5 == 0) flown.push_back({est.position.head<2>(), 0x2060ff});
       }
-      if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
+      // Planning (the front end also runs in reference mode: it plans and shares paths).
+      const double p0 = swarm::threadCpuMs();
+      swarm::planning::PlanningInput pin;
+      pin.time = in.time;
+      pin.position = est.position;
+      pin.velocity = est.velocity;
+      pin.active = fsm.state() == swarm::agent::MissionState::kFlying ||
+                   fsm.state() == swarm::agent::MissionState::kEmergency;
+      pin.following = fsm.state() == swarm::agent::MissionState::kFlying;
+      pin.map_updated = in.scan.has_value();
+      pin.map = &perception.clearance();
+      pin.peers = &in.peers;
+      pin.messages = &in.priority_messages;
+      swarm::planning::PlanningOutput plan = planner.step(pin);
+      if (!plan.log.empty()) spdlog::info("t={:.2f} s: {}", in.time, plan.log);
+      if (plan.frontend_ms >= 0) frontend_ms.add(plan.frontend_ms);
+      if (plan.backend_ms >= 0) backend_ms.add(plan.backend_ms);
+      const double plan_ms = swarm::threadCpuMs() - p0;
+      if (reference) {
+        if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
+        plan.trajectory.reset();  // the reference is not shared as a planned trajectory
+      } else if (planner.trajectory() != nullptr) {
+        trajectory = *planner.trajectory();
+        if (plan.trajectory) trajectory_safe = plan.safe;
+      }
 
       swarm::agent::MissionInputs mi;
       mi.time = in.time;
@@ -155,6 +173,7 @@ int main(int argc, char** argv) {
                        in.own.condition == swarm::agent::VehicleCondition::kFailsafe;
       mi.on_ground = est.position.z() < mc.ground_z + 0.05;
       mi.trajectory = trajectory ? &*trajectory : nullptr;
+      mi.trajectory_safe = trajectory_safe;
       mi.nearest_peer = nearest;
       const swarm::agent::MissionOutput out = fsm.step(mi);
       if (out.changed) {
@@ -168,19 +187,29 @@ int main(int argc, char** argv) {
                      .update({est.position, est.velocity, est.orientation, est.angular_velocity}, out.reference, in.dt)
                      .rotor_speed;
       }
-      control_ms.add(threadCpuMs() - t0 - scan_ms);
+      control_ms.add(swarm::threadCpuMs() - t0 - scan_ms - plan_ms);
 
-      // Pose and status first: the command announces their versions (the lockstep barrier).
+      // Everything shared first: the command announces its versions (the lockstep barrier).
       link.publishPose(in.time, est, sigma);
-      if (out.changed || in.time - last_status >= 1.0 || !in.running) {
+      if (plan.path) link.publishPath(in.time, *plan.path);
+      for (const swarm::planning::PriorityMessage& m : plan.messages) link.publishPriority(in.time, m);
+      if (plan.trajectory) link.publishTrajectory(in.time, *plan.trajectory);
+      const bool detail_changed = planner.detail() != last_planner_detail;
+      last_planner_detail = planner.detail();
+      if (out.changed || detail_changed || in.time - last_status >= 1.0 || !in.running) {
         status.state = static_cast<int>(out.state);
         status.goal_reached = out.state == swarm::agent::MissionState::kGoalReached ||
                               out.state == swarm::agent::MissionState::kLanding ||
                               out.state == swarm::agent::MissionState::kLanded;
         status.distance_to_goal = (est.position - me->goal).norm();
-        status.detail = out.detail;
+        status.detail = planner.detail().empty() || out.state != swarm::agent::MissionState::kFlying
+                            ? out.detail
+                            : planner.detail();
+        status.replans = planner.replans();
         status.control = control_ms;
         status.mapping = mapping_ms;
+        status.frontend = frontend_ms;
+        status.backend = backend_ms;
         link.publishStatus(in.time, status);
         last_status = in.time;
       }
@@ -204,6 +233,10 @@ int main(int argc, char** argv) {
                  perception.grid().count(swarm::mapping::Cell::kOccupied),
                  perception.grid().count(swarm::mapping::Cell::kFree),
                  perception.grid().count(swarm::mapping::Cell::kUnknown));
+    spdlog::info("planning: front end {} runs, median {:.2f} ms, p99 {:.2f} ms; back end {} runs, median {:.2f} ms, "
+                 "p99 {:.2f} ms of CPU; {} paths",
+                 frontend_ms.count(), frontend_ms.quantileMs(0.5), frontend_ms.quantileMs(0.99), backend_ms.count(),
+                 backend_ms.quantileMs(0.5), backend_ms.quantileMs(0.99), planner.path().version);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +

@@ -50,3 +50,6 @@ skyswarm_test(test_front_end SOURCES agent/test_front_end.cpp DEPS swarm_front_e
 skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_mission swarm_dds swarm_common LABELS process)
 add_dependencies(test_launch_process swarm-launch swarm-world swarm-agent)
 add_subdirectory(interop)
+skyswarm_test(test_min_snap SOURCES agent/test_min_snap.cpp DEPS swarm_back_end LABELS unit)
+skyswarm_test(test_back_end SOURCES agent/test_back_end.cpp DEPS swarm_back_end swarm_mapping LABELS unit)
+skyswarm_test(test_receding_horizon SOURCES agent/test_receding_horizon.cpp DEPS swarm_back_end LABELS unit)

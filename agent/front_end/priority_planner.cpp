@@ -102,6 +102,7 @@ PriorityDecision PriorityPlanner::plan(const mapping::Clearance& map, std::uint3
     if (std::find(crossed.begin(), crossed.end(), p.id) == crossed.end()) continue;
     if (target == nullptr || higherPriority(p.priority, p.id, target->priority, target->id)) target = &p;
   }
+  d.conflict_with = target->id;
   Escalation& e = escalations_[target->id];
   std::ostringstream why;
   if (e.count < params_.rrt.max_escalations) {

@@ -48,6 +48,7 @@ struct PriorityDecision {
   std::uint32_t conflict_path_version = 0;  // ... about this version of its path
   std::uint32_t escalation = 0;             // ... the n-th request for this conflict
   std::optional<std::uint32_t> yielding_to; // gave up escalating: crossing this peer's path (PRIORITY_YIELD)
+  std::optional<std::uint32_t> conflict_with;  // unresolved: the highest-priority peer whose path we cross
   std::string reason;                       // for the status and the log
 };
 

@@ -6,6 +6,9 @@
 #include "agent/control/min_jerk.hpp"
 
 namespace swarm::agent {
+namespace {
+constexpr double kGoalSpeed = 0.3;  // slower than this at the goal counts as arrived [m/s]
+}  // namespace
 
 const char* stateName(MissionState s) {
   switch (s) {
@@ -123,8 +126,12 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
       } else {
         out.reference = hold(cfg_.start, hold_yaw_);  // waiting for the first trajectory
       }
+      // At the goal: within tolerance, and the trajectory is over or (receding horizon: it always reaches
+      // ahead) itself comes to rest at the goal while the vehicle has slowed down.
       if ((in.position - cfg_.goal).norm() <= cfg_.goal_tolerance &&
-          (in.trajectory == nullptr || in.time >= in.trajectory->endTime())) {
+          (in.trajectory == nullptr || in.time >= in.trajectory->endTime() ||
+           ((in.trajectory->evaluate(in.trajectory->endTime()) - cfg_.goal).norm() <= 0.5 * cfg_.goal_tolerance &&
+            in.velocity.norm() < kGoalSpeed))) {
         enter(MissionState::kGoalReached, in.time, "holding at the goal", out);
       }
       break;

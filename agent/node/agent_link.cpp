@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
+#include "common/scenario/scenario.hpp"
 
 namespace swarm::agent {
 namespace {
@@ -18,6 +20,30 @@ using dds::toIdl;
 
 constexpr std::size_t kMaxRays = 4'000'000;
 constexpr std::size_t kMaxAgentsInClock = 4096;
+constexpr std::size_t kMaxWaypoints = 10'000;
+constexpr std::size_t kMaxControlPoints = 10'000;
+constexpr double kMaxCoordinate = 1e6;  // [m]: anything farther is not a place in a mission
+
+bool sanePoints(const std::vector<Vec3>& points) {
+  return std::all_of(points.begin(), points.end(), [](const Vec3& p) {
+    return finite(p) && std::abs(p.x()) < kMaxCoordinate && std::abs(p.y()) < kMaxCoordinate &&
+           std::abs(p.z()) < kMaxCoordinate;
+  });
+}
+
+std::vector<Eigen::Vector3d> toEigen(const std::vector<Vec3>& points) {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(points.size());
+  for (const Vec3& p : points) out.push_back(dds::toEigen(p));
+  return out;
+}
+
+std::vector<Vec3> toIdl(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<Vec3> out;
+  out.reserve(points.size());
+  for (const Eigen::Vector3d& p : points) out.push_back(dds::toIdl(p));
+  return out;
+}
 
 void fillTiming(StageTiming& out, const TimingStats& s) {
   out.count(s.count());
@@ -33,14 +59,16 @@ void fillTiming(StageTiming& out, const TimingStats& s) {
 }  // namespace
 
 AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
-                     const std::vector<std::uint32_t>& agent_ids)
-    : id_(agent_id), rotor_speed_max_(rotor_speed_max), agent_ids_(agent_ids) {
-  for (std::uint32_t id : agent_ids) {
-    if (id == agent_id) continue;
+                     const std::vector<Member>& members)
+    : id_(agent_id), rotor_speed_max_(rotor_speed_max) {
+  for (const Member& m : members) {
+    if (m.id == agent_id) continue;
     PeerState p;
-    p.id = id;
+    p.id = m.id;
+    p.priority = m.priority;
     peers_.push_back(p);
   }
+  seen_.resize(peers_.size());
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
   dds::ReaderOptions clock_options;
   clock_options.queue_capacity = 1024;
@@ -55,12 +83,29 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
   peers.queue_capacity = 4096;
   peers.wakeup = &wakeup_;
   peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers);
+  dds::ReaderOptions latest;
+  latest.wakeup = &wakeup_;
+  peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, latest);
+  peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, latest);
+  dds::ReaderOptions queued;
+  queued.queue_capacity = 4096;
+  queued.wakeup = &wakeup_;
+  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, queued);
   control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_);
   pose_ = std::make_unique<dds::Writer<Pose>>(*participant_);
   status_ = std::make_unique<dds::Writer<Status>>(*participant_);
+  path_ = std::make_unique<dds::Writer<Path>>(*participant_);
+  priority_ = std::make_unique<dds::Writer<Priority>>(*participant_);
+  trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_);
 }
 
 AgentLink::~AgentLink() = default;
+
+std::vector<AgentLink::Member> AgentLink::membersOf(const Scenario& scenario) {
+  std::vector<Member> out;
+  for (const AgentSpec& a : scenario.agents) out.push_back({a.id, a.priority});
+  return out;
+}
 
 void AgentLink::reject(const std::string& what) {
   ++rejected_;
@@ -138,11 +183,100 @@ bool AgentLink::convertScan(const LidarScan& s, LidarScanData& out) {
   return true;
 }
 
+PeerState* AgentLink::peer(std::uint32_t id) {
+  auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == id; });
+  return it == peers_.end() ? nullptr : &*it;
+}
+
+// Paths and trajectories: the newest per peer (keep last 1); priorities: every sample, in order, since a
+// request must not be lost behind a heartbeat.
+void AgentLink::takePeerPlans() {
+  for (std::size_t i = 0; i < peers_.size(); ++i) {
+    PeerState& ps = peers_[i];
+    Seen& seen = seen_[i];
+    if (const auto p = peer_paths_->latest(ps.id); p && p->version() > seen.path) {
+      seen.path = p->version();
+      const std::string who = "swarm/path of agent " + std::to_string(ps.id);
+      if (!std::isfinite(p->header().stamp()) || !std::isfinite(p->altitude()) || !finite(p->goal())) {
+        reject(who + " with a non-finite field");
+      } else if (p->waypoints().empty() || p->waypoints().size() > kMaxWaypoints) {
+        reject(who + " with " + std::to_string(p->waypoints().size()) + " waypoints (1.." +
+               std::to_string(kMaxWaypoints) + ")");
+      } else if (!sanePoints(p->waypoints())) {
+        reject(who + " with a non-finite or impossible waypoint");
+      } else {
+        ps.path.version = p->version();
+        ps.path.priority = p->priority();
+        ps.path.altitude = p->altitude();
+        ps.path.waypoints = toEigen(p->waypoints());
+        ps.path.goal = dds::toEigen(p->goal());
+        ps.path.reaches_goal = p->reaches_goal();
+        ps.path.stamp = p->header().stamp();
+        ps.priority = p->priority();
+      }
+    }
+    if (const auto t = peer_trajectories_->latest(ps.id); t && t->version() > seen.trajectory) {
+      seen.trajectory = t->version();
+      const std::string who = "swarm/trajectory of agent " + std::to_string(ps.id);
+      const std::size_t n = t->control_points().size();
+      if (!std::isfinite(t->header().stamp()) || !std::isfinite(t->start_time()) ||
+          !std::isfinite(t->knot_interval()) || !(t->knot_interval() > 1e-3) || t->knot_interval() > 10.0) {
+        reject(who + " with a non-finite or impossible time field");
+      } else if (t->order() < 2 || t->order() > 10 || n < t->order() || n > kMaxControlPoints) {
+        reject(who + " of order " + std::to_string(t->order()) + " with " + std::to_string(n) +
+               " control points (order 2..10, order.." + std::to_string(kMaxControlPoints) + " points)");
+      } else if (!sanePoints(t->control_points())) {
+        reject(who + " with a non-finite or impossible control point");
+      } else {
+        ps.trajectory.version = t->version();
+        ps.trajectory.path_version = t->path_version();
+        ps.trajectory.spline = UniformBSpline(toEigen(t->control_points()), static_cast<int>(t->order()),
+                                              t->start_time(), t->knot_interval());
+        ps.trajectory.emergency = t->emergency();
+        ps.trajectory.stamp = t->header().stamp();
+      }
+    }
+  }
+  for (const Priority& m : peer_priorities_->take()) {
+    if (m.agent_id() == id_) continue;  // our own
+    PeerState* ps = peer(m.agent_id());
+    if (ps == nullptr) {
+      reject("swarm/priority from agent " + std::to_string(m.agent_id()) + ", which is not in the scenario");
+      continue;
+    }
+    Seen& seen = seen_[static_cast<std::size_t>(ps - peers_.data())];
+    if (m.version() <= seen.priority) continue;  // a duplicate (transient local replays the history)
+    seen.priority = m.version();
+    const bool targeted = m.kind() != PRIORITY_HEARTBEAT;
+    if (!std::isfinite(m.header().stamp()) || m.kind() > PRIORITY_YIELD) {
+      reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " with an impossible field");
+      continue;
+    }
+    if (targeted && m.target_agent_id() != id_ && peer(m.target_agent_id()) == nullptr) {
+      reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " about agent " +
+             std::to_string(m.target_agent_id()) + ", which is not in the scenario");
+      continue;
+    }
+    planning::PriorityMessage out;
+    out.from = m.agent_id();
+    out.version = m.version();
+    out.level = m.level();
+    out.kind = static_cast<planning::PriorityKind>(m.kind());
+    out.target = m.target_agent_id();
+    out.conflict_path_version = m.conflict_path_version();
+    out.escalation = m.escalation();
+    out.reason = m.reason();
+    out.stamp = m.header().stamp();
+    ps->priority = m.level();
+    messages_.push_back(std::move(out));
+  }
+}
+
 void AgentLink::takePeerPoses() {
   for (const Pose& p : peer_poses_->take()) {
     if (p.agent_id() == id_) continue;  // our own, echoed by the middleware
-    auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == p.agent_id(); });
-    if (it == peers_.end()) {
+    PeerState* it = peer(p.agent_id());
+    if (it == nullptr) {
       reject("swarm/pose from agent " + std::to_string(p.agent_id()) + ", which is not in the scenario");
       continue;
     }
@@ -162,7 +296,9 @@ void AgentLink::takePeerPoses() {
 
 TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out) {
   TickStatus result = TickStatus::kTimeout;
+  std::string waiting_for;  // what the barrier lacks, for the log
   auto ready = [&]() {
+    waiting_for.clear();
     for (const Clock& c : clock_->take()) {
       const bool sane = std::isfinite(c.header().stamp()) && c.header().stamp() >= 0.0 && std::isfinite(c.dt()) &&
                         c.dt() > 0.0 && c.dt() <= 1.0 && c.agents().size() <= kMaxAgentsInClock &&
@@ -177,7 +313,8 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         if (a.agent_id() == id_) {
           scan_seq = a.scan_seq();
         } else {
-          peer_ticks.push_back({a.agent_id(), a.live(), a.pose_seq()});
+          peer_ticks.push_back({a.agent_id(), a.live(), a.pose_seq(), a.path_version(), a.trajectory_version(),
+                                a.priority_version()});
         }
       }
       pending_.push_back({c.tick(), c.header().stamp(), c.dt(), c.mode() == CLOCK_MODE_LOCKSTEP,
@@ -214,26 +351,46 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     const PendingTick p = pending_[pick];
     // The barrier: the own ground truth of this tick, and the scan the world listed for it.
     const auto g = ground_truth_->latest(id_);
-    if (!g) return false;
+    if (!g) {
+      waiting_for = "the own ground truth";
+      return false;
+    }
     OwnState own;
     if (g->header().seq() == bad_ground_truth_seq_) return false;  // rejected (and counted) already
     if (!convertGroundTruth(*g, own)) {
       bad_ground_truth_seq_ = g->header().seq();
       return false;
     }
-    if (p.lockstep ? std::abs(own.stamp - p.stamp) > 1e-9 : own.stamp < p.stamp - 1e-9) return false;
-    // Lockstep: every live peer's pose that the world listed for this tick.
+    if (p.lockstep ? std::abs(own.stamp - p.stamp) > 1e-9 : own.stamp < p.stamp - 1e-9) {
+      waiting_for = "the own ground truth of this tick";
+      return false;
+    }
+    // Lockstep: every live peer's pose, path, trajectory and priority sample the world listed for this tick.
     takePeerPoses();
+    takePeerPlans();
     for (const PeerTick& pt : p.peers) {
-      auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == pt.id; });
-      if (it == peers_.end()) continue;
+      PeerState* it = peer(pt.id);
+      if (it == nullptr) continue;
       it->live = pt.live;
-      if (p.lockstep && pt.live && it->seq < pt.pose_seq) return false;
+      const Seen& seen = seen_[static_cast<std::size_t>(it - peers_.data())];
+      if (p.lockstep && pt.live &&
+          (it->seq < pt.pose_seq || seen.path < pt.path_version || seen.trajectory < pt.trajectory_version ||
+           seen.priority < pt.priority_version)) {
+        waiting_for = "agent " + std::to_string(pt.id) + ": pose " + std::to_string(it->seq) + "/" +
+                      std::to_string(pt.pose_seq) + ", path " + std::to_string(seen.path) + "/" +
+                      std::to_string(pt.path_version) + ", trajectory " + std::to_string(seen.trajectory) + "/" +
+                      std::to_string(pt.trajectory_version) + ", priority " + std::to_string(seen.priority) + "/" +
+                      std::to_string(pt.priority_version);
+        return false;
+      }
     }
     std::optional<LidarScanData> scan;
     if (p.scan_seq > last_scan_seq_) {
       const auto s = lidar_->latest(id_);
-      if (!s || s->header().seq() < p.scan_seq) return false;
+      if (!s || s->header().seq() < p.scan_seq) {
+        waiting_for = "the own scan " + std::to_string(p.scan_seq);
+        return false;
+      }
       LidarScanData data;
       if (convertScan(*s, data)) scan = std::move(data);
       last_scan_seq_ = s->header().seq();
@@ -247,6 +404,8 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     out.own = own;
     out.scan = std::move(scan);
     out.peers = peers_;
+    out.priority_messages = std::move(messages_);
+    messages_.clear();
     if (p.phase == PHASE_RUNNING) {
       last_tick_ = p.tick;
       have_tick_ = true;
@@ -254,8 +413,13 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     result = TickStatus::kTick;
     return true;
   };
-  if (!wakeup_.waitFor(ready, timeout)) return TickStatus::kTimeout;
-  return result;
+  // In slices, so that a barrier that does not open says what it is waiting for.
+  constexpr auto kSlice = std::chrono::seconds(2);
+  for (auto waited = std::chrono::milliseconds(0); waited < timeout; waited += kSlice) {
+    if (wakeup_.waitFor(ready, std::min<std::chrono::milliseconds>(kSlice, timeout - waited))) return result;
+    if (!waiting_for.empty()) spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
+  }
+  return TickStatus::kTimeout;
 }
 
 void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed) {
@@ -274,6 +438,9 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.rotor_speed(w);
   c.armed(armed);
   c.status_version(status_version_);
+  c.path_version(path_version_);
+  c.trajectory_version(trajectory_version_);
+  c.priority_version(priority_version_);
   c.pose_seq(pose_seq_);
   control_->write(c);
 }
@@ -307,6 +474,57 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   s.rejected_samples(static_cast<std::uint32_t>(rejected_));
   s.replans(static_cast<std::uint32_t>(r.replans));
   status_->write(s);
+}
+
+std::uint32_t AgentLink::publishPath(double stamp, const planning::SharedPath& path) {
+  Path p;
+  p.agent_id(id_);
+  p.header().stamp(stamp);
+  p.header().seq(++path_seq_);
+  if (path.version <= path_version_) throw std::logic_error("swarm/path versions must increase");
+  path_version_ = path.version;
+  p.version(path.version);
+  p.priority(path.priority);
+  p.altitude(path.altitude);
+  p.waypoints(toIdl(path.waypoints));
+  p.goal(dds::toIdl(path.goal));
+  p.reaches_goal(path.reaches_goal);
+  path_->write(p);
+  return path_version_;
+}
+
+std::uint32_t AgentLink::publishPriority(double stamp, const planning::PriorityMessage& m) {
+  Priority p;
+  p.agent_id(id_);
+  p.header().stamp(stamp);
+  p.header().seq(++priority_seq_);
+  p.version(++priority_version_);
+  p.level(m.level);
+  p.kind(static_cast<PriorityKind>(m.kind));
+  p.target_agent_id(m.target);
+  p.conflict_path_version(m.conflict_path_version);
+  p.escalation(m.escalation);
+  p.reason(m.reason.substr(0, 128));
+  priority_->write(p);
+  return priority_version_;
+}
+
+std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedTrajectory& t) {
+  Trajectory p;
+  p.agent_id(id_);
+  p.header().stamp(stamp);
+  p.header().seq(++trajectory_seq_);
+  if (t.version <= trajectory_version_) throw std::logic_error("swarm/trajectory versions must increase");
+  trajectory_version_ = t.version;
+  p.version(t.version);
+  p.path_version(t.path_version);
+  p.order(static_cast<std::uint32_t>(t.spline.order()));
+  p.start_time(t.spline.startTime());
+  p.knot_interval(t.spline.knotInterval());
+  p.control_points(toIdl(t.spline.controlPoints()));
+  p.emergency(t.emergency);
+  trajectory_->write(p);
+  return trajectory_version_;
 }
 
 }  // namespace swarm::agent

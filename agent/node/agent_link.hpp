@@ -18,6 +18,7 @@
 #include "common/core/timing_stats.hpp"
 #include "common/core/wakeup.hpp"
 #include "common/dds/options.hpp"
+#include "agent/planning/shared_data.hpp"
 #include "common/types/lidar_scan.hpp"
 
 namespace swarm::dds {
@@ -35,6 +36,10 @@ class LidarScan;
 class ControlCommand;
 class Pose;
 class Status;
+class Path;
+class Priority;
+class Trajectory;
+struct Scenario;
 }  // namespace swarm
 
 namespace swarm::agent {
@@ -52,16 +57,7 @@ struct OwnState {
   VehicleCondition condition = VehicleCondition::kLanded;
 };
 
-// A peer as this agent knows it: its last valid swarm/pose, and whether the world still counts it in.
-struct PeerState {
-  std::uint32_t id = 0;
-  double stamp = -1.0;                                  // sim time of the pose; < 0 = never heard [s]
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();   // [m]
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();   // [m/s]
-  double position_sigma = 0.0;                          // [m]
-  bool live = true;                                     // per the world's clock
-  std::uint64_t seq = 0;
-};
+using planning::PeerState;
 
 struct TickInput {
   std::uint64_t tick = 0;
@@ -72,6 +68,7 @@ struct TickInput {
   OwnState own;
   std::optional<LidarScanData> scan;  // a scan newer than any handed over before
   std::vector<PeerState> peers;       // every other agent of the scenario
+  std::vector<planning::PriorityMessage> priority_messages;  // swarm/priority samples since the last tick
 };
 
 enum class TickStatus { kTick, kEnded, kTimeout };
@@ -88,9 +85,14 @@ struct StatusReport {
 
 class AgentLink {
  public:
-  // `agent_ids`: every agent of the scenario (samples from other ids are rejected).
+  // Every agent of the scenario with its initial priority (samples from other ids are rejected).
+  struct Member {
+    std::uint32_t id;
+    int priority;
+  };
   AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
-            const std::vector<std::uint32_t>& agent_ids);
+            const std::vector<Member>& members);
+  static std::vector<Member> membersOf(const Scenario& scenario);
   ~AgentLink();
   AgentLink(const AgentLink&) = delete;
   AgentLink& operator=(const AgentLink&) = delete;
@@ -104,6 +106,12 @@ class AgentLink {
   // The own pose estimate for peers.
   void publishPose(double stamp, const OwnState& estimate, double position_sigma);
   void publishStatus(double stamp, const StatusReport& status);
+  // The own plans for peers, announced in the next command so peers wait for them in lockstep. Paths and
+  // trajectories carry the planner's version (it must increase); priority samples are numbered here.
+  // Return the version sent.
+  std::uint32_t publishPath(double stamp, const planning::SharedPath& path);
+  std::uint32_t publishPriority(double stamp, const planning::PriorityMessage& message);
+  std::uint32_t publishTrajectory(double stamp, const planning::SharedTrajectory& trajectory);
 
   std::uint64_t rejectedSamples() const { return rejected_; }
   std::uint32_t id() const { return id_; }
@@ -112,6 +120,8 @@ class AgentLink {
   bool convertGroundTruth(const GroundTruth& g, OwnState& out);
   bool convertScan(const LidarScan& s, LidarScanData& out);
   void takePeerPoses();
+  void takePeerPlans();
+  PeerState* peer(std::uint32_t id);
   void reject(const std::string& what);
 
   std::uint32_t id_;
@@ -122,13 +132,20 @@ class AgentLink {
   std::unique_ptr<dds::Reader<GroundTruth>> ground_truth_;
   std::unique_ptr<dds::Reader<LidarScan>> lidar_;
   std::unique_ptr<dds::Reader<Pose>> peer_poses_;
+  std::unique_ptr<dds::Reader<Path>> peer_paths_;
+  std::unique_ptr<dds::Reader<Priority>> peer_priorities_;
+  std::unique_ptr<dds::Reader<Trajectory>> peer_trajectories_;
   std::unique_ptr<dds::Writer<ControlCommand>> control_;
   std::unique_ptr<dds::Writer<Pose>> pose_;
   std::unique_ptr<dds::Writer<Status>> status_;
+  std::unique_ptr<dds::Writer<Path>> path_;
+  std::unique_ptr<dds::Writer<Priority>> priority_;
+  std::unique_ptr<dds::Writer<Trajectory>> trajectory_;
   struct PeerTick {
     std::uint32_t id;
     bool live;
     std::uint64_t pose_seq;
+    std::uint32_t path_version, trajectory_version, priority_version;
   };
   struct PendingTick {
     std::uint64_t tick;
@@ -139,15 +156,21 @@ class AgentLink {
     std::uint64_t scan_seq;    // own scan listed for this tick
     std::vector<PeerTick> peers;
   };
-  std::vector<std::uint32_t> agent_ids_;
   std::vector<PeerState> peers_;
+  // Per peer (same order as peers_): the newest version of each plan topic received, accepted or rejected
+  // (a rejected sample still counts as delivered for the barrier, and is counted as rejected once).
+  struct Seen {
+    std::uint32_t path = 0, trajectory = 0, priority = 0;
+  };
+  std::vector<Seen> seen_;
+  std::vector<planning::PriorityMessage> messages_;  // received, not yet handed over
   std::vector<PendingTick> pending_;
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;
   std::uint64_t last_scan_seq_ = 0;
   std::uint64_t bad_ground_truth_seq_ = 0;  // the last ground-truth sample rejected, so it counts once
-  std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0;
-  std::uint32_t status_version_ = 0;
+  std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
+  std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
   std::uint64_t rejected_ = 0;
 };
 

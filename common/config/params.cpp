@@ -73,10 +73,13 @@ void MappingParams::validate() const {
 
 void RrtParams::validate() const { validateRanges(*this, "planner.rrt"); }
 
+void BackEndParams::validate() const { validateRanges(*this, "planner.optimizer"); }
+
 void PlannerParams::validate() const {
   validateRanges(*this, "planner");
   mapping.validate();
   rrt.validate();
+  optimizer.validate();
 }
 
 }  // namespace swarm::config

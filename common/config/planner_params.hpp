@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "common/config/back_end_params.hpp"
 #include "common/config/controller_params.hpp"
 #include "common/config/front_end_params.hpp"
 #include "common/config/mapping_params.hpp"
@@ -23,7 +24,7 @@ struct PlannerParams {
   double d_che = 10.0;                  // path checks only against vehicles closer than this [m]
   double d_uav = 1.0;                   // reciprocal term's safe distance between vehicle centres [m]
   double tau = 0.5;                     // reciprocal term's length scale, eq. (11) [m^2]
-  double lambda_c = 10.0;               // weight of the reciprocal term Q_c
+  double lambda_c = 1000.0;             // weight of the reciprocal term Q_c (10 loses to the other terms: bench_back_end)
   double knot_interval = 0.5;           // B-spline knot spacing [s]
   double frontend_budget_ms = 50.0;     // front-end time budget per search [ms of CPU time]
   double emergency_distance = 0.6;      // a peer closer than this (centre to centre) makes the agent brake [m]
@@ -31,6 +32,7 @@ struct PlannerParams {
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
+  BackEndParams optimizer;              // the back end's optimisation (weights, horizon, solver)
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -52,6 +54,7 @@ struct PlannerParams {
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);
+    v.section("optimizer", s.optimizer);
   }
   void validate() const;
 };

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <ctime>
 
 namespace swarm {
 
@@ -71,5 +72,12 @@ class TimingStats {
   double max_ms_ = 0.0;
   std::array<std::uint32_t, kBins> bins_{};
 };
+
+// CPU time of the calling thread [ms]: what a stage costs, independent of how loaded the machine is.
+inline double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 }  // namespace swarm

@@ -17,10 +17,27 @@ class Writer {
  public:
   using Traits = TopicTraits<T>;
 
-  explicit Writer(Participant& participant, const std::string& topic_name = Traits::kTopic)
+  enum class Filtering { kAtWriter, kAtReader };
+
+  // `filtering`: where readers' content filters (ReaderOptions::only_key) are applied. kAtReader sends every
+  // sample to every reader, which then drops the others' — needed for large samples: Fast DDS 2.9 adds the
+  // filter's inline QoS to a DATA submessage after deciding the sample needs no fragmentation, so a sample a
+  // little under 64 kB overflows the message ("Cannot add RTPS submessage ... Buffer too small") and is never
+  // delivered (seen with swarm/lidar scans of ~65 kB, which stalled a lockstep mission).
+  explicit Writer(Participant& participant, const std::string& topic_name = Traits::kTopic,
+                  Filtering filtering = Filtering::kAtWriter)
       : participant_(participant) {
     auto* topic = participant.topic(topic_name, Traits::kTypeName, &makeType);
-    writer_ = participant.publisher()->create_datawriter_with_profile(topic, profileFor(topic_name));
+    eprosima::fastdds::dds::DataWriterQos qos;
+    if (participant.publisher()->get_datawriter_qos_from_profile(profileFor(topic_name), qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no data_writer profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file);
+    }
+    if (filtering == Filtering::kAtReader) {
+      qos.writer_resource_limits().reader_filters_allocation =
+          eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
+    }
+    writer_ = participant.publisher()->create_datawriter(topic, qos);
     if (writer_ == nullptr) {
       throw DdsError("could not create a writer on " + topic_name + " (no data_writer profile '" +
                      profileFor(topic_name) + "' in " + participant.options().qos_file + "?)");

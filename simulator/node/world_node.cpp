@@ -94,7 +94,7 @@ class WorldNode {
         participant_(dds_options, "swarm-world"),
         clock_w_(participant_),
         ground_truth_w_(participant_),
-        lidar_w_(participant_),
+        lidar_w_(participant_, dds::TopicTraits<LidarScan>::kTopic, dds::Writer<LidarScan>::Filtering::kAtReader),
         collision_w_(participant_),
         command_r_(participant_, {65536, std::nullopt, &wakeup_, ""}),
         status_r_(participant_, {4096, std::nullopt, &wakeup_, ""}),

@@ -12,3 +12,4 @@ skyswarm_benchmark(bench_mapping SOURCES bench_mapping.cpp DEPS swarm_mapping sw
 find_package(ompl REQUIRED)
 skyswarm_benchmark(bench_front_end SOURCES bench_front_end.cpp DEPS swarm_front_end ${OMPL_LIBRARIES})
 target_include_directories(bench_front_end SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+skyswarm_benchmark(bench_back_end SOURCES bench_back_end.cpp DEPS swarm_back_end)

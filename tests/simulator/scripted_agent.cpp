@@ -39,9 +39,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const swarm::dds::DdsOptions dds = dds_flags.finish();
-  std::vector<std::uint32_t> ids;
-  for (const auto& a : sc.agents) ids.push_back(a.id);
-  swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, ids);
+  swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, swarm::agent::AgentLink::membersOf(sc));
   swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
   std::unique_ptr<swarm::dds::Participant> rogue;
   std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> rogue_writer;

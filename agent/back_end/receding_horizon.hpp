@@ -1,0 +1,70 @@
+#pragma once
+// The back end's receding horizon (paper section 4.2, Fig. 5; ../shared/ALGORITHM-NOTES.md). The vehicle
+// flies one quintic uniform B-spline (knot spacing dt, absolute sim time). At each replan (2 Hz):
+//   1. the segment being flown now is kept exactly: its six control points are copied and held, so position,
+//      velocity, acceleration, jerk and snap stay continuous across the replan (the execution horizon);
+//   2. a min-snap polynomial (order 9) is laid from the state where that segment ends, through the rest of the
+//      front end's guidance path, with times from v_max / a_max;
+//   3. the next `horizon_segments - 1` segments' control points are sampled from the polynomial and optimised
+//      (BsplineOptimizer: smoothness, obstacles, peers' trajectories, derivatives, limits) — the planning
+//      horizon;
+//   4. the result is checked: it must keep `safe_clearance` from obstacles and `min_separation` from every
+//      peer's trajectory; otherwise it is refused (the caller brakes to a hover and this class restarts from
+//      the vehicle's measured state at the next replan).
+// No DDS, no map classes (the distance field comes in as a function).
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+#include "agent/back_end/bspline_optimizer.hpp"
+#include "agent/back_end/min_snap.hpp"
+#include "common/config/planner_params.hpp"
+#include "common/math/bspline.hpp"
+
+namespace swarm::back_end {
+
+struct HorizonInput {
+  double time = 0.0;                                  // sim time now [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero(); // measured (used to start over and to check tracking)
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> guidance;              // the front end's path, last = where to stop [m];
+                                                      // fewer than 2 points: brake along the motion
+  DistanceFunction distance;                          // may be empty (no obstacles known)
+  std::vector<PeerTrajectory> peers;
+};
+
+struct HorizonResult {
+  bool safe = false;                  // the new trajectory passed the checks and replaced the old one
+  OptimizationResult optimization;
+  PiecewisePolynomial polynomial;     // the min-snap guidance of this replan
+  double polynomial_ms = 0.0;         // wall time of the min-snap solve
+  std::string detail;                 // why it was refused, or a summary
+};
+
+class RecedingHorizon {
+ public:
+  // `min_separation`: the closest a peer's trajectory may come (vehicle centres) [m].
+  RecedingHorizon(const config::PlannerParams& params, double min_separation);
+
+  // Start over from the measured state at `time`: a spline that starts there with that velocity.
+  void reset(double time, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity);
+  HorizonResult replan(const HorizonInput& in);
+
+  bool hasTrajectory() const { return !trajectory_.empty(); }
+  const UniformBSpline& trajectory() const { return trajectory_; }
+
+ private:
+  config::PlannerParams params_;
+  double min_separation_;
+  BsplineOptimizer optimizer_;
+  UniformBSpline trajectory_;
+};
+
+// The keep-out a peer's shared trajectory gets beyond d_uav: its position uncertainty, plus, once the peer
+// has been silent (no pose) for longer than `peer_timeout`, `stale_growth` per further second, up to 3 m
+// (DESIGN.md: a silent peer stays an obstacle, growing with the time since it was last heard).
+double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age);
+
+}  // namespace swarm::back_end

@@ -1,0 +1,261 @@
+#include "agent/planning/agent_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "common/core/timing_stats.hpp"
+
+namespace swarm::planning {
+namespace {
+
+constexpr double kProgressStep = 0.5;        // getting this much closer to the goal counts as progress [m]
+constexpr double kHeartbeatPeriod = 5.0;     // swarm/priority heartbeat [s]
+constexpr double kPeerRangeMargin = 3.0;     // peers farther than the horizon's reach plus this are ignored [m]
+
+Eigen::Vector2d xy(const Eigen::Vector3d& p) { return p.head<2>(); }
+
+}  // namespace
+
+AgentPlanner::AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, double min_separation,
+                           std::uint64_t seed)
+    : params_(params), me_(me), front_end_(params, seed), horizon_(params, min_separation) {}
+
+PriorityMessage AgentPlanner::message(PriorityKind kind, std::uint32_t target, double time) const {
+  PriorityMessage m;
+  m.from = me_.id;
+  m.level = me_.priority;
+  m.kind = kind;
+  m.target = target;
+  m.stamp = time;
+  return m;
+}
+
+// The path from the vehicle on: the first free point of the path near the vehicle (it may sit inside the
+// inflation next to an obstacle it is passing), then every segment after it.
+bool AgentPlanner::blockedAhead(const mapping::Clearance& map, const Eigen::Vector2d& position) const {
+  if (path2d_.size() < 2) return false;
+  std::size_t seg = 0;
+  double best = 1e18;
+  Eigen::Vector2d from = path2d_.front();
+  for (std::size_t i = 0; i + 1 < path2d_.size(); ++i) {
+    const Eigen::Vector2d ab = path2d_[i + 1] - path2d_[i];
+    const double s = ab.squaredNorm() > 0 ? std::clamp((position - path2d_[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    const Eigen::Vector2d q = path2d_[i] + s * ab;
+    if ((q - position).norm() < best) {
+      best = (q - position).norm();
+      seg = i;
+      from = q;
+    }
+  }
+  // Step out of the inflation along the path (at most escape_radius).
+  const Eigen::Vector2d dir = (path2d_[seg + 1] - from).normalized();
+  for (double s = 0.0; !map.free2D(from) && s < params_.rrt.escape_radius; s += 0.5 * params_.grid_cell) {
+    from += 0.5 * params_.grid_cell * dir;
+  }
+  if (!map.segmentFree2D(from, path2d_[seg + 1])) return true;
+  for (std::size_t i = seg + 1; i + 1 < path2d_.size(); ++i) {
+    if (!map.segmentFree2D(path2d_[i], path2d_[i + 1])) return true;
+  }
+  return false;
+}
+
+std::string AgentPlanner::frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers) {
+  if (path2d_.empty()) return "first path";
+  if (request_from_) return "agent " + std::to_string(*request_from_) + " asked us to re-plan";
+  const double since = in.time - last_frontend_;
+  const double period = 1.0 / params_.replan_rate_hz;
+  if (since < period) return {};
+  if (waiting_on_) {
+    for (const front_end::PeerPath& p : peers) {
+      if (p.id == *waiting_on_ && p.version != waiting_on_version_) {
+        return "agent " + std::to_string(p.id) + " has a new path";
+      }
+    }
+    if (since >= params_.rrt.escalation_interval) return "still in conflict with agent " + std::to_string(*waiting_on_);
+  }
+  if (blocked_) return "an obstacle blocks the path";
+  if (front_end_.priorityMode()) {
+    const std::vector<std::uint32_t> crossed = front_end_.conflicts(me_.id, me_.priority, xy(in.position), path2d_, peers);
+    for (std::uint32_t id : crossed) {
+      const auto p = std::find_if(peers.begin(), peers.end(), [&](const front_end::PeerPath& q) { return q.id == id; });
+      const auto seen = std::find_if(checked_against_.begin(), checked_against_.end(),
+                                     [&](const auto& c) { return c.first == id; });
+      if (seen == checked_against_.end() || seen->second != p->version) {
+        return "new crossing with the path of agent " + std::to_string(id) + " inside r_thr";
+      }
+    }
+  }
+  if (in.following && in.time - best_distance_time_ > params_.rrt.progress_timeout) return "no progress";
+  return {};
+}
+
+void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers,
+                               const std::string& trigger, PlanningOutput& out) {
+  const double c0 = threadCpuMs();
+  last_frontend_ = in.time;
+  const bool fresh = trigger == "no progress";  // a new search, not a repair of the old path
+  const front_end::PeerPath* avoid = nullptr;
+  if (request_from_) {
+    for (const front_end::PeerPath& p : peers) {
+      if (p.id == *request_from_) avoid = &p;
+    }
+  }
+  const front_end::PriorityDecision d =
+      front_end_.plan(*in.map, me_.id, me_.priority, xy(in.position), xy(me_.goal), peers, in.time,
+                      fresh || path2d_.empty() ? nullptr : &path2d_, avoid);
+  ++replans_;
+  if (fresh) best_distance_time_ = in.time;
+  std::ostringstream log;
+  log << "front end (" << trigger << "): " << d.reason;
+  if (d.plan.status == front_end::PlanStatus::kSolved) {
+    path2d_ = d.plan.path;
+    blocked_ = false;
+    path_.version += 1;
+    path_.priority = me_.priority;
+    path_.altitude = me_.goal.z();
+    path_.waypoints.clear();
+    for (const Eigen::Vector2d& p : path2d_) path_.waypoints.emplace_back(p.x(), p.y(), me_.goal.z());
+    path_.waypoints.back() = me_.goal;
+    path_.goal = me_.goal;
+    path_.reaches_goal = true;
+    path_.stamp = in.time;
+    out.path = path_;
+    need_backend_ = true;
+    log << "; path v" << path_.version << ", " << path2d_.size() << " points, "
+        << front_end::pathLength(path2d_) << " m";
+    checked_against_.clear();
+    for (const front_end::PeerPath& p : peers) checked_against_.emplace_back(p.id, p.version);
+  } else if (blocked_) {
+    log << "; holding before the obstacle";
+  }
+  if (request_from_) {
+    PriorityMessage m = message(PriorityKind::kReplanDone, *request_from_, in.time);
+    m.conflict_path_version = path_.version;
+    m.reason = d.reason;
+    out.messages.push_back(m);
+    request_from_.reset();
+  }
+  waiting_on_.reset();
+  yielding_to_.reset();
+  detail_.clear();
+  if (d.ask_replan) {
+    PriorityMessage m = message(PriorityKind::kReplanRequest, *d.ask_replan, in.time);
+    m.conflict_path_version = d.conflict_path_version;
+    m.escalation = d.escalation;
+    m.reason = d.reason;
+    out.messages.push_back(m);
+  }
+  if (d.conflict_with && !d.yielding_to) {
+    // Asked now or earlier: wait for the answer (a new path of that peer), re-asking at the interval.
+    for (const front_end::PeerPath& p : peers) {
+      if (p.id == *d.conflict_with) {
+        waiting_on_ = p.id;
+        waiting_on_version_ = p.version;
+      }
+    }
+    detail_ = d.reason;
+  }
+  if (d.yielding_to) {
+    yielding_to_ = d.yielding_to;
+    PriorityMessage m = message(PriorityKind::kYield, *d.yielding_to, in.time);
+    m.reason = d.reason;
+    out.messages.push_back(m);
+    detail_ = d.reason;
+  }
+  if (d.plan.status != front_end::PlanStatus::kSolved) detail_ = "no path to the goal: " + d.reason;
+  out.frontend_ms = threadCpuMs() - c0;
+  out.log = log.str();
+}
+
+void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
+  const double c0 = threadCpuMs();
+  next_backend_ = in.time + 1.0 / params_.replan_rate_hz;
+  need_backend_ = false;
+  if (!in.following) horizon_.reset(in.time, in.position, in.velocity);  // braking: start over from here
+
+  back_end::HorizonInput h;
+  h.time = in.time;
+  h.position = in.position;
+  h.velocity = in.velocity;
+  // Guidance: the path, or (no path, or blocked with no way around yet) stop where we are.
+  if (path_.waypoints.size() >= 2 && !blocked_) {
+    h.guidance = path_.waypoints;
+  } else {
+    h.guidance = {in.position};
+  }
+  const mapping::Clearance* map = in.map;
+  h.distance = [map](const Eigen::Vector3d& p, Eigen::Vector3d* g) { return map->distance(p, g); };
+  const double horizon_s = params_.optimizer.horizon_segments * params_.knot_interval;
+  const double reach = 2.0 * params_.v_max * horizon_s + params_.d_uav + kPeerRangeMargin;
+  for (const PeerState& p : *in.peers) {
+    if (p.stamp < 0 && p.trajectory.version == 0) continue;  // never heard
+    if ((p.position - in.position).norm() > reach) continue;
+    back_end::PeerTrajectory t;
+    t.id = p.id;
+    // Its last trajectory (after its end it rests there: a peer holding at its goal publishes no more), or
+    // with none yet, where it is. The keep-out grows once the peer itself has gone silent.
+    const double silent = p.live ? in.time - p.stamp : 1e3;
+    t.extra_keep_out = back_end::peerKeepOut(params_.optimizer, p.position_sigma, silent);
+    if (p.trajectory.version > 0 && !p.trajectory.spline.empty()) {
+      t.spline = p.trajectory.spline;
+    } else {
+      t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, p.position), 6, in.time, params_.knot_interval);
+    }
+    h.peers.push_back(std::move(t));
+  }
+  const back_end::HorizonResult r = horizon_.replan(h);
+  out.safe = r.safe;
+  SharedTrajectory t;
+  t.version = ++trajectory_version_;
+  t.path_version = path_.version;
+  t.stamp = in.time;
+  if (r.safe) {
+    t.spline = horizon_.trajectory();
+  } else {
+    // Braking to a hover here: that is what peers should expect of us.
+    t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, in.position), 6, in.time, params_.knot_interval);
+    t.emergency = true;
+    out.log += (out.log.empty() ? "" : "; ") + std::string("back end: ") + r.detail;
+  }
+  out.trajectory = std::move(t);
+  out.backend_ms = threadCpuMs() - c0;
+}
+
+PlanningOutput AgentPlanner::step(const PlanningInput& in) {
+  PlanningOutput out;
+  if (in.time - last_heartbeat_ >= kHeartbeatPeriod) {
+    out.messages.push_back(message(PriorityKind::kHeartbeat, 0, in.time));
+    last_heartbeat_ = in.time;
+  }
+  for (const PriorityMessage& m : *in.messages) {
+    if (m.target != me_.id) continue;
+    if (m.kind == PriorityKind::kReplanRequest) request_from_ = m.from;
+  }
+  have_map_ = have_map_ || in.map_updated;
+  if (!have_map_ || !in.active) return out;
+
+  const double d = (me_.goal - in.position).norm();
+  if (d < best_distance_ - kProgressStep || !in.following) {
+    best_distance_ = std::min(best_distance_, d);
+    best_distance_time_ = in.time;
+  }
+  std::vector<front_end::PeerPath> peers;
+  for (const PeerState& p : *in.peers) {
+    if (p.path.version == 0) continue;
+    front_end::PeerPath pp;
+    pp.id = p.id;
+    pp.priority = p.path.priority;
+    pp.position = xy(p.stamp >= 0 ? p.position : p.path.waypoints.front());
+    pp.version = p.path.version;
+    for (const Eigen::Vector3d& w : p.path.waypoints) pp.path.push_back(xy(w));
+    peers.push_back(std::move(pp));
+  }
+  if (in.map_updated && !blocked_) blocked_ = blockedAhead(*in.map, xy(in.position));
+  const std::string trigger = frontEndTrigger(in, peers);
+  if (!trigger.empty()) runFrontEnd(in, peers, trigger, out);
+  if (need_backend_ || in.time >= next_backend_ - 1e-9) runBackEnd(in, out);
+  return out;
+}
+
+}  // namespace swarm::planning

@@ -1,0 +1,102 @@
+#pragma once
+// One agent's planning pipeline between its maps and its controller (no DDS): the priority-based front end
+// (agent/front_end) decides the guidance path and talks to peers through priority messages, the receding
+// horizon (agent/back_end) turns the path into the B-spline the controller flies, against the peers' shared
+// trajectories. The process loop calls step() every control tick; the work happens at the replan rate or
+// when a trigger fires:
+//   front end: no path yet; the path ahead is blocked on the grid (checked after every scan); a new crossing
+//     with a higher-priority path inside r_thr (priority mode); no progress towards the goal for
+//     progress_timeout; a peer asks this agent to re-plan; the peer it asked has re-planned.
+//   back end: every 1 / replan_rate (2 Hz), and at once after a new path.
+// What it produces (paths, priority messages, trajectories) the node publishes on swarm/path, swarm/priority
+// and swarm/trajectory.
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/back_end/receding_horizon.hpp"
+#include "agent/front_end/priority_planner.hpp"
+#include "agent/mapping/clearance.hpp"
+#include "agent/planning/shared_data.hpp"
+#include "common/config/planner_params.hpp"
+
+namespace swarm::planning {
+
+struct PlanningInput {
+  double time = 0.0;                                   // sim time [s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // own estimate [m]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
+  bool active = false;     // the mission is in flight (flying or braking): plan
+  bool following = false;  // the controller is tracking the trajectory (false while braking: start over)
+  bool map_updated = false;                            // a scan was integrated since the last call
+  const mapping::Clearance* map = nullptr;
+  const std::vector<PeerState>* peers = nullptr;
+  const std::vector<PriorityMessage>* messages = nullptr;  // received since the last call
+};
+
+struct PlanningOutput {
+  std::optional<SharedPath> path;              // publish on swarm/path
+  std::vector<PriorityMessage> messages;       // publish on swarm/priority
+  std::optional<SharedTrajectory> trajectory;  // publish on swarm/trajectory
+  bool safe = true;                            // false: this replan found no safe trajectory (brake)
+  double frontend_ms = -1.0;                   // CPU time of the front end if it ran [ms]
+  double backend_ms = -1.0;                    // CPU time of the back end if it ran [ms]
+  std::string log;                             // what happened, for the log (empty: nothing worth saying)
+};
+
+struct AgentGoal {
+  std::uint32_t id = 0;
+  int priority = 0;
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+};
+
+class AgentPlanner {
+ public:
+  // `min_separation`: closest allowed predicted distance to a peer's trajectory (vehicle centres) [m].
+  AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, double min_separation,
+               std::uint64_t seed);
+
+  PlanningOutput step(const PlanningInput& in);
+
+  // What the controller should track (null until the first safe trajectory).
+  const UniformBSpline* trajectory() const { return horizon_.hasTrajectory() ? &horizon_.trajectory() : nullptr; }
+  const SharedPath& path() const { return path_; }
+  // Why the front end is where it is ("waiting for agent 2 to re-plan", "yielding to agent 1", ...).
+  const std::string& detail() const { return detail_; }
+  std::uint64_t replans() const { return replans_; }
+
+ private:
+  std::string frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers);
+  void runFrontEnd(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers,
+                   const std::string& trigger, PlanningOutput& out);
+  void runBackEnd(const PlanningInput& in, PlanningOutput& out);
+  bool blockedAhead(const mapping::Clearance& map, const Eigen::Vector2d& position) const;
+  PriorityMessage message(PriorityKind kind, std::uint32_t target, double time) const;
+
+  config::PlannerParams params_;
+  AgentGoal me_;
+  front_end::PriorityPlanner front_end_;
+  back_end::RecedingHorizon horizon_;
+
+  SharedPath path_;
+  front_end::Path2D path2d_;
+  std::string detail_;
+  std::uint64_t replans_ = 0;
+  std::uint32_t trajectory_version_ = 0;
+  double last_frontend_ = -1e9, next_backend_ = -1e9, last_heartbeat_ = -1e9;
+  double best_distance_ = 1e18, best_distance_time_ = 0.0;
+  bool have_map_ = false, blocked_ = false, need_backend_ = false;
+  std::optional<std::uint32_t> request_from_;  // a lower-priority peer asked us to re-plan
+  std::optional<std::uint32_t> waiting_on_;    // we asked this peer to re-plan
+  std::uint32_t waiting_on_version_ = 0;       // ... whose path had this version
+  std::optional<std::uint32_t> yielding_to_;
+  // The higher-priority peers' path versions the current path was checked against.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> checked_against_;
+};
+
+}  // namespace swarm::planning
