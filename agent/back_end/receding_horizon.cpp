@@ -137,7 +137,15 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   s.velocity = held.evaluate(t_c, 1);
   s.acceleration = held.evaluate(t_c, 2);
   const double speed = s.velocity.norm();
-  std::vector<Eigen::Vector3d> waypoints{p_c + s.velocity * speed / (2.0 * kBrakeFraction * params_.a_max)};
+  // The stop point lies at least as far along the motion as the last held control point: short of it, the
+  // optimiser would have to turn back to reach it.
+  auto stopPoint = [&]() -> Eigen::Vector3d {
+    if (speed < 1e-6) return p_c;
+    const Eigen::Vector3d dir = s.velocity / speed;
+    const double reach = std::max(speed * speed / (2.0 * kBrakeFraction * params_.a_max), (points.back() - p_c).dot(dir));
+    return p_c + dir * reach;
+  };
+  std::vector<Eigen::Vector3d> waypoints{stopPoint()};
   if (in.guidance.size() >= 2) waypoints = waypointsFrom(p_c, in.guidance, std::max(kMinLead, speed * kLeadTime));
   const auto p0 = std::chrono::steady_clock::now();
   if (waypoints.size() >= 2) {
@@ -147,7 +155,7 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
       if (r.polynomial.maxSpeed() > 2.0 * std::max(params_.v_max, speed)) {
         r.detail = "the min-snap polynomial is unusable (" + std::to_string(r.polynomial.maxSpeed()) + " m/s)";
         r.polynomial = PiecewisePolynomial();
-        waypoints = {p_c + s.velocity * speed / (2.0 * kBrakeFraction * params_.a_max)};
+        waypoints = {stopPoint()};
       }
     } catch (const std::exception& e) {
       r.detail = std::string("no min-snap polynomial: ") + e.what();

@@ -69,4 +69,27 @@ bool crosses(const std::vector<Segment>& a, const std::vector<Segment>& b, doubl
   return false;
 }
 
+Path2D aheadOf(const Path2D& path, const Eigen::Vector2d& position) {
+  if (path.size() < 2) return path;
+  std::size_t seg = 0;
+  Eigen::Vector2d from = path.front();
+  double best = 1e18;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d ab = path[i + 1] - path[i];
+    const double len2 = ab.squaredNorm();
+    const double s = len2 > 0 ? std::clamp((position - path[i]).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const Eigen::Vector2d q = path[i] + s * ab;
+    if ((q - position).squaredNorm() < best) {
+      best = (q - position).squaredNorm();
+      seg = i;
+      from = q;
+    }
+  }
+  Path2D out{from};
+  out.insert(out.end(), path.begin() + static_cast<std::ptrdiff_t>(seg) + 1, path.end());
+  if (out.size() == 1) out.push_back(path.back());
+  return out;
+}
+
+
 }  // namespace swarm::front_end

@@ -17,6 +17,10 @@ struct Segment {
 
 double pathLength(const Path2D& path);
 
+// The part of `path` still ahead of a vehicle at `position`: from the path's closest point to it on. What is
+// behind a vehicle cannot conflict with anyone any more, so the priority rules compare paths ahead.
+Path2D aheadOf(const Path2D& path, const Eigen::Vector2d& position);
+
 // The pieces of `path` inside the circle (centre, radius), each segment clipped to it.
 std::vector<Segment> clipToCircle(const Path2D& path, const Eigen::Vector2d& centre, double radius);
 

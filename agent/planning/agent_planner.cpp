@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/core/timing_stats.hpp"
 
@@ -76,14 +77,17 @@ std::string AgentPlanner::frontEndTrigger(const PlanningInput& in, const std::ve
   }
   if (blocked_) return "an obstacle blocks the path";
   if (front_end_.priorityMode()) {
-    const std::vector<std::uint32_t> crossed = front_end_.conflicts(me_.id, me_.priority, xy(in.position), path2d_, peers);
+    const std::vector<std::uint32_t> crossed =
+        front_end_.conflicts(me_.id, me_.priority, xy(in.position), front_end::aheadOf(path2d_, xy(in.position)), peers);
     for (std::uint32_t id : crossed) {
+      // A crossing we already escalated about or yield to waits for that peer's next path (or the
+      // escalation interval, above); any other is new: it came into the circle, or the peer re-planned.
       const auto p = std::find_if(peers.begin(), peers.end(), [&](const front_end::PeerPath& q) { return q.id == id; });
       const auto seen = std::find_if(checked_against_.begin(), checked_against_.end(),
                                      [&](const auto& c) { return c.first == id; });
-      if (seen == checked_against_.end() || seen->second != p->version) {
-        return "new crossing with the path of agent " + std::to_string(id) + " inside r_thr";
-      }
+      const bool announced = (waiting_on_ == id || yielding_to_ == id) && seen != checked_against_.end() &&
+                             seen->second == p->version;
+      if (!announced) return "new crossing with the path of agent " + std::to_string(id) + " inside r_thr";
     }
   }
   if (in.following && in.time - best_distance_time_ > params_.rrt.progress_timeout) return "no progress";
@@ -223,6 +227,9 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
 }
 
 PlanningOutput AgentPlanner::step(const PlanningInput& in) {
+  if (in.map == nullptr || in.peers == nullptr || in.messages == nullptr) {
+    throw std::invalid_argument("AgentPlanner::step needs the map, the peers and the messages");
+  }
   PlanningOutput out;
   if (in.time - last_heartbeat_ >= kHeartbeatPeriod) {
     out.messages.push_back(message(PriorityKind::kHeartbeat, 0, in.time));
@@ -248,7 +255,9 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
     pp.priority = p.path.priority;
     pp.position = xy(p.stamp >= 0 ? p.position : p.path.waypoints.front());
     pp.version = p.path.version;
-    for (const Eigen::Vector3d& w : p.path.waypoints) pp.path.push_back(xy(w));
+    front_end::Path2D whole;
+    for (const Eigen::Vector3d& w : p.path.waypoints) whole.push_back(xy(w));
+    pp.path = p.stamp >= 0 ? front_end::aheadOf(whole, pp.position) : whole;
     peers.push_back(std::move(pp));
   }
   if (in.map_updated && !blocked_) blocked_ = blockedAhead(*in.map, xy(in.position));

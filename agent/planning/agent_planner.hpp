@@ -34,6 +34,7 @@ struct PlanningInput {
   bool active = false;     // the mission is in flight (flying or braking): plan
   bool following = false;  // the controller is tracking the trajectory (false while braking: start over)
   bool map_updated = false;                            // a scan was integrated since the last call
+  // Required (step() throws std::invalid_argument without them):
   const mapping::Clearance* map = nullptr;
   const std::vector<PeerState>* peers = nullptr;
   const std::vector<PriorityMessage>* messages = nullptr;  // received since the last call

@@ -48,31 +48,10 @@ std::string writeReferences(const Scenario& sc) {
   return dir;
 }
 
-struct Launch {
-  int exit = -1;
-  nlohmann::json report;
-  std::string out;
-  std::string output;
-};
+using test::Launch;
 
 Launch launch(const std::vector<std::string>& extra, const std::string& scenario = kScenario) {
-  Launch l;
-  l.out = test::makeTempDir("skyswarm-launch") + "/out";
-  std::vector<std::string> cmd = {test::binPath("swarm-launch"), scenario, "--out", l.out, "--domain",
-                                  std::to_string(test::claimDomain())};
-  cmd.insert(cmd.end(), extra.begin(), extra.end());
-  ChildProcess::Options o;
-  o.stdout_file = l.out + ".log";
-  ChildProcess p(cmd, o);
-  const auto s = p.wait(240s);
-  l.exit = s ? *s : p.stop();
-  std::ifstream log(l.out + ".log");
-  std::stringstream text;
-  text << log.rdbuf();
-  l.output = text.str();
-  std::ifstream report(l.out + "/report.json");
-  if (report) l.report = nlohmann::json::parse(report);
-  return l;
+  return test::runLaunch(scenario, extra);
 }
 
 TEST(Launch, ReferenceMissionSucceedsAndTheReportMatchesTheFixture) {

@@ -80,4 +80,24 @@ std::vector<GtRow> parseGroundTruth(const std::string& csv) {
   return rows;
 }
 
+Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s) {
+  Launch l;
+  l.out = makeTempDir("skyswarm-launch") + "/out";
+  std::vector<std::string> cmd = {binPath("swarm-launch"), scenario, "--out", l.out, "--domain",
+                                  std::to_string(claimDomain())};
+  cmd.insert(cmd.end(), extra.begin(), extra.end());
+  ChildProcess::Options o;
+  o.stdout_file = l.out + ".log";
+  ChildProcess p(cmd, o);
+  const auto s = p.wait(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(wall_timeout_s)));
+  l.exit = s ? *s : p.stop();
+  std::ifstream log(l.out + ".log");
+  std::stringstream text;
+  text << log.rdbuf();
+  l.output = text.str();
+  std::ifstream report(l.out + "/report.json");
+  if (report) l.report = nlohmann::json::parse(report);
+  return l;
+}
+
 }  // namespace swarm::test
