@@ -115,6 +115,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   if (d.plan.status == front_end::PlanStatus::kSolved) {
     path2d_ = d.plan.path;
     blocked_ = false;
+    best_distance_ = 1e18;  // progress is measured along the new path from the next step on
     path_.version += 1;
     path_.priority = me_.priority;
     path_.altitude = me_.goal.z();
@@ -242,9 +243,12 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   have_map_ = have_map_ || in.map_updated;
   if (!have_map_ || !in.active) return out;
 
-  const double d = (me_.goal - in.position).norm();
+  // Progress: the length of the path still ahead (a detour the path takes on purpose is progress; the
+  // straight distance to the goal is not the measure), or the distance to the goal without a path.
+  const double d = path2d_.size() >= 2 ? front_end::pathLength(front_end::aheadOf(path2d_, xy(in.position)))
+                                       : (me_.goal - in.position).norm();
   if (d < best_distance_ - kProgressStep || !in.following) {
-    best_distance_ = std::min(best_distance_, d);
+    best_distance_ = d;
     best_distance_time_ = in.time;
   }
   std::vector<front_end::PeerPath> peers;

@@ -127,14 +127,15 @@ double peerClearance(const OptimizationProblem& pr, const UniformBSpline& s) {
   return d;
 }
 
-// Arguments: mode 0 = proposed, 1 = usenko, 2 = proposed with lambda_c = 1000 (100x the default); solver
+// Arguments: mode 0 = proposed (lambda_c = 1000, the default), 1 = usenko, 2 = proposed with lambda_c = 10
+// (too weak against the other terms: fewer results keep apart); solver
 // 0 = L-BFGS, 1 = MMA. "apart" counts results whose fine-grid distance to both peers is >= 0.95 d_uav: the
 // penalty is zero from D on, so its optimum sits on D and the minimum between samples dips a little below.
 void BM_Optimize(benchmark::State& state) {
   const int mode = static_cast<int>(state.range(0));
   OptimizerLimits limits;
   limits.reciprocal = mode != 1;
-  if (mode == 2) limits.lambda_c = 1000.0;
+  if (mode == 2) limits.lambda_c = 10.0;
   const swarm::config::BackEndParams params;
   BsplineOptimizer opt(params, limits);
   opt.setSolver(state.range(1) == 0 ? Solver::kLbfgs : Solver::kMma);
@@ -161,7 +162,7 @@ void BM_Optimize(benchmark::State& state) {
   state.counters["clear"] = runs ? static_cast<double>(clear) / runs : 0.0;
   state.counters["apart"] = runs ? static_cast<double>(apart) / runs : 0.0;
   state.counters["cost_ratio"] = quantile(ratio, 0.5);
-  const char* modes[] = {"proposed", "usenko", "proposed, lambda_c 1000"};
+  const char* modes[] = {"proposed", "usenko", "proposed, lambda_c 10"};
   state.SetLabel(std::string(modes[mode]) + (state.range(1) == 0 ? ", L-BFGS" : ", MMA"));
 }
 BENCHMARK(BM_Optimize)->ArgsProduct({{0, 1, 2}, {0, 1}})->Iterations(kVariations)->Unit(benchmark::kMillisecond);

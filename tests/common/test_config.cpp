@@ -137,6 +137,14 @@ TEST(Config, CrossFieldRules) {
   p = PlannerParams();
   p.rrt.attempts = 0;
   EXPECT_THROW(p.validate(), ConfigError);
+  p = PlannerParams();
+  p.optimizer.horizon_segments = 1;  // the back end needs at least one segment beyond the held one
+  try {
+    p.validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "planner.optimizer.horizon_segments");
+  }
 }
 
 TEST(Config, HoverRotorSpeedCarriesTheWeight) {
