@@ -88,6 +88,8 @@ Path2D aheadOf(const Path2D& path, const Eigen::Vector2d& position) {
   Path2D out{from};
   out.insert(out.end(), path.begin() + static_cast<std::ptrdiff_t>(seg) + 1, path.end());
   if (out.size() == 1) out.push_back(path.back());
+  // The closest point may be a corner: no zero-length first segment.
+  if (out.size() > 2 && (out[1] - out[0]).norm() < 1e-9) out.erase(out.begin());
   return out;
 }
 

@@ -36,27 +36,16 @@ PriorityMessage AgentPlanner::message(PriorityKind kind, std::uint32_t target, d
 // inflation next to an obstacle it is passing), then every segment after it.
 bool AgentPlanner::blockedAhead(const mapping::Clearance& map, const Eigen::Vector2d& position) const {
   if (path2d_.size() < 2) return false;
-  std::size_t seg = 0;
-  double best = 1e18;
-  Eigen::Vector2d from = path2d_.front();
-  for (std::size_t i = 0; i + 1 < path2d_.size(); ++i) {
-    const Eigen::Vector2d ab = path2d_[i + 1] - path2d_[i];
-    const double s = ab.squaredNorm() > 0 ? std::clamp((position - path2d_[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
-    const Eigen::Vector2d q = path2d_[i] + s * ab;
-    if ((q - position).norm() < best) {
-      best = (q - position).norm();
-      seg = i;
-      from = q;
-    }
-  }
+  front_end::Path2D ahead = front_end::aheadOf(path2d_, position);
   // Step out of the inflation along the path (at most escape_radius).
-  const Eigen::Vector2d dir = (path2d_[seg + 1] - from).normalized();
-  for (double s = 0.0; !map.free2D(from) && s < params_.rrt.escape_radius; s += 0.5 * params_.grid_cell) {
+  Eigen::Vector2d& from = ahead.front();
+  const double first = (ahead[1] - from).norm();
+  const Eigen::Vector2d dir = first > 1e-9 ? Eigen::Vector2d((ahead[1] - from) / first) : Eigen::Vector2d::Zero();
+  for (double s = 0.0; !map.free2D(from) && s < std::min(first, params_.rrt.escape_radius); s += 0.5 * params_.grid_cell) {
     from += 0.5 * params_.grid_cell * dir;
   }
-  if (!map.segmentFree2D(from, path2d_[seg + 1])) return true;
-  for (std::size_t i = seg + 1; i + 1 < path2d_.size(); ++i) {
-    if (!map.segmentFree2D(path2d_[i], path2d_[i + 1])) return true;
+  for (std::size_t i = 0; i + 1 < ahead.size(); ++i) {
+    if (!map.segmentFree2D(ahead[i], ahead[i + 1])) return true;
   }
   return false;
 }

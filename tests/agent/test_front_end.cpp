@@ -26,6 +26,21 @@ double minObstacleDistance(const KnownMap& m, const Path2D& path) {
   return best;
 }
 
+TEST(PathGeometry, AheadOfKeepsThePartFromTheClosestPointOn) {
+  const Path2D path{{0, 0}, {10, 0}, {10, 10}};
+  const Path2D mid = aheadOf(path, {5, 1});
+  ASSERT_EQ(mid.size(), 3u);
+  EXPECT_TRUE(mid[0].isApprox(Eigen::Vector2d(5, 0)));
+  EXPECT_TRUE(mid[1].isApprox(Eigen::Vector2d(10, 0)));
+  const Path2D corner = aheadOf(path, {11, -1});  // closest to the corner: no zero-length first segment
+  ASSERT_EQ(corner.size(), 2u);
+  EXPECT_TRUE(corner[0].isApprox(Eigen::Vector2d(10, 0)));
+  const Path2D end = aheadOf(path, {10, 12});
+  ASSERT_EQ(end.size(), 2u);
+  EXPECT_TRUE(end[0].isApprox(Eigen::Vector2d(10, 10)));
+  EXPECT_NEAR(pathLength(aheadOf(path, {0, -3})), 20.0, 1e-12);
+}
+
 TEST(FrontEnd, PathsNeverCrossKnownObstaclesAndMostSearchesSucceed) {
   config::RrtParams p;
   int solved = 0, solvable = 0;
