@@ -99,7 +99,8 @@ std::vector<Eigen::Vector3d> waypointsFrom(const Eigen::Vector3d& from, const st
 }  // namespace
 
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age) {
-  return position_sigma + std::min(kMaxStaleGrowth, params.stale_growth * std::max(0.0, age - params.peer_timeout));
+  return params.peer_margin + position_sigma +
+         std::min(kMaxStaleGrowth, params.stale_growth * std::max(0.0, age - params.peer_timeout));
 }
 
 RecedingHorizon::RecedingHorizon(const config::PlannerParams& params, double min_separation)

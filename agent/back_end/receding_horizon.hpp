@@ -62,7 +62,7 @@ class RecedingHorizon {
   UniformBSpline trajectory_;
 };
 
-// The keep-out a peer's shared trajectory gets beyond d_uav: its position uncertainty, plus, once the peer
+// The keep-out a peer's shared trajectory gets beyond d_uav: peer_margin and its position uncertainty, plus, once the peer
 // has been silent (no pose) for longer than `peer_timeout`, `stale_growth` per further second, up to 3 m
 // (DESIGN.md: a silent peer stays an obstacle, growing with the time since it was last heard).
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age);

@@ -23,6 +23,8 @@ struct BackEndParams {
   double max_time_ms = 20.0;           // NLopt wall-time cap per replan [ms]
   double xtol_rel = 1e-4;              // NLopt relative tolerance on the control points
   double safe_clearance = 0.3;         // a trajectory whose centre comes closer to an obstacle is unsafe [m]
+  double peer_margin = 0.1;            // added to d_uav for every peer: Q_c is zero from its distance on, so the
+                                       // optimum sits on it; this covers tracking error [m]
   double peer_timeout = 1.0;           // a peer's trajectory older than this is stale: its keep-out grows [s]
   double stale_growth = 0.5;           // keep-out growth per second of staleness [m/s]
 
@@ -44,6 +46,7 @@ struct BackEndParams {
     v.number("max_time_ms", s.max_time_ms, "ms", 0.1, 10000.0);
     v.number("xtol_rel", s.xtol_rel, "", 1e-12, 1.0);
     v.number("safe_clearance_m", s.safe_clearance, "m", 0.0, 10.0);
+    v.number("peer_margin_m", s.peer_margin, "m", 0.0, 10.0);
     v.number("peer_timeout_s", s.peer_timeout, "s", 0.0, 100.0);
     v.number("stale_growth_mps", s.stale_growth, "m/s", 0.0, 100.0);
   }

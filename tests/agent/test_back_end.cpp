@@ -539,16 +539,17 @@ TEST(BsplineOptimizer, HeadOnVehiclesKeepDuavWithTheReciprocalTerm) {
   ASSERT_LT(minDistance(lineSpline({0, 0, 1}, {1, 0, 0}, 3.0, kDt, 12),
                         lineSpline({10, 0.05, 1}, {-1, 0, 0}, 3.0, kDt, 12), 3.0, 6.5),
             0.1);
-  // A penalty that is zero from D on leaves the optimum on D itself (0.997 m on the fine grid with the
-  // defaults and no margin): the vehicles keep d_uav when each peer gets a 5 cm margin, as the swarm gives
-  // for tracking error. With the default lambda_c and with the 100x larger one bench_back_end favours.
+  // A penalty that is zero from D on leaves the optimum on D itself (0.997 m on the fine grid without a
+  // margin): the vehicles keep d_uav with the peer margin the swarm adds to every peer (peer_margin_m, for
+  // tracking error). With the default lambda_c and with the old, 100x weaker one.
+  const double margin = config::BackEndParams{}.peer_margin;
   OptimizerLimits proposed;
-  EXPECT_GE(headOn(proposed, 0.05, 3), proposed.d_uav);
-  proposed.lambda_c = 1000.0;
-  EXPECT_GE(headOn(proposed, 0.05, 3), proposed.d_uav);
+  EXPECT_GE(headOn(proposed, margin, 3), proposed.d_uav);
+  proposed.lambda_c = 10.0;
+  EXPECT_GE(headOn(proposed, margin, 3), proposed.d_uav);
   OptimizerLimits usenko;
   usenko.reciprocal = false;
-  EXPECT_LT(headOn(usenko, 0.05, 3), usenko.d_uav);
+  EXPECT_LT(headOn(usenko, margin, 3), usenko.d_uav);
 }
 
 }  // namespace

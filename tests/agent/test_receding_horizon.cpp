@@ -315,6 +315,9 @@ TEST(RecedingHorizon, PeerKeepOutGrowsOnlyAfterTheTimeoutAndIsCapped) {
   config::BackEndParams p;
   p.peer_timeout = 1.0;
   p.stale_growth = 0.5;
+  // The fixed margin is part of every keep-out; without it the rest is sigma plus the capped growth.
+  EXPECT_NEAR(peerKeepOut(p, 0.0, 0.0), p.peer_margin, 1e-12);
+  p.peer_margin = 0.0;
   const double sigma = 0.2;
   for (double age : {-1.0, 0.0, 0.5, 1.0}) EXPECT_DOUBLE_EQ(peerKeepOut(p, sigma, age), sigma) << "age " << age;
   EXPECT_NEAR(peerKeepOut(p, sigma, 2.0), sigma + 0.5, 1e-12);
