@@ -145,6 +145,7 @@ int main(int argc, char** argv) {
                    fsm.state() == swarm::agent::MissionState::kEmergency;
       pin.following = fsm.state() == swarm::agent::MissionState::kFlying;
       pin.map_updated = in.scan.has_value();
+      pin.plan_trajectory = !reference;
       pin.map = &perception.clearance();
       pin.peers = &in.peers;
       pin.messages = &in.priority_messages;
@@ -155,7 +156,6 @@ int main(int argc, char** argv) {
       const double plan_ms = swarm::threadCpuMs() - p0;
       if (reference) {
         if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
-        plan.trajectory.reset();  // the reference is not shared as a planned trajectory
       } else if (planner.trajectory() != nullptr) {
         trajectory = *planner.trajectory();
         if (plan.trajectory) trajectory_safe = plan.safe;

@@ -103,6 +103,10 @@ double peerKeepOut(const config::BackEndParams& params, double position_sigma, d
          std::min(kMaxStaleGrowth, params.stale_growth * std::max(0.0, age - params.peer_timeout));
 }
 
+UniformBSpline hoverSpline(const Eigen::Vector3d& p, double time, double dt) {
+  return UniformBSpline(std::vector<Eigen::Vector3d>(kOrder, p), kOrder, time, dt);
+}
+
 RecedingHorizon::RecedingHorizon(const config::PlannerParams& params, double min_separation)
     : params_(params), min_separation_(min_separation), optimizer_(params.optimizer, limitsOf(params)) {}
 
@@ -187,10 +191,17 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
                " m of an obstacle";
     return r;
   }
-  if (!in.peers.empty() && o.min_peer_distance < min_separation_) {
-    r.detail = "the trajectory comes within " + std::to_string(o.min_peer_distance).substr(0, 4) +
-               " m of a peer's";
-    return r;
+  // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation.
+  for (const PeerTrajectory& peer : in.peers) {
+    double closest = std::numeric_limits<double>::infinity();
+    for (double t = t_c; t <= o.spline.endTime(); t += 0.05) {
+      closest = std::min(closest, (o.spline.evaluate(t) - peer.spline.evaluate(t)).norm());
+    }
+    if (closest < min_separation_ + peer.extra_keep_out) {
+      r.detail = "the trajectory comes within " + std::to_string(closest).substr(0, 4) + " m of peer agent " +
+                 std::to_string(peer.id) + "'s";
+      return r;
+    }
   }
   double top = 0.0;
   for (double t = t_c; t <= o.spline.endTime(); t += 0.05) top = std::max(top, o.spline.evaluate(t, 1).norm());

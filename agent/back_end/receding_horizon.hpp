@@ -8,8 +8,8 @@
 //   3. the next `horizon_segments - 1` segments' control points are sampled from the polynomial and optimised
 //      (BsplineOptimizer: smoothness, obstacles, peers' trajectories, derivatives, limits) — the planning
 //      horizon;
-//   4. the result is checked: it must keep `safe_clearance` from obstacles and `min_separation` from every
-//      peer's trajectory; otherwise it is refused (the caller brakes to a hover and this class restarts from
+//   4. the result is checked: it must keep `safe_clearance` from obstacles, `min_separation` plus the
+//      peer's extra keep-out from every peer's trajectory, and stay under 1.3 v_max; otherwise it is refused (the caller brakes to a hover and this class restarts from
 //      the vehicle's measured state at the next replan).
 // No DDS, no map classes (the distance field comes in as a function).
 
@@ -66,5 +66,9 @@ class RecedingHorizon {
 // has been silent (no pose) for longer than `peer_timeout`, `stale_growth` per further second, up to 3 m
 // (DESIGN.md: a silent peer stays an obstacle, growing with the time since it was last heard).
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age);
+
+// A quintic spline holding still at p from `time` on (knot spacing dt): a hover, or a peer known only by
+// its position.
+UniformBSpline hoverSpline(const Eigen::Vector3d& p, double time, double dt);
 
 }  // namespace swarm::back_end

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
@@ -197,8 +198,9 @@ void AgentLink::takePeerPlans() {
     if (const auto p = peer_paths_->latest(ps.id); p && p->version() > seen.path) {
       seen.path = p->version();
       const std::string who = "swarm/path of agent " + std::to_string(ps.id);
-      if (!std::isfinite(p->header().stamp()) || !std::isfinite(p->altitude()) || !finite(p->goal())) {
-        reject(who + " with a non-finite field");
+      if (!std::isfinite(p->header().stamp()) || !(std::abs(p->altitude()) < kMaxCoordinate) ||
+          !sanePoints({p->goal()})) {
+        reject(who + " with a non-finite or impossible field");
       } else if (p->waypoints().empty() || p->waypoints().size() > kMaxWaypoints) {
         reject(who + " with " + std::to_string(p->waypoints().size()) + " waypoints (1.." +
                std::to_string(kMaxWaypoints) + ")");
@@ -280,7 +282,7 @@ void AgentLink::takePeerPoses() {
       reject("swarm/pose from agent " + std::to_string(p.agent_id()) + ", which is not in the scenario");
       continue;
     }
-    if (!std::isfinite(p.header().stamp()) || !finite(p.position()) || !finite(p.velocity()) ||
+    if (!std::isfinite(p.header().stamp()) || !sanePoints({p.position()}) || !finite(p.velocity()) ||
         !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
       reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");
       continue;
@@ -476,20 +478,28 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   status_->write(s);
 }
 
+// A sample the middleware refused is not announced in the next command (peers would wait for it forever in
+// lockstep): the topic's announced version goes back to the last one sent. Returns 0.
+std::uint32_t AgentLink::unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous) {
+  spdlog::warn("{}: the middleware refused a sample; it is not announced", topic);
+  announced = previous;
+  return 0;
+}
+
 std::uint32_t AgentLink::publishPath(double stamp, const planning::SharedPath& path) {
   Path p;
   p.agent_id(id_);
   p.header().stamp(stamp);
   p.header().seq(++path_seq_);
   if (path.version <= path_version_) throw std::logic_error("swarm/path versions must increase");
-  path_version_ = path.version;
+  const std::uint32_t previous = std::exchange(path_version_, path.version);
   p.version(path.version);
   p.priority(path.priority);
   p.altitude(path.altitude);
   p.waypoints(toIdl(path.waypoints));
   p.goal(dds::toIdl(path.goal));
   p.reaches_goal(path.reaches_goal);
-  path_->write(p);
+  if (!path_->write(p)) return unsent("swarm/path", path_version_, previous);
   return path_version_;
 }
 
@@ -498,14 +508,15 @@ std::uint32_t AgentLink::publishPriority(double stamp, const planning::PriorityM
   p.agent_id(id_);
   p.header().stamp(stamp);
   p.header().seq(++priority_seq_);
-  p.version(++priority_version_);
+  const std::uint32_t previous = priority_version_++;
+  p.version(priority_version_);
   p.level(m.level);
   p.kind(static_cast<PriorityKind>(m.kind));
   p.target_agent_id(m.target);
   p.conflict_path_version(m.conflict_path_version);
   p.escalation(m.escalation);
   p.reason(m.reason.substr(0, 128));
-  priority_->write(p);
+  if (!priority_->write(p)) return unsent("swarm/priority", priority_version_, previous);
   return priority_version_;
 }
 
@@ -515,7 +526,7 @@ std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedT
   p.header().stamp(stamp);
   p.header().seq(++trajectory_seq_);
   if (t.version <= trajectory_version_) throw std::logic_error("swarm/trajectory versions must increase");
-  trajectory_version_ = t.version;
+  const std::uint32_t previous = std::exchange(trajectory_version_, t.version);
   p.version(t.version);
   p.path_version(t.path_version);
   p.order(static_cast<std::uint32_t>(t.spline.order()));
@@ -523,7 +534,7 @@ std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedT
   p.knot_interval(t.spline.knotInterval());
   p.control_points(toIdl(t.spline.controlPoints()));
   p.emergency(t.emergency);
-  trajectory_->write(p);
+  if (!trajectory_->write(p)) return unsent("swarm/trajectory", trajectory_version_, previous);
   return trajectory_version_;
 }
 

@@ -108,7 +108,7 @@ class AgentLink {
   void publishStatus(double stamp, const StatusReport& status);
   // The own plans for peers, announced in the next command so peers wait for them in lockstep. Paths and
   // trajectories carry the planner's version (it must increase); priority samples are numbered here.
-  // Return the version sent.
+  // Return the version sent, or 0 when the middleware refused the sample (then it is not announced).
   std::uint32_t publishPath(double stamp, const planning::SharedPath& path);
   std::uint32_t publishPriority(double stamp, const planning::PriorityMessage& message);
   std::uint32_t publishTrajectory(double stamp, const planning::SharedTrajectory& trajectory);
@@ -123,6 +123,7 @@ class AgentLink {
   void takePeerPlans();
   PeerState* peer(std::uint32_t id);
   void reject(const std::string& what);
+  std::uint32_t unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous);
 
   std::uint32_t id_;
   double rotor_speed_max_;

@@ -51,10 +51,13 @@ bool AgentPlanner::blockedAhead(const mapping::Clearance& map, const Eigen::Vect
 }
 
 std::string AgentPlanner::frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers) {
-  if (path2d_.empty()) return "first path";
-  if (request_from_) return "agent " + std::to_string(*request_from_) + " asked us to re-plan";
   const double since = in.time - last_frontend_;
   const double period = 1.0 / params_.replan_rate_hz;
+  // A search that failed is tried again at the replan rate, not at every tick.
+  if (path2d_.empty()) return since >= period ? "first path" : std::string();
+  if (!requests_.empty() && (fresh_request_ || since >= period)) {
+    return "agent " + std::to_string(requests_.front()) + " asked us to re-plan";
+  }
   if (since < period) return {};
   if (waiting_on_) {
     for (const front_end::PeerPath& p : peers) {
@@ -88,12 +91,11 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   const double c0 = threadCpuMs();
   last_frontend_ = in.time;
   const bool fresh = trigger == "no progress";  // a new search, not a repair of the old path
-  const front_end::PeerPath* avoid = nullptr;
-  if (request_from_) {
-    for (const front_end::PeerPath& p : peers) {
-      if (p.id == *request_from_) avoid = &p;
-    }
+  const front_end::PeerPath* avoid = nullptr;  // the first requester's path (the search avoids one)
+  for (const front_end::PeerPath& p : peers) {
+    if (!requests_.empty() && p.id == requests_.front()) avoid = &p;
   }
+  fresh_request_ = false;
   const front_end::PriorityDecision d =
       front_end_.plan(*in.map, me_.id, me_.priority, xy(in.position), xy(me_.goal), peers, in.time,
                       fresh || path2d_.empty() ? nullptr : &path2d_, avoid);
@@ -123,12 +125,15 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   } else if (blocked_) {
     log << "; holding before the obstacle";
   }
-  if (request_from_) {
-    PriorityMessage m = message(PriorityKind::kReplanDone, *request_from_, in.time);
-    m.conflict_path_version = path_.version;
-    m.reason = d.reason;
-    out.messages.push_back(m);
-    request_from_.reset();
+  // Requests are answered once served (a failed search keeps them for the next try).
+  if (d.plan.status == front_end::PlanStatus::kSolved) {
+    for (std::uint32_t requester : requests_) {
+      PriorityMessage m = message(PriorityKind::kReplanDone, requester, in.time);
+      m.conflict_path_version = path_.version;
+      m.reason = d.reason;
+      out.messages.push_back(m);
+    }
+    requests_.clear();
   }
   waiting_on_.reset();
   yielding_to_.reset();
@@ -183,19 +188,19 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
   const double horizon_s = params_.optimizer.horizon_segments * params_.knot_interval;
   const double reach = 2.0 * params_.v_max * horizon_s + params_.d_uav + kPeerRangeMargin;
   for (const PeerState& p : *in.peers) {
-    if (p.stamp < 0 && p.trajectory.version == 0) continue;  // never heard
-    if ((p.position - in.position).norm() > reach) continue;
+    const bool has_trajectory = p.trajectory.version > 0 && !p.trajectory.spline.empty();
+    if (p.stamp < 0 && !has_trajectory) continue;  // never heard
+    // Where it is: its pose, or (no pose yet) its trajectory now.
+    const Eigen::Vector3d where = p.stamp >= 0 ? p.position : p.trajectory.spline.evaluate(in.time);
+    if ((where - in.position).norm() > reach) continue;
     back_end::PeerTrajectory t;
     t.id = p.id;
     // Its last trajectory (after its end it rests there: a peer holding at its goal publishes no more), or
     // with none yet, where it is. The keep-out grows once the peer itself has gone silent.
-    const double silent = p.live ? in.time - p.stamp : 1e3;
+    const double heard = p.stamp >= 0 ? p.stamp : p.trajectory.stamp;
+    const double silent = p.live ? in.time - heard : 1e3;
     t.extra_keep_out = back_end::peerKeepOut(params_.optimizer, p.position_sigma, silent);
-    if (p.trajectory.version > 0 && !p.trajectory.spline.empty()) {
-      t.spline = p.trajectory.spline;
-    } else {
-      t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, p.position), 6, in.time, params_.knot_interval);
-    }
+    t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
     h.peers.push_back(std::move(t));
   }
   const back_end::HorizonResult r = horizon_.replan(h);
@@ -204,13 +209,16 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
   t.version = ++trajectory_version_;
   t.path_version = path_.version;
   t.stamp = in.time;
-  if (r.safe) {
+  if (r.safe && in.following) {
     t.spline = horizon_.trajectory();
   } else {
-    // Braking to a hover here: that is what peers should expect of us.
-    t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, in.position), 6, in.time, params_.knot_interval);
+    // Braking to a hover (the mission brakes to where it can stop at a_max): that is what peers should
+    // expect of us until the mission follows a trajectory again.
+    const double v = in.velocity.norm();
+    const Eigen::Vector3d stop = in.position + in.velocity * (v / (2.0 * params_.a_max));
+    t.spline = back_end::hoverSpline(stop, in.time, params_.knot_interval);
     t.emergency = true;
-    out.log += (out.log.empty() ? "" : "; ") + std::string("back end: ") + r.detail;
+    if (!r.safe) out.log += (out.log.empty() ? "" : "; ") + std::string("back end: ") + r.detail;
   }
   out.trajectory = std::move(t);
   out.backend_ms = threadCpuMs() - c0;
@@ -226,8 +234,16 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
     last_heartbeat_ = in.time;
   }
   for (const PriorityMessage& m : *in.messages) {
-    if (m.target != me_.id) continue;
-    if (m.kind == PriorityKind::kReplanRequest) request_from_ = m.from;
+    if (m.target != me_.id || m.kind != PriorityKind::kReplanRequest) continue;
+    // Only a lower-priority peer may ask, and only about the path we still have (a request about an
+    // older one was overtaken by our re-plan since).
+    if (front_end::higherPriority(m.level, m.from, me_.priority, me_.id)) {
+      out.log += "ignored a re-plan request from higher-priority agent " + std::to_string(m.from) + "; ";
+      continue;
+    }
+    if (m.conflict_path_version != path_.version) continue;
+    if (std::find(requests_.begin(), requests_.end(), m.from) == requests_.end()) requests_.push_back(m.from);
+    fresh_request_ = true;
   }
   have_map_ = have_map_ || in.map_updated;
   if (!have_map_ || !in.active) return out;
@@ -245,7 +261,7 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
     if (p.path.version == 0) continue;
     front_end::PeerPath pp;
     pp.id = p.id;
-    pp.priority = p.path.priority;
+    pp.priority = p.priority;  // its latest announcement (path or heartbeat)
     pp.position = xy(p.stamp >= 0 ? p.position : p.path.waypoints.front());
     pp.version = p.path.version;
     front_end::Path2D whole;
@@ -256,7 +272,7 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   if (in.map_updated && !blocked_) blocked_ = blockedAhead(*in.map, xy(in.position));
   const std::string trigger = frontEndTrigger(in, peers);
   if (!trigger.empty()) runFrontEnd(in, peers, trigger, out);
-  if (need_backend_ || in.time >= next_backend_ - 1e-9) runBackEnd(in, out);
+  if (in.plan_trajectory && (need_backend_ || in.time >= next_backend_ - 1e-9)) runBackEnd(in, out);
   return out;
 }
 

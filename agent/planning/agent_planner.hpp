@@ -34,6 +34,7 @@ struct PlanningInput {
   bool active = false;     // the mission is in flight (flying or braking): plan
   bool following = false;  // the controller is tracking the trajectory (false while braking: start over)
   bool map_updated = false;                            // a scan was integrated since the last call
+  bool plan_trajectory = true;  // run the back end (false: the vehicle flies a given reference)
   // Required (step() throws std::invalid_argument without them):
   const mapping::Clearance* map = nullptr;
   const std::vector<PeerState>* peers = nullptr;
@@ -92,7 +93,8 @@ class AgentPlanner {
   double last_frontend_ = -1e9, next_backend_ = -1e9, last_heartbeat_ = -1e9;
   double best_distance_ = 1e18, best_distance_time_ = 0.0;
   bool have_map_ = false, blocked_ = false, need_backend_ = false;
-  std::optional<std::uint32_t> request_from_;  // a lower-priority peer asked us to re-plan
+  std::vector<std::uint32_t> requests_;        // lower-priority peers that asked us to re-plan
+  bool fresh_request_ = false;                 // ... not tried yet (tried ones wait for the replan period)
   std::optional<std::uint32_t> waiting_on_;    // we asked this peer to re-plan
   std::uint32_t waiting_on_version_ = 0;       // ... whose path had this version
   std::optional<std::uint32_t> yielding_to_;

@@ -25,8 +25,8 @@ struct BackEndParams {
   double safe_clearance = 0.3;         // a trajectory whose centre comes closer to an obstacle is unsafe [m]
   double peer_margin = 0.1;            // added to d_uav for every peer: Q_c is zero from its distance on, so the
                                        // optimum sits on it; this covers tracking error [m]
-  double peer_timeout = 1.0;           // a peer's trajectory older than this is stale: its keep-out grows [s]
-  double stale_growth = 0.5;           // keep-out growth per second of staleness [m/s]
+  double peer_timeout = 1.0;           // a peer silent (no pose) for longer than this is stale: its keep-out grows [s]
+  double stale_growth = 0.5;           // keep-out growth per second of silence beyond peer_timeout, up to 3 m [m/s]
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {

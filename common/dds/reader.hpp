@@ -27,7 +27,8 @@ namespace swarm::dds {
 
 struct ReaderOptions {
   std::size_t queue_capacity = 0;          // samples kept in arrival order; 0 = latest-per-key only
-  std::optional<std::uint32_t> only_key;   // receive only this agent_id (content filter, applied by the writer)
+  std::optional<std::uint32_t> only_key;   // receive only this agent_id (a content filter: applied by the
+                                           // writer unless it filters at the reader, see writer.hpp)
   Wakeup* wakeup = nullptr;                // rung after every received sample
   std::string topic_name;                  // default: the type's topic
 };

@@ -39,8 +39,8 @@ class Writer {
     }
     writer_ = participant.publisher()->create_datawriter(topic, qos);
     if (writer_ == nullptr) {
-      throw DdsError("could not create a writer on " + topic_name + " (no data_writer profile '" +
-                     profileFor(topic_name) + "' in " + participant.options().qos_file + "?)");
+      throw DdsError("could not create a writer on " + topic_name + " with the QoS of profile '" +
+                     profileFor(topic_name) + "' in " + participant.options().qos_file);
     }
   }
   ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
