@@ -11,6 +11,7 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <memory>
 #include <optional>
 
 #include "agent/control/controller.hpp"
@@ -33,6 +34,16 @@ void onSignal(int) { g_stop = true; }
 double yawOf(const Eigen::Quaterniond& q) {
   const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
   return std::atan2(x.y(), x.x());
+}
+
+// In lockstep a run must not depend on how fast or loaded this machine is: the planners' wall-clock budgets
+// are lifted, and their iteration caps (rrt.max_iterations, optimizer.max_iterations) bound the work instead.
+swarm::config::PlannerParams planningParams(swarm::config::PlannerParams p, bool lockstep) {
+  if (lockstep) {
+    p.frontend_budget_ms = 1e4;
+    p.optimizer.max_time_ms = 1e4;
+  }
+  return p;
 }
 
 }  // namespace
@@ -90,9 +101,9 @@ int main(int argc, char** argv) {
     swarm::agent::MissionFsm fsm(mc);
     swarm::control::CascadedController controller(sc.planner.controller, sc.vehicle);
     swarm::Rng noise = swarm::Rng::forStream(sc.seed, id);
-    // Predicted separations below the emergency distance are refused by the back end as well.
-    swarm::planning::AgentPlanner planner(sc.planner, {id, me->priority, me->goal}, sc.planner.emergency_distance,
-                                          sc.seed ^ (0x9e3779b97f4a7c15ULL * (id + 1)));
+    // Made at the first tick, when the clock mode is known. Predicted separations below the emergency
+    // distance are refused by the back end as well.
+    std::unique_ptr<swarm::planning::AgentPlanner> planner;
     std::optional<swarm::UniformBSpline> trajectory;
     bool trajectory_safe = true;
     swarm::agent::StatusReport status;
@@ -136,6 +147,11 @@ int main(int argc, char** argv) {
         if (perception.scans() % 5 == 0) flown.push_back({est.position.head<2>(), 0x2060ff});
       }
       // Planning (the front end also runs in reference mode: it plans and shares paths).
+      if (!planner) {
+        planner = std::make_unique<swarm::planning::AgentPlanner>(
+            planningParams(sc.planner, in.lockstep), swarm::planning::AgentGoal{id, me->priority, me->goal},
+            sc.planner.emergency_distance, sc.seed ^ (0x9e3779b97f4a7c15ULL * (id + 1)));
+      }
       const double p0 = swarm::threadCpuMs();
       swarm::planning::PlanningInput pin;
       pin.time = in.time;
@@ -149,15 +165,15 @@ int main(int argc, char** argv) {
       pin.map = &perception.clearance();
       pin.peers = &in.peers;
       pin.messages = &in.priority_messages;
-      swarm::planning::PlanningOutput plan = planner.step(pin);
+      swarm::planning::PlanningOutput plan = planner->step(pin);
       if (!plan.log.empty()) spdlog::info("t={:.2f} s: {}", in.time, plan.log);
       if (plan.frontend_ms >= 0) frontend_ms.add(plan.frontend_ms);
       if (plan.backend_ms >= 0) backend_ms.add(plan.backend_ms);
       const double plan_ms = swarm::threadCpuMs() - p0;
       if (reference) {
         if (fsm.flyingSince() >= 0 && !trajectory) trajectory = swarm::agent::shifted(*reference, fsm.flyingSince());
-      } else if (planner.trajectory() != nullptr) {
-        trajectory = *planner.trajectory();
+      } else if (planner->trajectory() != nullptr) {
+        trajectory = *planner->trajectory();
         if (plan.trajectory) trajectory_safe = plan.safe;
       }
 
@@ -194,18 +210,18 @@ int main(int argc, char** argv) {
       if (plan.path) link.publishPath(in.time, *plan.path);
       for (const swarm::planning::PriorityMessage& m : plan.messages) link.publishPriority(in.time, m);
       if (plan.trajectory) link.publishTrajectory(in.time, *plan.trajectory);
-      const bool detail_changed = planner.detail() != last_planner_detail;
-      last_planner_detail = planner.detail();
+      const bool detail_changed = planner->detail() != last_planner_detail;
+      last_planner_detail = planner->detail();
       if (out.changed || detail_changed || in.time - last_status >= 1.0 || !in.running) {
         status.state = static_cast<int>(out.state);
         status.goal_reached = out.state == swarm::agent::MissionState::kGoalReached ||
                               out.state == swarm::agent::MissionState::kLanding ||
                               out.state == swarm::agent::MissionState::kLanded;
         status.distance_to_goal = (est.position - me->goal).norm();
-        status.detail = planner.detail().empty() || out.state != swarm::agent::MissionState::kFlying
+        status.detail = planner->detail().empty() || out.state != swarm::agent::MissionState::kFlying
                             ? out.detail
-                            : planner.detail();
-        status.replans = planner.replans();
+                            : planner->detail();
+        status.replans = planner->replans();
         status.control = control_ms;
         status.mapping = mapping_ms;
         status.frontend = frontend_ms;
@@ -236,7 +252,7 @@ int main(int argc, char** argv) {
     spdlog::info("planning: front end {} runs, median {:.2f} ms, p99 {:.2f} ms; back end {} runs, median {:.2f} ms, "
                  "p99 {:.2f} ms of CPU; {} paths",
                  frontend_ms.count(), frontend_ms.quantileMs(0.5), frontend_ms.quantileMs(0.99), backend_ms.count(),
-                 backend_ms.quantileMs(0.5), backend_ms.quantileMs(0.99), planner.path().version);
+                 backend_ms.quantileMs(0.5), backend_ms.quantileMs(0.99), planner ? planner->path().version : 0);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
