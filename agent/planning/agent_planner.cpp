@@ -164,7 +164,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   }
   if (d.plan.status != front_end::PlanStatus::kSolved) detail_ = "no path to the goal: " + d.reason;
   out.frontend_ms = threadCpuMs() - c0;
-  out.log = log.str();
+  out.log += log.str();
 }
 
 void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
