@@ -84,14 +84,11 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
   peers.queue_capacity = 4096;
   peers.wakeup = &wakeup_;
   peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers);
-  dds::ReaderOptions latest;
-  latest.wakeup = &wakeup_;
-  peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, latest);
-  peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, latest);
-  dds::ReaderOptions queued;
-  queued.queue_capacity = 4096;
-  queued.wakeup = &wakeup_;
-  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, queued);
+  // Every plan sample in order (not just the newest per key): each is validated once, and a flood of bad
+  // samples on a peer's key cannot hide that peer's good ones from us.
+  peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, peers);
+  peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, peers);
+  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, peers);
   control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_);
   pose_ = std::make_unique<dds::Writer<Pose>>(*participant_);
   status_ = std::make_unique<dds::Writer<Status>>(*participant_);
@@ -189,76 +186,93 @@ PeerState* AgentLink::peer(std::uint32_t id) {
   return it == peers_.end() ? nullptr : &*it;
 }
 
-// Paths and trajectories: the newest per peer (keep last 1); priorities: every sample, in order, since a
-// request must not be lost behind a heartbeat.
+// Versions received per peer and topic. A sample at or below the accepted version is old (transient local
+// replays history). A rejected one is counted; it still counts as delivered for the lockstep barrier when its
+// version is close above the accepted one (a peer's own bad sample must not stall the swarm), but not when it
+// is far off (a stranger's huge version must neither open the barrier early nor shadow the peer's samples).
+void AgentLink::delivered(std::uint32_t& seen, std::uint32_t accepted, std::uint32_t version, bool ok) {
+  constexpr std::uint32_t kRejectedWindow = 16;
+  if (ok || version - accepted <= kRejectedWindow) seen = std::max(seen, version);
+}
+
+PeerState* AgentLink::sender(std::uint32_t id, const char* topic) {
+  if (id == id_) return nullptr;  // our own, echoed by the middleware
+  PeerState* ps = peer(id);
+  if (ps == nullptr) reject(std::string(topic) + " from agent " + std::to_string(id) + ", which is not in the scenario");
+  return ps;
+}
+
 void AgentLink::takePeerPlans() {
-  for (std::size_t i = 0; i < peers_.size(); ++i) {
-    PeerState& ps = peers_[i];
-    Seen& seen = seen_[i];
-    if (const auto p = peer_paths_->latest(ps.id); p && p->version() > seen.path) {
-      seen.path = p->version();
-      const std::string who = "swarm/path of agent " + std::to_string(ps.id);
-      if (!std::isfinite(p->header().stamp()) || !(std::abs(p->altitude()) < kMaxCoordinate) ||
-          !sanePoints({p->goal()})) {
-        reject(who + " with a non-finite or impossible field");
-      } else if (p->waypoints().empty() || p->waypoints().size() > kMaxWaypoints) {
-        reject(who + " with " + std::to_string(p->waypoints().size()) + " waypoints (1.." +
-               std::to_string(kMaxWaypoints) + ")");
-      } else if (!sanePoints(p->waypoints())) {
-        reject(who + " with a non-finite or impossible waypoint");
-      } else {
-        ps.path.version = p->version();
-        ps.path.priority = p->priority();
-        ps.path.altitude = p->altitude();
-        ps.path.waypoints = toEigen(p->waypoints());
-        ps.path.goal = dds::toEigen(p->goal());
-        ps.path.reaches_goal = p->reaches_goal();
-        ps.path.stamp = p->header().stamp();
-        ps.priority = p->priority();
-      }
+  for (const Path& p : peer_paths_->take()) {
+    PeerState* ps = sender(p.agent_id(), "swarm/path");
+    if (ps == nullptr || p.version() <= ps->path.version) continue;
+    const std::string who = "swarm/path of agent " + std::to_string(ps->id);
+    bool ok = false;
+    if (!std::isfinite(p.header().stamp()) || !(std::abs(p.altitude()) < kMaxCoordinate) || !sanePoints({p.goal()})) {
+      reject(who + " with a non-finite or impossible field");
+    } else if (p.waypoints().empty() || p.waypoints().size() > kMaxWaypoints) {
+      reject(who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." +
+             std::to_string(kMaxWaypoints) + ")");
+    } else if (!sanePoints(p.waypoints())) {
+      reject(who + " with a non-finite or impossible waypoint");
+    } else {
+      ok = true;
     }
-    if (const auto t = peer_trajectories_->latest(ps.id); t && t->version() > seen.trajectory) {
-      seen.trajectory = t->version();
-      const std::string who = "swarm/trajectory of agent " + std::to_string(ps.id);
-      const std::size_t n = t->control_points().size();
-      if (!std::isfinite(t->header().stamp()) || !std::isfinite(t->start_time()) ||
-          !std::isfinite(t->knot_interval()) || !(t->knot_interval() > 1e-3) || t->knot_interval() > 10.0) {
-        reject(who + " with a non-finite or impossible time field");
-      } else if (t->order() < 2 || t->order() > 10 || n < t->order() || n > kMaxControlPoints) {
-        reject(who + " of order " + std::to_string(t->order()) + " with " + std::to_string(n) +
-               " control points (order 2..10, order.." + std::to_string(kMaxControlPoints) + " points)");
-      } else if (!sanePoints(t->control_points())) {
-        reject(who + " with a non-finite or impossible control point");
-      } else {
-        ps.trajectory.version = t->version();
-        ps.trajectory.path_version = t->path_version();
-        ps.trajectory.spline = UniformBSpline(toEigen(t->control_points()), static_cast<int>(t->order()),
-                                              t->start_time(), t->knot_interval());
-        ps.trajectory.emergency = t->emergency();
-        ps.trajectory.stamp = t->header().stamp();
-      }
+    delivered(seen_[static_cast<std::size_t>(ps - peers_.data())].path, ps->path.version, p.version(), ok);
+    if (!ok) continue;
+    ps->path.version = p.version();
+    ps->path.priority = p.priority();
+    ps->path.altitude = p.altitude();
+    ps->path.waypoints = toEigen(p.waypoints());
+    ps->path.goal = dds::toEigen(p.goal());
+    ps->path.reaches_goal = p.reaches_goal();
+    ps->path.stamp = p.header().stamp();
+    ps->priority = p.priority();
+  }
+  for (const Trajectory& t : peer_trajectories_->take()) {
+    PeerState* ps = sender(t.agent_id(), "swarm/trajectory");
+    if (ps == nullptr || t.version() <= ps->trajectory.version) continue;
+    const std::string who = "swarm/trajectory of agent " + std::to_string(ps->id);
+    const std::size_t n = t.control_points().size();
+    bool ok = false;
+    if (!std::isfinite(t.header().stamp()) || !std::isfinite(t.start_time()) || !std::isfinite(t.knot_interval()) ||
+        !(t.knot_interval() > 1e-3) || t.knot_interval() > 10.0) {
+      reject(who + " with a non-finite or impossible time field");
+    } else if (t.order() < 2 || t.order() > 10 || n < t.order() || n > kMaxControlPoints) {
+      reject(who + " of order " + std::to_string(t.order()) + " with " + std::to_string(n) +
+             " control points (order 2..10, order.." + std::to_string(kMaxControlPoints) + " points)");
+    } else if (!sanePoints(t.control_points())) {
+      reject(who + " with a non-finite or impossible control point");
+    } else {
+      ok = true;
     }
+    delivered(seen_[static_cast<std::size_t>(ps - peers_.data())].trajectory, ps->trajectory.version, t.version(), ok);
+    if (!ok) continue;
+    ps->trajectory.version = t.version();
+    ps->trajectory.path_version = t.path_version();
+    ps->trajectory.spline =
+        UniformBSpline(toEigen(t.control_points()), static_cast<int>(t.order()), t.start_time(), t.knot_interval());
+    ps->trajectory.emergency = t.emergency();
+    ps->trajectory.stamp = t.header().stamp();
   }
   for (const Priority& m : peer_priorities_->take()) {
-    if (m.agent_id() == id_) continue;  // our own
-    PeerState* ps = peer(m.agent_id());
-    if (ps == nullptr) {
-      reject("swarm/priority from agent " + std::to_string(m.agent_id()) + ", which is not in the scenario");
-      continue;
-    }
+    PeerState* ps = sender(m.agent_id(), "swarm/priority");
+    if (ps == nullptr) continue;
     Seen& seen = seen_[static_cast<std::size_t>(ps - peers_.data())];
-    if (m.version() <= seen.priority) continue;  // a duplicate (transient local replays the history)
-    seen.priority = m.version();
+    if (m.version() <= seen.priority_accepted) continue;
     const bool targeted = m.kind() != PRIORITY_HEARTBEAT;
+    bool ok = false;
     if (!std::isfinite(m.header().stamp()) || m.kind() > PRIORITY_YIELD) {
       reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " with an impossible field");
-      continue;
-    }
-    if (targeted && m.target_agent_id() != id_ && peer(m.target_agent_id()) == nullptr) {
+    } else if (targeted && m.target_agent_id() != id_ && peer(m.target_agent_id()) == nullptr) {
       reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " about agent " +
              std::to_string(m.target_agent_id()) + ", which is not in the scenario");
-      continue;
+    } else {
+      ok = true;
     }
+    delivered(seen.priority, seen.priority_accepted, m.version(), ok);
+    if (!ok) continue;
+    seen.priority_accepted = m.version();
     planning::PriorityMessage out;
     out.from = m.agent_id();
     out.version = m.version();
@@ -276,12 +290,8 @@ void AgentLink::takePeerPlans() {
 
 void AgentLink::takePeerPoses() {
   for (const Pose& p : peer_poses_->take()) {
-    if (p.agent_id() == id_) continue;  // our own, echoed by the middleware
-    PeerState* it = peer(p.agent_id());
-    if (it == nullptr) {
-      reject("swarm/pose from agent " + std::to_string(p.agent_id()) + ", which is not in the scenario");
-      continue;
-    }
+    PeerState* it = sender(p.agent_id(), "swarm/pose");
+    if (it == nullptr) continue;
     if (!std::isfinite(p.header().stamp()) || !sanePoints({p.position()}) || !finite(p.velocity()) ||
         !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
       reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");

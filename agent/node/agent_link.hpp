@@ -121,6 +121,9 @@ class AgentLink {
   bool convertScan(const LidarScan& s, LidarScanData& out);
   void takePeerPoses();
   void takePeerPlans();
+  void delivered(std::uint32_t& seen, std::uint32_t accepted, std::uint32_t version, bool ok);
+  // The peer a sample is from; null for our own and (rejected, counted) for a stranger.
+  PeerState* sender(std::uint32_t id, const char* topic);
   PeerState* peer(std::uint32_t id);
   void reject(const std::string& what);
   std::uint32_t unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous);
@@ -158,10 +161,11 @@ class AgentLink {
     std::vector<PeerTick> peers;
   };
   std::vector<PeerState> peers_;
-  // Per peer (same order as peers_): the newest version of each plan topic received, accepted or rejected
-  // (a rejected sample still counts as delivered for the barrier, and is counted as rejected once).
+  // Per peer (same order as peers_): the version of each plan topic delivered for the barrier (see
+  // delivered()); the accepted path and trajectory versions are in PeerState.
   struct Seen {
     std::uint32_t path = 0, trajectory = 0, priority = 0;
+    std::uint32_t priority_accepted = 0;
   };
   std::vector<Seen> seen_;
   std::vector<planning::PriorityMessage> messages_;  // received, not yet handed over

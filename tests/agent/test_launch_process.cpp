@@ -107,13 +107,16 @@ TEST(Launch, InvalidPeerSamplesAreRejectedCountedAndChangeNothing) {
   const std::string refs = writeReferences(sc);
   const Launch clean = launch({"--references", refs, "--no-plot"});
   ASSERT_EQ(clean.exit, 0) << clean.output;
-  // A rogue participant on the mission's domain sends impossible poses for the whole mission.
+  // A rogue participant on the mission's domain sends impossible poses and plans for the whole mission.
   std::atomic<bool> done{false};
   std::thread rogue([&] {
     dds::DdsOptions o;
     o.resolve(test::claimDomain(), "localhost", "");
     dds::Participant p(o, "rogue");
     dds::Writer<Pose> w(p);
+    dds::Writer<Path> pw(p);
+    dds::Writer<Trajectory> tw(p);
+    dds::Writer<Priority> qw(p);
     for (unsigned long long seq = 1u << 20; !done; ++seq) {
       Pose bad;
       bad.agent_id(2);
@@ -129,6 +132,29 @@ TEST(Launch, InvalidPeerSamplesAreRejectedCountedAndChangeNothing) {
       negative.header().seq(seq);
       negative.position_sigma(-1.0);
       w.write(negative);
+      // Plans: a waypoint that is no number, a spline of order 0, a request about a stranger, and a valid
+      // path from a stranger; with far-off versions that must neither open a barrier nor shadow real samples.
+      Path path;
+      path.agent_id(2);
+      path.version(static_cast<std::uint32_t>(seq));
+      path.waypoints({Vec3(), Vec3()});
+      path.waypoints()[1].x(std::nan(""));
+      pw.write(path);
+      path.agent_id(77);
+      path.waypoints()[1].x(1.0);
+      pw.write(path);
+      Trajectory traj;
+      traj.agent_id(1);
+      traj.version(static_cast<std::uint32_t>(seq));
+      traj.order(0);
+      traj.knot_interval(0.5);
+      tw.write(traj);
+      Priority request;
+      request.agent_id(3);
+      request.version(static_cast<std::uint32_t>(seq));
+      request.kind(PRIORITY_REPLAN_REQUEST);
+      request.target_agent_id(77);
+      qw.write(request);
       std::this_thread::sleep_for(5ms);
     }
   });
