@@ -18,7 +18,7 @@ option(SKYSWARM_BUILD_TESTS "Build the tests and benchmarks" ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(SkyswarmTargets)
 
-# Dependencies (all from Debian 12 packages; see scripts/install-deps and ../shared/STACK.md).
+# Dependencies (all from Debian 12 packages; see scripts/install-deps and docs/dependencies.md).
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -148,7 +148,7 @@ class Evaluator {
         active_limits_[static_cast<std::size_t>(num_limits_++)] = {d, limit[d - 1] * limit[d - 1]};
     }
     for (const PeerTrajectory& peer : problem.peers) {
-      if (peer.spline.empty()) continue;  // no shared trajectory: the caller substitutes one (DESIGN.md)
+      if (peer.spline.empty()) continue;  // no shared trajectory: the caller substitutes one (docs/design.md)
       const double keep_out = limits.d_uav + peer.extra_keep_out;
       keep_out2_.push_back(keep_out > 0.0 ? keep_out * keep_out : 0.0);  // 0: never active
       peers_.push_back(&peer);
@@ -260,7 +260,7 @@ class Evaluator {
   // Q_c, and the gradient is accumulated per segment and scattered once.
   //  Q_o: collision_weight * 0.5 (d - d_th)^2 / d_th where the distance d < d_th (Usenko et al. 2017).
   //  Q_c: eq. (11) in the continuous form lambda_c (exp((D^2 - d^2) / tau) - 1) for d < D (the paper's
-  //       integrand alone jumps from 1 to 0 at d = D; ../shared/ALGORITHM-NOTES.md), D = d_uav + the peer's
+  //       integrand alone jumps from 1 to 0 at d = D; docs/algorithm-notes.md), D = d_uav + the peer's
   //       extra keep-out, d the distance to the peer's shared trajectory at the same absolute time. The
   //       integral is the sum over the samples without the dt / m factor, a constant absorbed into lambda_c as
   //       in ewok's Q_o and Q_l.

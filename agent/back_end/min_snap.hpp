@@ -5,7 +5,7 @@
 // fixed ones (waypoint positions, the start's velocity and acceleration, the end at rest) and free ones
 // (everything else, shared between neighbouring segments so the curve is continuous up to snap), and the
 // free ones come from the unconstrained QP  d_P* = -R_PP^-1 R_FP^T d_F  with R = C A^-T Q A^-1 C^T.
-// The paper's section 4.2, eqs. (3)-(6) (eq. 4 is garbled in the text; see ../shared/ALGORITHM-NOTES.md).
+// The paper's section 4.2, eqs. (3)-(6) (eq. 4 is garbled in the text; see docs/algorithm-notes.md).
 // No DDS, no maps: plain Eigen.
 
 #include <Eigen/Core>

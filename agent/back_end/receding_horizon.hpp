@@ -1,5 +1,5 @@
 #pragma once
-// The back end's receding horizon (paper section 4.2, Fig. 5; ../shared/ALGORITHM-NOTES.md). The vehicle
+// The back end's receding horizon (paper section 4.2, Fig. 5; docs/algorithm-notes.md). The vehicle
 // flies one quintic uniform B-spline (knot spacing dt, absolute sim time). At each replan (2 Hz):
 //   1. the segment being flown now is kept exactly: its six control points are copied and held, so position,
 //      velocity, acceleration, jerk and snap stay continuous across the replan (the execution horizon);
@@ -64,7 +64,7 @@ class RecedingHorizon {
 
 // The keep-out a peer's shared trajectory gets beyond d_uav: peer_margin and its position uncertainty, plus, once the peer
 // has been silent (no pose) for longer than `peer_timeout`, `stale_growth` per further second, up to 3 m
-// (DESIGN.md: a silent peer stays an obstacle, growing with the time since it was last heard).
+// (docs/design.md: a silent peer stays an obstacle, growing with the time since it was last heard).
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age);
 
 // A quintic spline holding still at p from `time` on (knot spacing dt): a hover, or a peer known only by

@@ -1,7 +1,7 @@
 #pragma once
 // 2-D polyline geometry for the front end's priority rules (paper section 4.1): the part of a path inside the
 // circle of radius r_thr around a vehicle, and whether two such parts cross. "Crossing" is geometric, time is
-// not part of it (ALGORITHM-NOTES.md): the segments intersect, or come closer than a clearance.
+// not part of it (docs/algorithm-notes.md): the segments intersect, or come closer than a clearance.
 
 #include <Eigen/Core>
 

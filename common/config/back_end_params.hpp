@@ -2,7 +2,7 @@
 // The back end's settings (agent/back_end/), scenario section `planner: {optimizer: {...}}`. The dynamic
 // limits (v_max, a_max), the knot spacing and the reciprocal term's d_uav, tau and lambda_c are planner-level
 // (planner_params.hpp). Defaults follow Usenko et al. 2017's public implementation (ewok) where it gives
-// them (../shared/ALGORITHM-NOTES.md), tuned for the proposed mode where said.
+// them (docs/algorithm-notes.md), tuned for the proposed mode where said.
 
 namespace swarm::config {
 

@@ -1,6 +1,6 @@
 #pragma once
 // The agent's planning settings (scenario section `planner:`), with the paper's defaults where it gives
-// them (section 5; ../shared/ALGORITHM-NOTES.md lists which ones it leaves open). v_max and a_max are the
+// them (section 5; docs/algorithm-notes.md lists which ones it leaves open). v_max and a_max are the
 // dynamic limits for the whole agent: the front end's time allocation, the back end's soft limits and the
 // controller's reference all read them from here.
 

@@ -96,7 +96,7 @@ fdds::Topic* Participant::topic(const std::string& topic_name, const std::string
   if (participant_->find_type(type_name).empty()) {
     fdds::TypeSupport type(make_type());
     // Keep the type object (tools learn the types from it) but do not announce type information:
-    // Cyclone DDS 0.10 drops every endpoint that announces it (../shared/STACK.md).
+    // Cyclone DDS 0.10 drops every endpoint that announces it (docs/dependencies.md).
     type->auto_fill_type_object(true);
     type->auto_fill_type_information(false);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {

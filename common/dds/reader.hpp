@@ -1,5 +1,5 @@
 #pragma once
-// Typed DataReader with RAII that only hands samples over (DESIGN.md: callbacks never do work). It keeps
+// Typed DataReader with RAII that only hands samples over (docs/design.md: callbacks never do work). It keeps
 // the latest sample per key (agent_id) and, if asked, a bounded queue of every sample in arrival order; the
 // process loop reads either and can sleep on a Wakeup that the reader rings on each arrival.
 // QoS: the data_reader profile named after the topic.

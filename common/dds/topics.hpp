@@ -1,5 +1,5 @@
 #pragma once
-// The DDS contract of DESIGN.md in one place: which IDL type travels on which topic. Writers and readers take
+// The DDS contract of docs/design.md in one place: which IDL type travels on which topic. Writers and readers take
 // their QoS from the profile of the same name in deploy/qos/skyswarm_qos.xml.
 
 #include <cstdint>

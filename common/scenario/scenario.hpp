@@ -1,5 +1,5 @@
 #pragma once
-// The scenario file of DESIGN.md (the user's contract): its types, and a loader that refuses anything
+// The scenario file of docs/scenario-and-report.md (the user's contract): its types, and a loader that refuses anything
 // malformed or impossible with a message naming the file, the key and the reason.
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 // Every IDL type survives serialization and deserialization through its generated type support with all
-// fields equal, and announces a key where DESIGN.md keys the topic on agent_id.
+// fields equal, and announces a key where docs/design.md keys the topic on agent_id.
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/common/SerializedPayload.h>

@@ -1,5 +1,5 @@
 // Another vendor sees our endpoints: Cyclone DDS 0.10 discovers a Fast DDS writer of swarm/pose with its type
-// name (STACK.md: when Fast DDS announces type information, Cyclone drops every endpoint as "invalid
+// name (docs/dependencies.md: when Fast DDS announces type information, Cyclone drops every endpoint as "invalid
 // qos/parameters"; the participant turns the announcement off and keeps the type objects). Payloads of our
 // @appendable types do not cross between these two versions, and the test pins down why: Fast DDS 2.9
 // (fastddsgen 2.3) encodes them in XCDR1, Cyclone 0.10 reads appendable types in XCDR2 only and refuses
