@@ -3,10 +3,6 @@ skyswarm_library(swarm_control
   SOURCES control/controller.cpp
   DEPS swarm_common Eigen3::Eigen)
 
-# The DDS boundary of the agent process.
-skyswarm_library(swarm_agent_node
-  SOURCES node/agent_link.cpp
-  DEPS swarm_dds swarm_common spdlog::spdlog)
 
 skyswarm_library(swarm_mission
   SOURCES mission/mission_fsm.cpp mission/reference_file.cpp
@@ -23,8 +19,18 @@ skyswarm_library(swarm_mapping
 target_include_directories(swarm_mapping SYSTEM PUBLIC ${PCL_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(swarm_mapping PUBLIC ${PCL_DEFINITIONS})
 
+# The agent's tick without DDS: perception, planning, state machine, controller.
+skyswarm_library(swarm_agent_core
+  SOURCES core/agent_core.cpp
+  DEPS swarm_planning swarm_mission swarm_mapping swarm_control swarm_common spdlog::spdlog)
+
+# The DDS boundary of the agent process (peer_samples is its DDS-free selection logic).
+skyswarm_library(swarm_agent_node
+  SOURCES node/agent_link.cpp node/peer_samples.cpp
+  DEPS swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
+
 skyswarm_executable(swarm-agent SOURCES main.cpp
-  DEPS swarm_agent_node swarm_mission swarm_planning swarm_mapping swarm_control swarm_common CLI11::CLI11)
+  DEPS swarm_agent_node swarm_agent_core swarm_common CLI11::CLI11)
 
 skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
   DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)

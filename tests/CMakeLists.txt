@@ -56,3 +56,8 @@ skyswarm_test(test_receding_horizon SOURCES agent/test_receding_horizon.cpp DEPS
 skyswarm_test(test_agent_planner SOURCES agent/test_agent_planner.cpp DEPS swarm_planning LABELS unit)
 skyswarm_test(test_missions SOURCES agent/test_missions.cpp DEPS swarm_front_end swarm_dds swarm_common LABELS process)
 add_dependencies(test_missions swarm-launch swarm-world swarm-agent)
+skyswarm_library(swarm_test_in_process SOURCES support/in_process_mission.cpp DEPS swarm_agent_core swarm_sim)
+skyswarm_test(test_agent_core SOURCES agent/test_agent_core.cpp DEPS swarm_test_in_process LABELS unit)
+skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_agent_node LABELS unit)
+skyswarm_test(test_determinism SOURCES agent/test_determinism.cpp DEPS swarm_common LABELS process)
+add_dependencies(test_determinism swarm-world swarm-agent)

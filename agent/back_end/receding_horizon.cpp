@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace swarm::back_end {
@@ -187,8 +188,20 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   // 4. The checks.
   const OptimizationResult& o = r.optimization;
   if (in.distance && o.min_obstacle_distance < params_.optimizer.safe_clearance) {
+    // Where: the closest sample, for the log.
+    double worst = std::numeric_limits<double>::infinity(), when = start;
+    for (double t = start; t <= o.spline.endTime(); t += 0.05) {
+      const double d = in.distance(o.spline.evaluate(t), nullptr);
+      if (d < worst) {
+        worst = d;
+        when = t;
+      }
+    }
+    const Eigen::Vector3d at = o.spline.evaluate(when);
+    char where[96];
+    std::snprintf(where, sizeof where, " at [%.2f, %.2f, %.2f], %.2f s ahead", at.x(), at.y(), at.z(), when - in.time);
     r.detail = "the trajectory comes within " + std::to_string(o.min_obstacle_distance).substr(0, 4) +
-               " m of an obstacle";
+               " m of an obstacle" + where;
     return r;
   }
   // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation.

@@ -63,13 +63,8 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
                      const std::vector<Member>& members)
     : id_(agent_id), rotor_speed_max_(rotor_speed_max) {
   for (const Member& m : members) {
-    if (m.id == agent_id) continue;
-    PeerState p;
-    p.id = m.id;
-    p.priority = m.priority;
-    peers_.push_back(p);
+    if (m.id != agent_id) peers_.emplace_back(m.id, m.priority);
   }
-  seen_.resize(peers_.size());
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
   dds::ReaderOptions clock_options;
   clock_options.queue_capacity = 1024;
@@ -181,60 +176,65 @@ bool AgentLink::convertScan(const LidarScan& s, LidarScanData& out) {
   return true;
 }
 
-PeerState* AgentLink::peer(std::uint32_t id) {
-  auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerState& s) { return s.id == id; });
+PeerSamples* AgentLink::peer(std::uint32_t id) {
+  auto it = std::find_if(peers_.begin(), peers_.end(), [&](const PeerSamples& s) { return s.id() == id; });
   return it == peers_.end() ? nullptr : &*it;
 }
 
-// Versions received per peer and topic. A sample at or below the accepted version is old (transient local
-// replays history). A rejected one is counted; it still counts as delivered for the lockstep barrier when its
-// version is close above the accepted one (a peer's own bad sample must not stall the swarm), but not when it
-// is far off (a stranger's huge version must neither open the barrier early nor shadow the peer's samples).
-void AgentLink::delivered(std::uint32_t& seen, std::uint32_t accepted, std::uint32_t version, bool ok) {
-  constexpr std::uint32_t kRejectedWindow = 16;
-  if (ok || version - accepted <= kRejectedWindow) seen = std::max(seen, version);
-}
-
-PeerState* AgentLink::sender(std::uint32_t id, const char* topic) {
+PeerSamples* AgentLink::sender(std::uint32_t id, const char* topic) {
   if (id == id_) return nullptr;  // our own, echoed by the middleware
-  PeerState* ps = peer(id);
-  if (ps == nullptr) reject(std::string(topic) + " from agent " + std::to_string(id) + ", which is not in the scenario");
+  PeerSamples* ps = peer(id);
+  if (ps == nullptr)
+    reject(std::string(topic) + " from agent " + std::to_string(id) + ", which is not in the scenario");
   return ps;
 }
 
-void AgentLink::takePeerPlans() {
+// Every sample is validated once, in arrival order, and filed by version (peer_samples.hpp): a rejected one
+// is counted and filed as rejected, so a tick listing it falls back to the peer's previous valid sample.
+void AgentLink::takePeerSamples() {
+  for (const Pose& p : peer_poses_->take()) {
+    PeerSamples* ps = sender(p.agent_id(), "swarm/pose");
+    if (ps == nullptr || p.header().seq() <= ps->poses.received()) continue;
+    std::optional<PoseSample> sample;
+    if (!std::isfinite(p.header().stamp()) || !sanePoints({p.position()}) || !finite(p.velocity()) ||
+        !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
+      reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");
+    } else {
+      sample = PoseSample{p.header().stamp(), toEigen(p.position()), toEigen(p.velocity()), p.position_sigma()};
+    }
+    ps->poses.add(p.header().seq(), std::move(sample));
+  }
   for (const Path& p : peer_paths_->take()) {
-    PeerState* ps = sender(p.agent_id(), "swarm/path");
-    if (ps == nullptr || p.version() <= ps->path.version) continue;
-    const std::string who = "swarm/path of agent " + std::to_string(ps->id);
-    bool ok = false;
+    PeerSamples* ps = sender(p.agent_id(), "swarm/path");
+    if (ps == nullptr || p.version() <= ps->paths.received()) continue;
+    const std::string who = "swarm/path of agent " + std::to_string(ps->id());
+    std::optional<planning::SharedPath> sample;
     if (!std::isfinite(p.header().stamp()) || !(std::abs(p.altitude()) < kMaxCoordinate) || !sanePoints({p.goal()})) {
       reject(who + " with a non-finite or impossible field");
     } else if (p.waypoints().empty() || p.waypoints().size() > kMaxWaypoints) {
-      reject(who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." +
-             std::to_string(kMaxWaypoints) + ")");
+      reject(who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." + std::to_string(kMaxWaypoints) +
+             ")");
     } else if (!sanePoints(p.waypoints())) {
       reject(who + " with a non-finite or impossible waypoint");
     } else {
-      ok = true;
+      planning::SharedPath path;
+      path.version = p.version();
+      path.priority = p.priority();
+      path.altitude = p.altitude();
+      path.waypoints = toEigen(p.waypoints());
+      path.goal = dds::toEigen(p.goal());
+      path.reaches_goal = p.reaches_goal();
+      path.stamp = p.header().stamp();
+      sample = std::move(path);
     }
-    delivered(seen_[static_cast<std::size_t>(ps - peers_.data())].path, ps->path.version, p.version(), ok);
-    if (!ok) continue;
-    ps->path.version = p.version();
-    ps->path.priority = p.priority();
-    ps->path.altitude = p.altitude();
-    ps->path.waypoints = toEigen(p.waypoints());
-    ps->path.goal = dds::toEigen(p.goal());
-    ps->path.reaches_goal = p.reaches_goal();
-    ps->path.stamp = p.header().stamp();
-    ps->priority = p.priority();
+    ps->paths.add(p.version(), std::move(sample));
   }
   for (const Trajectory& t : peer_trajectories_->take()) {
-    PeerState* ps = sender(t.agent_id(), "swarm/trajectory");
-    if (ps == nullptr || t.version() <= ps->trajectory.version) continue;
-    const std::string who = "swarm/trajectory of agent " + std::to_string(ps->id);
+    PeerSamples* ps = sender(t.agent_id(), "swarm/trajectory");
+    if (ps == nullptr || t.version() <= ps->trajectories.received()) continue;
+    const std::string who = "swarm/trajectory of agent " + std::to_string(ps->id());
     const std::size_t n = t.control_points().size();
-    bool ok = false;
+    std::optional<planning::SharedTrajectory> sample;
     if (!std::isfinite(t.header().stamp()) || !std::isfinite(t.start_time()) || !std::isfinite(t.knot_interval()) ||
         !(t.knot_interval() > 1e-3) || t.knot_interval() > 10.0) {
       reject(who + " with a non-finite or impossible time field");
@@ -244,65 +244,41 @@ void AgentLink::takePeerPlans() {
     } else if (!sanePoints(t.control_points())) {
       reject(who + " with a non-finite or impossible control point");
     } else {
-      ok = true;
+      planning::SharedTrajectory traj;
+      traj.version = t.version();
+      traj.path_version = t.path_version();
+      traj.spline =
+          UniformBSpline(toEigen(t.control_points()), static_cast<int>(t.order()), t.start_time(), t.knot_interval());
+      traj.emergency = t.emergency();
+      traj.stamp = t.header().stamp();
+      sample = std::move(traj);
     }
-    delivered(seen_[static_cast<std::size_t>(ps - peers_.data())].trajectory, ps->trajectory.version, t.version(), ok);
-    if (!ok) continue;
-    ps->trajectory.version = t.version();
-    ps->trajectory.path_version = t.path_version();
-    ps->trajectory.spline =
-        UniformBSpline(toEigen(t.control_points()), static_cast<int>(t.order()), t.start_time(), t.knot_interval());
-    ps->trajectory.emergency = t.emergency();
-    ps->trajectory.stamp = t.header().stamp();
+    ps->trajectories.add(t.version(), std::move(sample));
   }
   for (const Priority& m : peer_priorities_->take()) {
-    PeerState* ps = sender(m.agent_id(), "swarm/priority");
-    if (ps == nullptr) continue;
-    Seen& seen = seen_[static_cast<std::size_t>(ps - peers_.data())];
-    if (m.version() <= seen.priority_accepted) continue;
+    PeerSamples* ps = sender(m.agent_id(), "swarm/priority");
+    if (ps == nullptr || m.version() <= ps->priorities.received()) continue;
     const bool targeted = m.kind() != PRIORITY_HEARTBEAT;
-    bool ok = false;
+    std::optional<planning::PriorityMessage> sample;
     if (!std::isfinite(m.header().stamp()) || m.kind() > PRIORITY_YIELD) {
       reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " with an impossible field");
     } else if (targeted && m.target_agent_id() != id_ && peer(m.target_agent_id()) == nullptr) {
       reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " about agent " +
              std::to_string(m.target_agent_id()) + ", which is not in the scenario");
     } else {
-      ok = true;
+      planning::PriorityMessage out;
+      out.from = m.agent_id();
+      out.version = m.version();
+      out.level = m.level();
+      out.kind = static_cast<planning::PriorityKind>(m.kind());
+      out.target = m.target_agent_id();
+      out.conflict_path_version = m.conflict_path_version();
+      out.escalation = m.escalation();
+      out.reason = m.reason();
+      out.stamp = m.header().stamp();
+      sample = std::move(out);
     }
-    delivered(seen.priority, seen.priority_accepted, m.version(), ok);
-    if (!ok) continue;
-    seen.priority_accepted = m.version();
-    planning::PriorityMessage out;
-    out.from = m.agent_id();
-    out.version = m.version();
-    out.level = m.level();
-    out.kind = static_cast<planning::PriorityKind>(m.kind());
-    out.target = m.target_agent_id();
-    out.conflict_path_version = m.conflict_path_version();
-    out.escalation = m.escalation();
-    out.reason = m.reason();
-    out.stamp = m.header().stamp();
-    ps->priority = m.level();
-    messages_.push_back(std::move(out));
-  }
-}
-
-void AgentLink::takePeerPoses() {
-  for (const Pose& p : peer_poses_->take()) {
-    PeerState* it = sender(p.agent_id(), "swarm/pose");
-    if (it == nullptr) continue;
-    if (!std::isfinite(p.header().stamp()) || !sanePoints({p.position()}) || !finite(p.velocity()) ||
-        !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
-      reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");
-      continue;
-    }
-    if (p.header().seq() <= it->seq) continue;  // not newer
-    it->seq = p.header().seq();
-    it->stamp = p.header().stamp();
-    it->position = toEigen(p.position());
-    it->velocity = toEigen(p.velocity());
-    it->position_sigma = p.position_sigma();
+    ps->priorities.add(m.version(), std::move(sample));
   }
 }
 
@@ -325,8 +301,8 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         if (a.agent_id() == id_) {
           scan_seq = a.scan_seq();
         } else {
-          peer_ticks.push_back({a.agent_id(), a.live(), a.pose_seq(), a.path_version(), a.trajectory_version(),
-                                a.priority_version()});
+          peer_ticks.push_back(
+              {a.agent_id(), {a.live(), a.pose_seq(), a.path_version(), a.trajectory_version(), a.priority_version()}});
         }
       }
       pending_.push_back({c.tick(), c.header().stamp(), c.dt(), c.mode() == CLOCK_MODE_LOCKSTEP,
@@ -378,26 +354,23 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       return false;
     }
     // Lockstep: every live peer's pose, path, trajectory and priority sample the world listed for this tick.
-    takePeerPoses();
-    takePeerPlans();
-    for (const PeerTick& pt : p.peers) {
-      PeerState* it = peer(pt.id);
-      if (it == nullptr) continue;
-      it->live = pt.live;
-      const Seen& seen = seen_[static_cast<std::size_t>(it - peers_.data())];
-      if (p.lockstep && pt.live &&
-          (it->seq < pt.pose_seq || seen.path < pt.path_version || seen.trajectory < pt.trajectory_version ||
-           seen.priority < pt.priority_version)) {
-        waiting_for = "agent " + std::to_string(pt.id) + ": pose " + std::to_string(it->seq) + "/" +
-                      std::to_string(pt.pose_seq) + ", path " + std::to_string(seen.path) + "/" +
-                      std::to_string(pt.path_version) + ", trajectory " + std::to_string(seen.trajectory) + "/" +
-                      std::to_string(pt.trajectory_version) + ", priority " + std::to_string(seen.priority) + "/" +
-                      std::to_string(pt.priority_version);
-        return false;
+    takePeerSamples();
+    if (p.lockstep) {
+      for (const PeerTick& pt : p.peers) {
+        const PeerSamples* ps = peer(pt.id);
+        if (ps == nullptr || !pt.listed.live) continue;
+        const std::string missing = ps->missing(pt.listed);
+        if (!missing.empty()) {
+          waiting_for = "agent " + std::to_string(pt.id) + ": " + missing;
+          return false;
+        }
       }
     }
+    // The own scan of this tick. None is handed over while the world waits for agents to join: the first
+    // running tick takes the scan cast at tick 0.
+    const bool running = p.phase == PHASE_RUNNING;
     std::optional<LidarScanData> scan;
-    if (p.scan_seq > last_scan_seq_) {
+    if (running && p.scan_seq > last_scan_seq_) {
       const auto s = lidar_->latest(id_);
       if (!s || s->header().seq() < p.scan_seq) {
         waiting_for = "the own scan " + std::to_string(p.scan_seq);
@@ -407,18 +380,33 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       if (convertScan(*s, data)) scan = std::move(data);
       last_scan_seq_ = s->header().seq();
     }
+    // What the tick sees of its peers: exactly the listed versions in lockstep, the newest in realtime.
+    out.peers.clear();
+    out.priority_messages.clear();
+    for (PeerSamples& ps : peers_) {
+      const auto listed =
+          std::find_if(p.peers.begin(), p.peers.end(), [&](const PeerTick& t) { return t.id == ps.id(); });
+      const bool live = listed == p.peers.end() || listed->listed.live;
+      if (p.lockstep && listed != p.peers.end()) {
+        const std::string skipped = ps.skipped(listed->listed);
+        if (!skipped.empty() && live) {
+          spdlog::warn("tick {}: agent {}'s {} never arrived (later ones did); this run may not replay exactly", p.tick,
+                       ps.id(), skipped);
+        }
+        out.peers.push_back(ps.select(listed->listed, out.priority_messages));
+      } else {
+        out.peers.push_back(ps.selectNewest(live, out.priority_messages));
+      }
+    }
     pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pick) + 1);
     out.tick = p.tick;
     out.time = p.stamp;
     out.dt = p.dt;
     out.lockstep = p.lockstep;
-    out.running = p.phase == PHASE_RUNNING;
+    out.running = running;
     out.own = own;
     out.scan = std::move(scan);
-    out.peers = peers_;
-    out.priority_messages = std::move(messages_);
-    messages_.clear();
-    if (p.phase == PHASE_RUNNING) {
+    if (running) {
       last_tick_ = p.tick;
       have_tick_ = true;
     }
@@ -429,9 +417,19 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
   constexpr auto kSlice = std::chrono::seconds(2);
   for (auto waited = std::chrono::milliseconds(0); waited < timeout; waited += kSlice) {
     if (wakeup_.waitFor(ready, std::min<std::chrono::milliseconds>(kSlice, timeout - waited))) return result;
-    if (!waiting_for.empty()) spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
+    if (!waiting_for.empty())
+      spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
   }
   return TickStatus::kTimeout;
+}
+
+void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
+  publishPose(tick.time, o.estimate, o.position_sigma);
+  if (o.path) publishPath(tick.time, *o.path);
+  for (const planning::PriorityMessage& m : o.messages) publishPriority(tick.time, m);
+  if (o.trajectory) publishTrajectory(tick.time, *o.trajectory);
+  if (o.status) publishStatus(tick.time, *o.status);
+  sendCommand(tick, o.rotor_speed, o.armed);
 }
 
 void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed) {
@@ -442,10 +440,9 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.tick(tick.tick);
   std::array<double, 4> w;
   for (int i = 0; i < 4; ++i) {
-    w[static_cast<std::size_t>(i)] =
-        std::isfinite(rotor_speed[static_cast<std::size_t>(i)])
-            ? std::clamp(rotor_speed[static_cast<std::size_t>(i)], 0.0, rotor_speed_max_)
-            : 0.0;
+    w[static_cast<std::size_t>(i)] = std::isfinite(rotor_speed[static_cast<std::size_t>(i)])
+                                         ? std::clamp(rotor_speed[static_cast<std::size_t>(i)], 0.0, rotor_speed_max_)
+                                         : 0.0;
   }
   c.rotor_speed(w);
   c.armed(armed);

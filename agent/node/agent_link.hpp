@@ -1,8 +1,9 @@
 #pragma once
 // An agent's DDS boundary (the only DDS-aware layer of agent/): converts samples to plain structs after
 // validating them (finite numbers, sane sizes, the right agent id, newer sequence), hands them to the
-// process loop, and publishes what the loop produces. It also implements the agent's side of the lockstep
-// barrier: a tick is handed over only once everything the world listed for it has arrived.
+// agent's core (agent/core) as a TickInput, and publishes the TickOutput it produces. It also implements the
+// agent's side of the lockstep barrier: a tick is handed over only once everything the world listed for it
+// has arrived, and it then holds exactly the listed versions of what peers shared (peer_samples.hpp).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -15,11 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "common/core/timing_stats.hpp"
+#include "agent/core/agent_core.hpp"
+#include "agent/node/peer_samples.hpp"
 #include "common/core/wakeup.hpp"
 #include "common/dds/options.hpp"
-#include "agent/planning/shared_data.hpp"
-#include "common/types/lidar_scan.hpp"
 
 namespace swarm::dds {
 class Participant;
@@ -44,44 +44,7 @@ struct Scenario;
 
 namespace swarm::agent {
 
-enum class VehicleCondition { kLanded, kFlying, kFailsafe, kCrashed, kLost };
-
-// The own vehicle's state as the world reported it (the agent's localisation, DESIGN.md).
-struct OwnState {
-  double stamp = 0.0;                                           // [s]
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();           // world [m]
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();           // world [m/s]
-  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();       // world [m/s^2]
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // body -> world
-  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();   // body [rad/s]
-  VehicleCondition condition = VehicleCondition::kLanded;
-};
-
-using planning::PeerState;
-
-struct TickInput {
-  std::uint64_t tick = 0;
-  double time = 0.0;             // sim time of the tick [s]
-  double dt = 0.01;              // control period [s]
-  bool lockstep = true;
-  bool running = false;          // false while the world waits for agents to join
-  OwnState own;
-  std::optional<LidarScanData> scan;  // a scan newer than any handed over before
-  std::vector<PeerState> peers;       // every other agent of the scenario
-  std::vector<planning::PriorityMessage> priority_messages;  // swarm/priority samples since the last tick
-};
-
 enum class TickStatus { kTick, kEnded, kTimeout };
-
-// What the agent publishes about itself in swarm/status (stage timings are summarised by the caller).
-struct StatusReport {
-  int state = 0;                 // swarm::AgentState value
-  bool goal_reached = false;
-  double distance_to_goal = 0.0; // [m]
-  std::string detail;
-  std::uint64_t replans = 0;
-  TimingStats mapping, frontend, backend, control;
-};
 
 class AgentLink {
  public:
@@ -101,6 +64,10 @@ class AgentLink {
   // samples its barrier lists. kEnded once the world says the mission is over.
   TickStatus waitTick(std::chrono::milliseconds timeout, TickInput& out);
 
+  // Publishes what the core produced for `tick`: pose, path, priority messages, trajectory and status first,
+  // then the command, which announces their versions (the lockstep barrier).
+  void answer(const TickInput& tick, const TickOutput& output);
+
   // The command answering `tick`; rotor speeds are clamped to [0, rotor_speed_max] before they leave.
   void sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed);
   // The own pose estimate for peers.
@@ -119,12 +86,10 @@ class AgentLink {
  private:
   bool convertGroundTruth(const GroundTruth& g, OwnState& out);
   bool convertScan(const LidarScan& s, LidarScanData& out);
-  void takePeerPoses();
-  void takePeerPlans();
-  void delivered(std::uint32_t& seen, std::uint32_t accepted, std::uint32_t version, bool ok);
+  void takePeerSamples();
   // The peer a sample is from; null for our own and (rejected, counted) for a stranger.
-  PeerState* sender(std::uint32_t id, const char* topic);
-  PeerState* peer(std::uint32_t id);
+  PeerSamples* sender(std::uint32_t id, const char* topic);
+  PeerSamples* peer(std::uint32_t id);
   void reject(const std::string& what);
   std::uint32_t unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous);
 
@@ -147,28 +112,18 @@ class AgentLink {
   std::unique_ptr<dds::Writer<Trajectory>> trajectory_;
   struct PeerTick {
     std::uint32_t id;
-    bool live;
-    std::uint64_t pose_seq;
-    std::uint32_t path_version, trajectory_version, priority_version;
+    ListedVersions listed;
   };
   struct PendingTick {
     std::uint64_t tick;
     double stamp;
     double dt;
     bool lockstep;
-    int phase;                 // swarm::MissionPhase
-    std::uint64_t scan_seq;    // own scan listed for this tick
+    int phase;               // swarm::MissionPhase
+    std::uint64_t scan_seq;  // own scan listed for this tick
     std::vector<PeerTick> peers;
   };
-  std::vector<PeerState> peers_;
-  // Per peer (same order as peers_): the version of each plan topic delivered for the barrier (see
-  // delivered()); the accepted path and trajectory versions are in PeerState.
-  struct Seen {
-    std::uint32_t path = 0, trajectory = 0, priority = 0;
-    std::uint32_t priority_accepted = 0;
-  };
-  std::vector<Seen> seen_;
-  std::vector<planning::PriorityMessage> messages_;  // received, not yet handed over
+  std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
   std::vector<PendingTick> pending_;
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;

@@ -12,8 +12,14 @@ class Rng {
  public:
   explicit Rng(std::uint64_t seed) : engine_(seed) {}
 
-  // An independent stream for `stream` (e.g. an agent id) derived from the scenario seed.
-  static Rng forStream(std::uint64_t seed, std::uint64_t stream) { return Rng(mix(seed ^ mix(stream + 1))); }
+  // The seed of an independent stream `stream` (e.g. an agent id) derived from the scenario seed.
+  static std::uint64_t seedOf(std::uint64_t seed, std::uint64_t stream) { return mix(seed ^ mix(stream + 1)); }
+  static Rng forStream(std::uint64_t seed, std::uint64_t stream) { return Rng(seedOf(seed, stream)); }
+  // Sub-stream `index` of a stream (e.g. one per control tick): its draws do not depend on how many draws
+  // were taken before, so a tick that is processed twice, or not at all, changes nothing else.
+  static Rng forStream(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
+    return Rng(mix(seedOf(seed, stream) ^ mix(index + 1)));
+  }
 
   // Uniform in [0, 1) with 53 random bits.
   double uniform01() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }

@@ -13,8 +13,10 @@
   Endpoint profiles are named after their topic ("swarm/path"), one data_writer and one data_reader each, so
   the code picks QoS by topic name and never sets QoS fields by hand. What lockstep depends on (clock, ground
   truth, scans, commands, paths, trajectories, priorities) is RELIABLE: a lost sample would stall or fork the
-  run. Latest-value topics (ground truth, pose, lidar) are KEEP_LAST 1 per key, so a reliable writer never
-  blocks on a slow reader and a best-effort reader (a spy) still matches.
+  run. Ground truth and lidar are KEEP_LAST 1 per key, so a reliable writer never blocks on a slow reader and
+  a best-effort reader (a spy) still matches. Pose, path and trajectory keep the last 4 per key: in lockstep
+  an agent uses exactly the version the clock lists, and a peer one tick ahead has already written the next
+  one; a deeper history keeps the listed sample deliverable (repaired, if need be) until it has arrived.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -169,7 +171,7 @@
 
     <!-- swarm/pose: the agent's own estimate for its peers; latest value per agent. -->
     <data_writer profile_name="swarm/pose">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -182,7 +184,7 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/pose">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -195,9 +197,9 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
-    <!-- swarm/path, swarm/trajectory, swarm/status: the last sample per agent survives for late joiners. -->
+    <!-- swarm/path, swarm/trajectory, swarm/status: the last samples per agent survive for late joiners. -->
     <data_writer profile_name="swarm/path">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -210,7 +212,7 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/path">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -224,7 +226,7 @@
     </data_reader>
 
     <data_writer profile_name="swarm/trajectory">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -237,7 +239,7 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/trajectory">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>

@@ -3,6 +3,8 @@
 // keeps every socket on loopback. Each test process uses a domain id of its own.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <dirent.h>
 #include <unistd.h>
 
@@ -110,8 +112,11 @@ TEST(Dds, LateJoinerGetsTheLastTransientLocalSamplePerKey) {
     ASSERT_EQ(p.waypoints().size(), 5u);
     EXPECT_EQ(p.waypoints()[4].y(), 4.0);
   }
-  // Keep-last-1 per key: only the newest version of each key was delivered to the late joiner.
-  for (const Path& p : reader.take()) EXPECT_EQ(p.version(), 5u);
+  // Keep-last-4 per key (a lockstep tick may still need the version before the newest): the late joiner
+  // got versions 2..5 of each key, in order, and nothing older.
+  std::map<std::uint32_t, std::vector<std::uint32_t>> versions;
+  for (const Path& p : reader.take()) versions[p.agent_id()].push_back(p.version());
+  for (std::uint32_t id = 1; id <= 3; ++id) EXPECT_EQ(versions[id], (std::vector<std::uint32_t>{2, 3, 4, 5})) << id;
   EXPECT_EQ(peer->stop(), 0);
 }
 

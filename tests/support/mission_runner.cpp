@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "common/core/process.hpp"
 #include "tests/support/test_domain.hpp"
@@ -42,7 +43,14 @@ MissionRun runMission(const MissionSetup& setup) {
   world_opts.stdout_file = run.out_dir + "/world.log";
   auto world_proc = std::make_unique<ChildProcess>(world, world_opts);
   std::vector<std::unique_ptr<ChildProcess>> agents;
-  for (int i = 1; i <= setup.agents; ++i) {
+  std::vector<int> order = setup.start_order;
+  if (order.empty()) {
+    for (int i = 1; i <= setup.agents; ++i) order.push_back(i);
+  }
+  for (int i : order) {
+    if (!agents.empty() && setup.start_interval_s > 0) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(setup.start_interval_s));
+    }
     std::vector<std::string> args = {binPath(setup.agent_binary), "--scenario", setup.scenario, "--id",
                                      std::to_string(i), "--domain", domain, "--qos-profile", "localhost",
                                      "--qos-file", qos};

@@ -25,6 +25,8 @@ struct MissionSetup {
   // Extra arguments per agent id (1-based index into the scenario's agent list order).
   std::vector<std::vector<std::string>> agent_args;
   int agents = 0;                              // how many agent processes (ids 1..agents)
+  std::vector<int> start_order;                // the ids in the order their processes start (default 1..agents)
+  double start_interval_s = 0.0;               // wall time between two agent starts
   double wall_timeout_s = 240.0;
 };
 

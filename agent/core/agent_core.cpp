@@ -1,0 +1,218 @@
+#include "agent/core/agent_core.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include "agent/mission/reference_file.hpp"
+#include "common/core/random.hpp"
+
+namespace swarm::agent {
+namespace {
+
+// Random streams of one agent (Rng::forStream's `stream`), offset by the agent id.
+constexpr std::uint64_t kNoiseStream = 0x4E0'0000'0000ULL;    // localisation noise, one sub-stream per tick
+constexpr std::uint64_t kPlannerStream = 0x9F0'0000'0000ULL;  // the front end's sampler
+constexpr double kStatusPeriod = 1.0;                         // swarm/status at least this often [s]
+constexpr int kFlownMarkEvery = 5;                            // scans between two marks of the flown path
+
+double yawOf(const Eigen::Quaterniond& q) {
+  const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+const AgentSpec& agentOf(const Scenario& sc, std::uint32_t id) {
+  const AgentSpec* me = sc.findAgent(id);
+  if (me == nullptr) throw std::invalid_argument("agents: no agent with id " + std::to_string(id));
+  return *me;
+}
+
+// In lockstep a run must not depend on how fast or loaded this machine is: the planners' wall-clock budgets
+// are lifted, and their iteration caps (rrt.max_iterations, optimizer.max_iterations) bound the work instead.
+config::PlannerParams planningParams(config::PlannerParams p, bool lockstep) {
+  if (lockstep) {
+    p.frontend_budget_ms = 1e4;
+    p.optimizer.max_time_ms = 1e4;
+  }
+  return p;
+}
+
+MissionConfig missionConfig(const Scenario& sc, const AgentSpec& me) {
+  MissionConfig mc;
+  mc.start = me.start;
+  mc.goal = me.goal;
+  mc.ground_z = sc.bounds.min.z() + sc.vehicle.radius;
+  mc.goal_tolerance = sc.mission.goal_tolerance_m;
+  mc.v_max = sc.planner.v_max;
+  mc.a_max = sc.planner.a_max;
+  mc.emergency_distance = sc.planner.emergency_distance;
+  mc.land_at_goal = sc.mission.land_at_goal;
+  return mc;
+}
+
+}  // namespace
+
+AgentCore::AgentCore(const Scenario& scenario, std::uint32_t id, std::optional<UniformBSpline> reference)
+    : scenario_(scenario),
+      id_(id),
+      me_(agentOf(scenario_, id)),
+      reference_(std::move(reference)),
+      perception_(scenario_.planner.mapping, scenario_.planner.grid_cell, scenario_.bounds.min, scenario_.bounds.max,
+                  scenario_.vehicle.radius),
+      mission_config_(missionConfig(scenario_, me_)),
+      fsm_(mission_config_),
+      controller_(scenario_.planner.controller, scenario_.vehicle) {}
+
+TickOutput AgentCore::step(const TickInput& in) {
+  TickOutput out;
+  const double t0 = threadCpuMs();
+  // Own state estimate: ground truth with optional Gaussian position noise (the paper's localisation).
+  OwnState est = in.own;
+  const double sigma = scenario_.planner.localization_noise;
+  if (sigma > 0) {
+    Rng noise = Rng::forStream(scenario_.seed, kNoiseStream + id_, in.tick);
+    est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
+  }
+  out.estimate = est;
+  out.position_sigma = sigma;
+
+  MissionInputs mi;
+  mi.time = in.time;
+  mi.world_running = in.running;
+  mi.position = est.position;
+  mi.velocity = est.velocity;
+  mi.yaw = yawOf(est.orientation);
+  mi.state_age = in.time - in.own.stamp;
+  mi.vehicle_out = in.own.condition == VehicleCondition::kCrashed || in.own.condition == VehicleCondition::kLost ||
+                   in.own.condition == VehicleCondition::kFailsafe;
+  mi.on_ground = est.position.z() < mission_config_.ground_z + 0.05;
+
+  double scan_ms = 0.0, plan_ms = 0.0;
+  planning::PlanningOutput plan;
+  // While the world waits for every agent to join, an agent may answer tick 0 any number of times: nothing
+  // but the state machine (which waits for the world) runs then, so that the count changes nothing.
+  if (in.running) {
+    double nearest = 1e9;
+    std::vector<Eigen::Vector3d> live_peers;
+    for (const PeerState& p : in.peers) {
+      if (p.live && p.stamp >= 0) {
+        nearest = std::min(nearest, (p.position - est.position).norm());
+        live_peers.push_back(p.position);
+      }
+    }
+    mi.nearest_peer = nearest;
+    if (in.scan) {
+      const double m0 = threadCpuMs();
+      perception_.integrate(*in.scan, live_peers);
+      scan_ms = threadCpuMs() - m0;
+      mapping_ms_.add(scan_ms);
+      if (perception_.scans() % kFlownMarkEvery == 0) flown_.push_back({est.position.head<2>(), 0x2060ff});
+    }
+    // Planning (the front end also runs in reference mode: it plans and shares paths).
+    if (!planner_) {
+      planner_ = std::make_unique<planning::AgentPlanner>(
+          planningParams(scenario_.planner, in.lockstep), planning::AgentGoal{id_, me_.priority, me_.goal},
+          scenario_.planner.emergency_distance, Rng::seedOf(scenario_.seed, kPlannerStream + id_));
+    }
+    const double p0 = threadCpuMs();
+    planning::PlanningInput pin;
+    pin.time = in.time;
+    pin.position = est.position;
+    pin.velocity = est.velocity;
+    pin.active = fsm_.state() == MissionState::kFlying || fsm_.state() == MissionState::kEmergency;
+    pin.following = fsm_.state() == MissionState::kFlying;
+    pin.map_updated = in.scan.has_value();
+    pin.plan_trajectory = !reference_;
+    pin.map = &perception_.clearance();
+    pin.peers = &in.peers;
+    pin.messages = &in.priority_messages;
+    plan = planner_->step(pin);
+    if (!plan.log.empty()) spdlog::info("t={:.2f} s: {}", in.time, plan.log);
+    if (plan.frontend_ms >= 0) frontend_ms_.add(plan.frontend_ms);
+    if (plan.backend_ms >= 0) backend_ms_.add(plan.backend_ms);
+    plan_ms = threadCpuMs() - p0;
+    if (reference_) {
+      if (fsm_.flyingSince() >= 0 && !trajectory_) trajectory_ = shifted(*reference_, fsm_.flyingSince());
+    } else if (planner_->trajectory() != nullptr) {
+      trajectory_ = *planner_->trajectory();
+      if (plan.trajectory) trajectory_safe_ = plan.safe;
+    }
+  }
+  mi.trajectory = trajectory_ ? &*trajectory_ : nullptr;
+  mi.trajectory_safe = trajectory_safe_;
+  const MissionOutput mo = fsm_.step(mi);
+  if (mo.changed) {
+    spdlog::info("t={:.2f} s: {} ({})", in.time, stateName(mo.state), mo.detail);
+    if (mo.state == MissionState::kTakingOff) controller_.reset();
+  }
+  if (mo.fly) {
+    out.rotor_speed =
+        controller_.update({est.position, est.velocity, est.orientation, est.angular_velocity}, mo.reference, in.dt)
+            .rotor_speed;
+  }
+  out.armed = mo.armed;
+  if (in.running) control_ms_.add(threadCpuMs() - t0 - scan_ms - plan_ms);
+
+  out.path = std::move(plan.path);
+  out.messages = std::move(plan.messages);
+  out.trajectory = std::move(plan.trajectory);
+  const std::string& planner_detail = planner_ ? planner_->detail() : last_planner_detail_;
+  const bool detail_changed = planner_detail != last_planner_detail_;
+  last_planner_detail_ = planner_detail;
+  if (mo.changed || detail_changed || in.time - last_status_ >= kStatusPeriod || !in.running) {
+    StatusReport status;
+    status.state = static_cast<int>(mo.state);
+    status.goal_reached = mo.state == MissionState::kGoalReached || mo.state == MissionState::kLanding ||
+                          mo.state == MissionState::kLanded;
+    status.distance_to_goal = (est.position - me_.goal).norm();
+    status.detail = planner_detail.empty() || mo.state != MissionState::kFlying ? mo.detail : planner_detail;
+    status.replans = planner_ ? planner_->replans() : 0;
+    status.control = control_ms_;
+    status.mapping = mapping_ms_;
+    status.frontend = frontend_ms_;
+    status.backend = backend_ms_;
+    out.status = std::move(status);
+    last_status_ = in.time;
+  }
+  return out;
+}
+
+void AgentCore::saveMaps(const std::string& dir) {
+  std::vector<mapping::GlobalGrid2D::Mark> marks = flown_;
+  marks.push_back({me_.start.head<2>(), 0x00c000});
+  marks.push_back({me_.goal.head<2>(), 0xff0000});
+  std::filesystem::create_directories(dir);
+  perception_.save(dir + "/map3d-agent-" + std::to_string(id_) + ".bt",
+                   dir + "/grid2d-agent-" + std::to_string(id_) + ".png", marks);
+}
+
+std::vector<std::string> AgentCore::summary() const {
+  std::vector<std::string> lines;
+  std::ostringstream m;
+  m.precision(3);
+  m << "mapping: " << mapping_ms_.count() << " scans, median " << mapping_ms_.quantileMs(0.5) << " ms, p99 "
+    << mapping_ms_.quantileMs(0.99) << " ms of CPU; maps " << static_cast<double>(perception_.memoryBytes()) / 1e6
+    << " MB, OctoMap " << perception_.persistent().occupiedLeaves() << " occupied leaves, 2-D grid "
+    << perception_.grid().count(mapping::Cell::kOccupied) << " occupied / "
+    << perception_.grid().count(mapping::Cell::kFree) << " free / " << perception_.grid().count(mapping::Cell::kUnknown)
+    << " unknown cells";
+  lines.push_back(m.str());
+  std::ostringstream p;
+  p.precision(3);
+  p << "planning: front end " << frontend_ms_.count() << " runs, median " << frontend_ms_.quantileMs(0.5) << " ms, p99 "
+    << frontend_ms_.quantileMs(0.99) << " ms; back end " << backend_ms_.count() << " runs, median "
+    << backend_ms_.quantileMs(0.5) << " ms, p99 " << backend_ms_.quantileMs(0.99) << " ms of CPU; "
+    << (planner_ ? planner_->path().version : 0) << " paths";
+  lines.push_back(p.str());
+  std::ostringstream c;
+  c.precision(3);
+  c << "control: " << control_ms_.count() << " ticks, median " << control_ms_.quantileMs(0.5) << " ms, p99 "
+    << control_ms_.quantileMs(0.99) << " ms, max " << control_ms_.maxMs() << " ms of CPU";
+  lines.push_back(c.str());
+  return lines;
+}
+
+}  // namespace swarm::agent

@@ -1,0 +1,90 @@
+// The agent's tick as a library (agent/core): driven in-process, without DDS, by the world's own tick
+// (simulator/sim) through tests/support/in_process_mission. Recorded inputs replay to the same outputs,
+// however often the waiting tick was answered; whole missions fly.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "agent/core/agent_core.hpp"
+#include "tests/support/in_process_mission.hpp"
+
+namespace swarm {
+namespace {
+
+Scenario pillar(double noise = 0.0) {
+  return parseScenario(R"(
+name: core-pillar
+seed: 3
+world:
+  bounds: {min: [-3, -5, 0], max: [15, 5, 4]}
+  obstacles:
+    - {type: cylinder, center: [6, 0.2, 2], radius: 0.5, height: 4}
+agents:
+  - {id: 1, priority: 1, start: [0, 0, 1.0], goal: [12, 0, 1.0]}
+mission: {timeout_s: 40, goal_tolerance_m: 0.5}
+planner: {localization_noise_m: )" +
+                           std::to_string(noise) + "}\n",
+                       "core-pillar.yaml");
+}
+
+bool sameOutput(const agent::TickOutput& a, const agent::TickOutput& b) {
+  if (std::memcmp(a.rotor_speed.data(), b.rotor_speed.data(), sizeof a.rotor_speed) != 0) return false;
+  if (a.armed != b.armed || a.estimate.position != b.estimate.position) return false;
+  if (a.path.has_value() != b.path.has_value() || a.trajectory.has_value() != b.trajectory.has_value()) return false;
+  if (a.path && a.path->waypoints != b.path->waypoints) return false;
+  if (a.trajectory && a.trajectory->spline.controlPoints() != b.trajectory->spline.controlPoints()) return false;
+  return a.messages.size() == b.messages.size();
+}
+
+TEST(AgentCore, FliesAMissionInProcess) {
+  const Scenario sc = pillar();
+  const test::InProcessResult r = test::flyInProcess(sc, 40.0);
+  EXPECT_TRUE(r.all_reached);
+  EXPECT_EQ(r.collisions, 0);
+  ASSERT_EQ(r.path_length.size(), 1u);
+  EXPECT_LT(r.path_length[0], 1.2 * 12.0 + 1.0);  // the climb, then close to the straight line
+}
+
+TEST(AgentCore, RecordedInputsReplayToTheSameOutputsHoweverOftenTheWaitingTickWasAnswered) {
+  const Scenario sc = pillar(0.02);  // with localisation noise: drawn per tick, not per call
+  std::vector<agent::TickInput> inputs;
+  std::vector<agent::TickOutput> outputs;
+  test::flyInProcess(sc, 20.0, [&](const agent::TickInput& in, const agent::TickOutput& out) {
+    inputs.push_back(in);
+    outputs.push_back(out);
+  });
+  ASSERT_GT(inputs.size(), 1000u);
+  ASSERT_FALSE(inputs[0].running);
+  agent::AgentCore replay(sc, 1);
+  for (int i = 0; i < 37; ++i) replay.step(inputs[0]);  // the world waited longer for someone else
+  std::size_t trajectories = 0;
+  for (std::size_t k = 1; k < inputs.size(); ++k) {
+    const agent::TickOutput out = replay.step(inputs[k]);
+    ASSERT_TRUE(sameOutput(out, outputs[k])) << "tick " << inputs[k].tick;
+    trajectories += out.trajectory ? 1 : 0;
+  }
+  EXPECT_GT(trajectories, 20u);  // the planner did run
+}
+
+TEST(AgentCore, WaitingTicksNeitherFlyNorPlan) {
+  const Scenario sc = pillar();
+  agent::AgentCore core(sc, 1);
+  agent::TickInput in;
+  in.running = false;
+  in.own.position = Eigen::Vector3d(0, 0, 0.25);
+  for (int i = 0; i < 5; ++i) {
+    const agent::TickOutput out = core.step(in);
+    EXPECT_FALSE(out.armed);
+    EXPECT_EQ(out.rotor_speed[0], 0.0);
+    EXPECT_FALSE(out.path);
+    EXPECT_FALSE(out.trajectory);
+    ASSERT_TRUE(out.status);  // the world learns the agent is there
+  }
+  EXPECT_EQ(core.planner(), nullptr);
+  EXPECT_EQ(core.state(), agent::MissionState::kStarting);
+}
+
+TEST(AgentCore, RefusesAnUnknownId) { EXPECT_THROW(agent::AgentCore(pillar(), 9), std::invalid_argument); }
+
+}  // namespace
+}  // namespace swarm
