@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Top view of a finished mission (like the paper's Fig. 10): obstacles, each vehicle's flown path from
-ground truth, starts and goals. Usage: plot_mission.py OUT_DIR  (reads world.json, ground_truth.csv and
+ground truth, its shortest reference path (dashed), starts and goals. Usage: plot_mission.py OUT_DIR  (reads world.json, ground_truth.csv and
 report.json there; writes trajectories.png). Run with Debian's /usr/bin/python3 (it has matplotlib)."""
 import csv
 import json
@@ -42,6 +42,9 @@ def main(out_dir):
         colour = colours[i % len(colours)]
         xs, ys = paths.get(a["id"], ([], []))
         ax.plot(xs, ys, color=colour, linewidth=1.5, label="agent %d (priority %d)" % (a["id"], a["priority"]))
+        if a.get("shortest_path"):  # the report's reference (shortest_path_m), dashed
+            ax.plot([p[0] for p in a["shortest_path"]], [p[1] for p in a["shortest_path"]], color=colour,
+                    linewidth=0.8, linestyle="--", alpha=0.8)
         ax.plot(a["start"][0], a["start"][1], marker="h", markersize=11, color=colour, markeredgecolor="k")
         ax.plot(a["goal"][0], a["goal"][1], marker="*", markersize=14, color=colour, markeredgecolor="k")
     ax.set_xlim(lo[0], hi[0])
@@ -51,10 +54,11 @@ def main(out_dir):
     ax.set_ylabel("y [m]")
     title = world["scenario"]
     if report:
-        title += "  —  %s, %.1f s sim, collisions %d/%d, min separation %s m" % (
+        title += "  —  %s, %.1f s sim, collisions %d/%d, min separation %s m, SPL %s" % (
             "success" if report.get("success") else "FAILED", report.get("sim_time_s", 0),
             report["collisions"]["obstacle"], report["collisions"]["inter_agent"],
-            "%.2f" % report["min_separation_m"] if report.get("min_separation_m") is not None else "-")
+            "%.2f" % report["min_separation_m"] if report.get("min_separation_m") is not None else "-",
+            "%.2f" % report["spl"] if report.get("spl") is not None else "-")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(True, linewidth=0.3)

@@ -36,6 +36,7 @@ add_dependencies(test_dds swarm_test_peer)
 
 skyswarm_test(test_physics SOURCES simulator/test_physics.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_lidar SOURCES simulator/test_lidar.cpp DEPS swarm_sim LABELS unit)
+skyswarm_test(test_shortest_path SOURCES simulator/test_shortest_path.cpp DEPS swarm_sim LABELS unit)
 
 # The world's process-level tests: swarm-world with scripted agents over DDS.
 skyswarm_executable(swarm_scripted_agent SOURCES simulator/scripted_agent.cpp

@@ -62,14 +62,16 @@ void printSummary(const nlohmann::json& r, const std::string& out_dir) {
   std::printf("\n%s: %s  (%s clock, %.1f s sim in %.1f s wall; %s)\n", r.value("scenario", "?").c_str(),
               r.value("success", false) ? "SUCCESS" : "FAILED", r.value("clock", "?").c_str(),
               r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0), r.value("end_reason", "").c_str());
-  std::printf("collisions: obstacle %d, inter-agent %d;  min separation %s m\n",
+  std::printf("collisions: obstacle %d, inter-agent %d;  min separation %s m;  SPL %s\n",
               r["collisions"].value("obstacle", 0), r["collisions"].value("inter_agent", 0),
-              fmtOr(r["min_separation_m"], "%.2f").c_str());
-  std::printf("%5s %7s %9s %9s %10s %9s %10s  %s\n", "agent", "goal", "time [s]", "path [m]", "mean [m/s]",
-              "max [m/s]", "clear. [m]", "final state");
+              fmtOr(r["min_separation_m"], "%.2f").c_str(), fmtOr(r["spl"], "%.2f").c_str());
+  std::printf("%5s %7s %9s %9s %9s %6s %10s %9s %10s  %s\n", "agent", "goal", "time [s]", "path [m]", "short [m]",
+              "eff.", "mean [m/s]", "max [m/s]", "clear. [m]", "final state");
   for (const auto& a : r["agents"]) {
-    std::printf("%5d %7s %9s %9s %10s %9s %10s  %s\n", a.value("id", 0), a.value("reached_goal", false) ? "yes" : "NO",
-                fmtOr(a["time_to_goal_s"], "%.1f").c_str(), fmtOr(a["path_length_m"], "%.1f").c_str(),
+    std::printf("%5d %7s %9s %9s %9s %6s %10s %9s %10s  %s\n", a.value("id", 0),
+                a.value("reached_goal", false) ? "yes" : "NO", fmtOr(a["time_to_goal_s"], "%.1f").c_str(),
+                fmtOr(a["path_length_m"], "%.1f").c_str(), fmtOr(a["shortest_path_m"], "%.1f").c_str(),
+                fmtOr(a["path_efficiency"], "%.2f").c_str(),
                 fmtOr(a["mean_speed_mps"], "%.2f").c_str(), fmtOr(a["max_speed_mps"], "%.2f").c_str(),
                 fmtOr(a["min_obstacle_clearance_m"], "%.2f").c_str(), a.value("final_state", "?").c_str());
   }

@@ -61,12 +61,15 @@ struct MissionParams {
   double timeout_s = 120.0;             // sim time after which the mission ends unsuccessfully [s]
   double goal_tolerance_m = 0.5;        // distance to the goal that counts as reached [m]
   bool land_at_goal = false;            // land once the goal is reached (else hover there)
+  double reference_clearance_m = 0.25;  // the report's shortest reference path keeps the vehicle's sphere this
+                                        // far from every obstacle surface (shortest_path_m) [m]
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
     v.number("timeout_s", s.timeout_s, "s", 1.0, 86400.0);
     v.number("goal_tolerance_m", s.goal_tolerance_m, "m", 0.01, 10.0);
     v.flag("land_at_goal", s.land_at_goal);
+    v.number("reference_clearance_m", s.reference_clearance_m, "m", 0.0, 10.0);
   }
   void validate() const;
 };

@@ -40,7 +40,7 @@ double seconds(WallClock::duration d) { return std::chrono::duration<double>(d).
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 // The world as flown (the forest generated), for plots and tools.
-nlohmann::json worldJson(const Scenario& sc) {
+nlohmann::json worldJson(const Scenario& sc, const MissionRecorder& recorder) {
   nlohmann::json obstacles = nlohmann::json::array();
   for (const Obstacle& o : sc.obstacles) {
     nlohmann::json j = {{"center", vec(o.center)}, {"from_forest", o.from_forest}};
@@ -56,7 +56,16 @@ nlohmann::json worldJson(const Scenario& sc) {
   }
   nlohmann::json agents = nlohmann::json::array();
   for (const AgentSpec& a : sc.agents) {
-    agents.push_back({{"id", a.id}, {"priority", a.priority}, {"start", vec(a.start)}, {"goal", vec(a.goal)}});
+    nlohmann::json shortest = nullptr;
+    if (const auto& path = recorder.shortestPath(a.id)) {
+      shortest = nlohmann::json::array();
+      for (const Eigen::Vector2d& p : path->points) shortest.push_back({p.x(), p.y()});
+    }
+    agents.push_back({{"id", a.id},
+                      {"priority", a.priority},
+                      {"start", vec(a.start)},
+                      {"goal", vec(a.goal)},
+                      {"shortest_path", shortest}});
   }
   return {{"scenario", sc.name},
           {"seed", sc.seed},
@@ -102,7 +111,7 @@ class WorldNode {
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
     std::filesystem::create_directories(options.out_dir);
-    writeJson(options.out_dir + "/world.json", worldJson(sc));
+    writeJson(options.out_dir + "/world.json", worldJson(sc, recorder_));
     gt_log_ = std::fopen((options.out_dir + "/ground_truth.csv").c_str(), "w");
     if (gt_log_ == nullptr) throw std::runtime_error("cannot write " + options.out_dir + "/ground_truth.csv");
     std::fprintf(gt_log_, "t,id,x,y,z,vx,vy,vz,qw,qx,qy,qz,mode\n");

@@ -36,6 +36,8 @@ MissionRecorder::MissionRecorder(const Scenario& scenario) : scenario_(scenario)
     Track t;
     t.id = a.id;
     t.goal = a.goal;
+    t.shortest = shortestPath2D(scenario.obstacles, scenario.bounds,
+                                queryFor(scenario, a, scenario.mission.reference_clearance_m));
     tracks_.push_back(t);
   }
 }
@@ -105,6 +107,14 @@ bool MissionRecorder::reached(std::uint32_t agent_id) const {
   return false;
 }
 
+const std::optional<ShortestPath>& MissionRecorder::shortestPath(std::uint32_t agent_id) const {
+  static const std::optional<ShortestPath> kNone;
+  for (const Track& k : tracks_) {
+    if (k.id == agent_id) return k.shortest;
+  }
+  return kNone;
+}
+
 std::uint64_t MissionRecorder::rejectedTotal() const {
   std::uint64_t n = rejected_unknown_;
   for (const Track& k : tracks_) n += k.rejected;
@@ -122,6 +132,8 @@ bool MissionRecorder::success() const {
 nlohmann::json MissionRecorder::report(const Context& c) const {
   nlohmann::json agents = nlohmann::json::array();
   TimingStats mapping, frontend, backend;
+  double spl_sum = 0.0;
+  bool spl_defined = !tracks_.empty();
   for (const Track& k : tracks_) {
     nlohmann::json a;
     a["id"] = k.id;
@@ -132,6 +144,16 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
     a["mean_speed_mps"] = flight > 0 ? nlohmann::json(k.path_length / flight) : nlohmann::json(nullptr);
     a["max_speed_mps"] = k.max_speed;
     a["min_obstacle_clearance_m"] = finiteOrNull(k.min_clearance);
+    a["shortest_path_m"] = k.shortest ? nlohmann::json(k.shortest->length) : nlohmann::json(nullptr);
+    a["path_efficiency"] = k.shortest && k.goal_time && k.path_length > 0
+                               ? nlohmann::json(k.shortest->length / k.path_length)
+                               : nlohmann::json(nullptr);
+    if (k.shortest) {
+      const bool succeeded = k.goal_time.has_value() && k.collisions == 0;
+      spl_sum += succeeded ? k.shortest->length / std::max(k.path_length, k.shortest->length) : 0.0;
+    } else {
+      spl_defined = false;
+    }
     a["takeoff_time_s"] = k.takeoff_time ? nlohmann::json(*k.takeoff_time) : nlohmann::json(nullptr);
     a["collisions"] = k.collisions;
     a["final_state"] = modeName(k.last_mode);
@@ -155,6 +177,8 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["wall_time_s"] = c.wall_time_s;
   j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};
   j["min_separation_m"] = finiteOrNull(min_separation_);
+  j["spl"] = spl_defined ? nlohmann::json(spl_sum / static_cast<double>(tracks_.size())) : nlohmann::json(nullptr);
+  j["reference_clearance_m"] = scenario_.mission.reference_clearance_m;
   j["agents"] = agents;
   j["planning"] = {{"mapping_ms", timingJson(mapping)}, {"frontend_ms", timingJson(frontend)},
                    {"backend_ms", timingJson(backend)}};

@@ -1,5 +1,5 @@
 #pragma once
-// The mission report of DESIGN.md, computed from ground truth only (never from what agents say about
+// The mission report (docs/scenario-and-report.md), computed from ground truth only (never from what agents say about
 // themselves), plus the planning statistics the agents publish in swarm/status.
 //   collisions           contact episodes that count (simulator/sim/world_sim.hpp): obstacle (ground outside
 //                        take-off/landing zones included) and inter-agent
@@ -10,6 +10,12 @@
 //   max_speed_mps        until the goal
 //   min_obstacle_clearance_m  smallest gap between the vehicle's sphere and an obstacle surface while airborne
 //                        (negative = penetration; the ground is not an obstacle here)
+//   shortest_path_m      the shortest 2-D path from start to goal on the true map at the flight height keeping
+//                        the sphere mission.reference_clearance_m from every obstacle (shortest_path.hpp)
+//   path_efficiency      shortest_path_m / path_length_m, for an agent that reached its goal
+//   spl                  success weighted by path length (Anderson et al. 2018): the mean over agents of
+//                        S * shortest / max(flown, shortest), S = 1 when the agent reached its goal without
+//                        a collision
 
 #include <nlohmann/json.hpp>
 
@@ -23,6 +29,7 @@
 #include "common/core/timing_stats.hpp"
 #include "common/scenario/scenario.hpp"
 #include "simulator/physics/physics_world.hpp"
+#include "simulator/report/shortest_path.hpp"
 
 namespace swarm::sim {
 
@@ -45,6 +52,8 @@ class MissionRecorder {
   void agentRejected(std::uint32_t agent_id, std::uint64_t samples);
 
   bool reached(std::uint32_t agent_id) const;
+  // The agent's shortest reference path (nullopt when start or goal is too close to an obstacle).
+  const std::optional<ShortestPath>& shortestPath(std::uint32_t agent_id) const;
   int obstacleCollisions() const { return obstacle_collisions_; }
   int interAgentCollisions() const { return inter_agent_collisions_; }
   std::uint64_t rejectedTotal() const;
@@ -75,6 +84,7 @@ class MissionRecorder {
     int collisions = 0;
     std::uint64_t rejected = 0;
     VehicleMode last_mode = VehicleMode::kLanded;
+    std::optional<ShortestPath> shortest;
   };
 
   const Scenario& scenario_;
