@@ -366,19 +366,23 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         }
       }
     }
-    // The own scan of this tick. None is handed over while the world waits for agents to join: the first
-    // running tick takes the scan cast at tick 0.
+    // The own scan of this tick. While the world waits for agents to join, the scan cast at tick 0 must have
+    // arrived (the world repeats it only while waiting; the scan topic keeps no history for late readers)
+    // but is not handed over: the first running tick takes it, so the number of waiting ticks answered
+    // changes nothing.
     const bool running = p.phase == PHASE_RUNNING;
     std::optional<LidarScanData> scan;
-    if (running && p.scan_seq > last_scan_seq_) {
+    if (p.scan_seq > last_scan_seq_) {
       const auto s = lidar_->latest(id_);
       if (!s || s->header().seq() < p.scan_seq) {
         waiting_for = "the own scan " + std::to_string(p.scan_seq);
         return false;
       }
-      LidarScanData data;
-      if (convertScan(*s, data)) scan = std::move(data);
-      last_scan_seq_ = s->header().seq();
+      if (running) {
+        LidarScanData data;
+        if (convertScan(*s, data)) scan = std::move(data);
+        last_scan_seq_ = s->header().seq();
+      }
     }
     // What the tick sees of its peers: exactly the listed versions in lockstep, the newest in realtime.
     out.peers.clear();

@@ -13,3 +13,6 @@ find_package(ompl REQUIRED)
 skyswarm_benchmark(bench_front_end SOURCES bench_front_end.cpp DEPS swarm_front_end ${OMPL_LIBRARIES})
 target_include_directories(bench_front_end SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 skyswarm_benchmark(bench_back_end SOURCES bench_back_end.cpp DEPS swarm_back_end)
+# Whole missions through seeded forests with swarm-launch (minutes; prints the path-efficiency table).
+skyswarm_benchmark(bench_forest SOURCES bench_forest.cpp DEPS swarm_common nlohmann_json::nlohmann_json)
+add_dependencies(bench_forest swarm-launch)
