@@ -22,6 +22,8 @@ constexpr double kLeadTime = 1.0;        // ... or this many seconds ahead at th
 // close to the path and near v_max.
 constexpr double kPieceLength = 2.0;     // [m]
 constexpr double kLookAhead = 25.0;      // guidance beyond this path length is left out (re-planned later) [m]
+constexpr double kFrontierMargin = 0.5;  // the guidance ends this far before the first point not seen free [m]
+constexpr double kFrontierStep = 0.1;    // ... found by sampling the guidance this finely [m]
 
 OptimizerLimits limitsOf(const config::PlannerParams& p) {
   OptimizerLimits l;
@@ -97,6 +99,39 @@ std::vector<Eigen::Vector3d> waypointsFrom(const Eigen::Vector3d& from, const st
   return out;
 }
 
+// The polyline cut at path length `length` from its start. A last piece shorter than half of kPieceLength is
+// left out (the polyline then ends at its previous point): a last leg much shorter than the others makes the
+// min-snap solve ill-conditioned, and stretching it to the limits then slows the whole curve to a crawl.
+std::vector<Eigen::Vector3d> cutAt(const std::vector<Eigen::Vector3d>& line, double length) {
+  std::vector<Eigen::Vector3d> out{line.front()};
+  for (std::size_t i = 1; i < line.size(); ++i) {
+    const double d = (line[i] - out.back()).norm();
+    if (d >= length) {
+      if (length >= 0.5 * kPieceLength || out.size() == 1) {
+        out.push_back(out.back() + (line[i] - out.back()) * (length / d));
+      }
+      break;
+    }
+    length -= d;
+    out.push_back(line[i]);
+  }
+  return out;
+}
+
+// Path length along `line` to its first point that is not seen free; infinity when all of it is.
+double frontierAlong(const std::vector<Eigen::Vector3d>& line,
+                     const std::function<bool(const Eigen::Vector3d&)>& seen) {
+  double along = 0.0;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const double d = (line[i + 1] - line[i]).norm();
+    for (double s = 0.0; s < d; s += kFrontierStep) {
+      if (!seen(line[i] + (line[i + 1] - line[i]) * (s / d))) return along + s;
+    }
+    along += d;
+  }
+  return seen(line.back()) ? std::numeric_limits<double>::infinity() : along;
+}
+
 }  // namespace
 
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age) {
@@ -108,8 +143,21 @@ UniformBSpline hoverSpline(const Eigen::Vector3d& p, double time, double dt) {
   return UniformBSpline(std::vector<Eigen::Vector3d>(kOrder, p), kOrder, time, dt);
 }
 
-RecedingHorizon::RecedingHorizon(const config::PlannerParams& params, double min_separation)
-    : params_(params), min_separation_(min_separation), optimizer_(params.optimizer, limitsOf(params)) {}
+double requiredSeparation(const config::PlannerParams& params, const PeerTrajectory& peer) {
+  return params.d_uav + params.optimizer.separation_margin +
+         std::max(0.0, peer.extra_keep_out - params.optimizer.peer_margin);
+}
+
+double closestApproach(const UniformBSpline& own, const PeerTrajectory& peer, double from, double to) {
+  double closest = std::numeric_limits<double>::infinity();
+  for (double t = from; t <= to + 1e-9; t += 0.05) {
+    closest = std::min(closest, (own.evaluate(t) - peer.spline.evaluate(t)).norm());
+  }
+  return closest;
+}
+
+RecedingHorizon::RecedingHorizon(const config::PlannerParams& params)
+    : params_(params), optimizer_(params.optimizer, limitsOf(params)) {}
 
 void RecedingHorizon::reset(double time, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) {
   // Control points on a line with spacing v*dt give constant velocity v; the degree-5 basis at a knot weighs
@@ -148,11 +196,21 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   auto stopPoint = [&]() -> Eigen::Vector3d {
     if (speed < 1e-6) return p_c;
     const Eigen::Vector3d dir = s.velocity / speed;
-    const double reach = std::max(speed * speed / (2.0 * kBrakeFraction * params_.a_max), (points.back() - p_c).dot(dir));
+    const double reach =
+        std::max(speed * speed / (2.0 * kBrakeFraction * params_.a_max), (points.back() - p_c).dot(dir));
     return p_c + dir * reach;
   };
   std::vector<Eigen::Vector3d> waypoints{stopPoint()};
   if (in.guidance.size() >= 2) waypoints = waypointsFrom(p_c, in.guidance, std::max(kMinLead, speed * kLeadTime));
+  // Rest before unknown space; too close to it to come to rest in front of it on the way: brake now.
+  if (in.known_free && waypoints.size() >= 2) {
+    const double frontier = frontierAlong(waypoints, in.known_free);
+    if (std::isfinite(frontier)) {
+      const double cut = frontier - kFrontierMargin;
+      const double brake = speed * speed / (2.0 * kBrakeFraction * params_.a_max);
+      waypoints = cut > std::max(brake, kSamePoint) ? cutAt(waypoints, cut) : std::vector<Eigen::Vector3d>{stopPoint()};
+    }
+  }
   const auto p0 = std::chrono::steady_clock::now();
   if (waypoints.size() >= 2) {
     try {
@@ -165,6 +223,7 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
       }
     } catch (const std::exception& e) {
       r.detail = std::string("no min-snap polynomial: ") + e.what();
+      waypoints = {stopPoint()};  // no guidance: brake along the motion
     }
   }
   r.polynomial_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p0).count();
@@ -206,14 +265,31 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   }
   // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation.
   for (const PeerTrajectory& peer : in.peers) {
-    double closest = std::numeric_limits<double>::infinity();
-    for (double t = t_c; t <= o.spline.endTime(); t += 0.05) {
-      closest = std::min(closest, (o.spline.evaluate(t) - peer.spline.evaluate(t)).norm());
-    }
-    if (closest < min_separation_ + peer.extra_keep_out) {
+    const double closest = closestApproach(o.spline, peer, in.time, o.spline.endTime());
+    if (closest < requiredSeparation(params_, peer)) {
       r.detail = "the trajectory comes within " + std::to_string(closest).substr(0, 4) + " m of peer agent " +
                  std::to_string(peer.id) + "'s";
       return r;
+    }
+  }
+  // Until the next replan can take effect (the slot after at most 1.5 periods, then its held segment), a
+  // brake at a_max along the motion must end in space seen free.
+  if (in.known_free) {
+    const double until = std::min(o.spline.endTime(), in.time + 1.5 / params_.replan_rate_hz + dt);
+    for (double t = in.time; t <= until; t += 0.05) {
+      const Eigen::Vector3d p = o.spline.evaluate(t), v = o.spline.evaluate(t, 1);
+      const Eigen::Vector3d stop = p + v * (v.norm() / (2.0 * params_.a_max));
+      const int steps = static_cast<int>(std::ceil((stop - p).norm() / kFrontierStep));
+      for (int k = 0; k <= steps; ++k) {
+        const Eigen::Vector3d q = steps > 0 ? Eigen::Vector3d(p + (stop - p) * (static_cast<double>(k) / steps)) : p;
+        if (!in.known_free(q)) {
+          char where[96];
+          std::snprintf(where, sizeof where, " (unseen at [%.2f, %.2f, %.2f], %.2f s ahead)", q.x(), q.y(), q.z(),
+                        t - in.time);
+          r.detail = std::string("the trajectory could not stop in space seen free") + where;
+          return r;
+        }
+      }
     }
   }
   double top = 0.0;

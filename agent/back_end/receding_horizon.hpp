@@ -8,13 +8,19 @@
 //   3. the next `horizon_segments - 1` segments' control points are sampled from the polynomial and optimised
 //      (BsplineOptimizer: smoothness, obstacles, peers' trajectories, derivatives, limits) — the planning
 //      horizon;
-//   4. the result is checked: it must keep `safe_clearance` from obstacles, `min_separation` plus the
-//      peer's extra keep-out from every peer's trajectory, and stay under 1.3 v_max; otherwise it is refused (the caller brakes to a hover and this class restarts from
-//      the vehicle's measured state at the next replan).
-// No DDS, no map classes (the distance field comes in as a function).
+//   4. the result is checked: it must keep `safe_clearance` from obstacles, the required separation from
+//      every peer's trajectory (requiredSeparation: d_uav, the tracking allowance, the peer's uncertainty and
+//      staleness), stay under 1.3 v_max, and be able to stop in space seen free; otherwise it is refused (the
+//      caller brakes to a hover and this class restarts from the vehicle's measured state at the next replan).
+// Unknown space is never a hazard (FASTER's idea, Tordesillas et al. 2019): the guidance ends before the first
+// point the lidar has not seen free, so the polynomial comes to rest short of it, and a trajectory is refused
+// unless braking (at a_max, along the motion) from any moment until the next replan can take effect ends in
+// space seen free. A refusal brakes, which the previous check has made safe.
+// No DDS, no map classes (the distance field and the seen-free test come in as functions).
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +38,7 @@ struct HorizonInput {
   std::vector<Eigen::Vector3d> guidance;              // the front end's path, last = where to stop [m];
                                                       // fewer than 2 points: brake along the motion
   DistanceFunction distance;                          // may be empty (no obstacles known)
+  std::function<bool(const Eigen::Vector3d&)> known_free;  // seen free by the lidar; empty: all space is known
   std::vector<PeerTrajectory> peers;
 };
 
@@ -45,8 +52,7 @@ struct HorizonResult {
 
 class RecedingHorizon {
  public:
-  // `min_separation`: the closest a peer's trajectory may come (vehicle centres) [m].
-  RecedingHorizon(const config::PlannerParams& params, double min_separation);
+  explicit RecedingHorizon(const config::PlannerParams& params);
 
   // Start over from the measured state at `time`: a spline that starts there with that velocity.
   void reset(double time, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity);
@@ -57,7 +63,6 @@ class RecedingHorizon {
 
  private:
   config::PlannerParams params_;
-  double min_separation_;
   BsplineOptimizer optimizer_;
   UniformBSpline trajectory_;
 };
@@ -66,6 +71,14 @@ class RecedingHorizon {
 // has been silent (no pose) for longer than `peer_timeout`, `stale_growth` per further second, up to 3 m
 // (docs/design.md: a silent peer stays an obstacle, growing with the time since it was last heard).
 double peerKeepOut(const config::BackEndParams& params, double position_sigma, double age);
+
+// The closest a peer's trajectory may come to ours (vehicle centres) in the check of every new trajectory:
+// d_uav plus separation_margin, plus what the peer's keep-out holds beyond Q_c's aiming margin (its position
+// uncertainty and staleness) [m].
+double requiredSeparation(const config::PlannerParams& params, const PeerTrajectory& peer);
+
+// The closest approach of `own` to the peer's trajectory over [from, to] (sampled every 0.05 s) [m].
+double closestApproach(const UniformBSpline& own, const PeerTrajectory& peer, double from, double to);
 
 // A quintic spline holding still at p from `time` on (knot spacing dt): a hover, or a peer known only by
 // its position.

@@ -113,9 +113,14 @@ TickOutput AgentCore::step(const TickInput& in) {
     }
     // Planning (the front end also runs in reference mode: it plans and shares paths).
     if (!planner_) {
-      planner_ = std::make_unique<planning::AgentPlanner>(
-          planningParams(scenario_.planner, in.lockstep), planning::AgentGoal{id_, me_.priority, me_.goal},
-          scenario_.planner.emergency_distance, Rng::seedOf(scenario_.seed, kPlannerStream + id_));
+      // Agents replan at evenly spread phases of the replan period, in scenario order.
+      std::size_t index = 0;
+      while (scenario_.agents[index].id != id_) ++index;
+      const double phase = static_cast<double>(index) / static_cast<double>(scenario_.agents.size()) /
+                           scenario_.planner.replan_rate_hz;
+      planner_ = std::make_unique<planning::AgentPlanner>(planningParams(scenario_.planner, in.lockstep),
+                                                          planning::AgentGoal{id_, me_.priority, me_.goal, phase},
+                                                          Rng::seedOf(scenario_.seed, kPlannerStream + id_));
     }
     const double p0 = threadCpuMs();
     planning::PlanningInput pin;

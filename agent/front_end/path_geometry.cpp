@@ -49,6 +49,27 @@ std::vector<Segment> clipToCircle(const Path2D& path, const Eigen::Vector2d& c, 
   return out;
 }
 
+std::vector<Segment> outsideCircle(const Segment& s, const Eigen::Vector2d& c, double r) {
+  const Eigen::Vector2d d = s.b - s.a;
+  const double A = d.squaredNorm(), B = 2 * d.dot(s.a - c), C = (s.a - c).squaredNorm() - r * r;
+  const double disc = B * B - 4 * A * C;
+  if (r <= 0 || A < 1e-18 || disc <= 0) return {s};
+  const double sq = std::sqrt(disc);
+  const double t0 = (-B - sq) / (2 * A), t1 = (-B + sq) / (2 * A);  // inside for t in (t0, t1)
+  std::vector<Segment> out;
+  if (t0 > 0) out.push_back({s.a, s.a + std::min(t0, 1.0) * d});
+  if (t1 < 1) out.push_back({s.a + std::max(t1, 0.0) * d, s.b});
+  return out;
+}
+
+std::vector<Segment> clipToAnnulus(const Path2D& path, const Eigen::Vector2d& c, double r_in, double r_out) {
+  std::vector<Segment> out;
+  for (const Segment& s : clipToCircle(path, c, r_out)) {
+    for (const Segment& piece : outsideCircle(s, c, r_in)) out.push_back(piece);
+  }
+  return out;
+}
+
 double segmentDistance(const Segment& s, const Segment& t) {
   if (intersect(s, t)) return 0.0;
   return std::min({pointSegmentDistance(s.a, t), pointSegmentDistance(s.b, t), pointSegmentDistance(t.a, s),
@@ -92,6 +113,5 @@ Path2D aheadOf(const Path2D& path, const Eigen::Vector2d& position) {
   if (out.size() > 2 && (out[1] - out[0]).norm() < 1e-9) out.erase(out.begin());
   return out;
 }
-
 
 }  // namespace swarm::front_end

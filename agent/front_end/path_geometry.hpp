@@ -24,6 +24,11 @@ Path2D aheadOf(const Path2D& path, const Eigen::Vector2d& position);
 // The pieces of `path` inside the circle (centre, radius), each segment clipped to it.
 std::vector<Segment> clipToCircle(const Path2D& path, const Eigen::Vector2d& centre, double radius);
 
+// The parts of segment s outside the circle (centre, radius): none, one or two pieces.
+std::vector<Segment> outsideCircle(const Segment& s, const Eigen::Vector2d& centre, double radius);
+// The pieces of `path` inside the circle of radius r_out and outside the one of radius r_in (same centre).
+std::vector<Segment> clipToAnnulus(const Path2D& path, const Eigen::Vector2d& centre, double r_in, double r_out);
+
 // Smallest distance between two segments (0 when they intersect).
 double segmentDistance(const Segment& s, const Segment& t);
 

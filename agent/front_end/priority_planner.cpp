@@ -5,6 +5,8 @@
 
 namespace swarm::front_end {
 
+double exemptRadius(const config::PlannerParams& params) { return 2.0 * params.rrt.crossing_clearance; }
+
 PriorityPlanner::PriorityPlanner(const config::PlannerParams& params, std::uint64_t seed)
     : params_(params), rrt_(params.rrt, seed) {}
 
@@ -23,7 +25,7 @@ std::vector<std::uint32_t> PriorityPlanner::conflicts(std::uint32_t own_id, int 
                                                       const std::vector<PeerPath>& peers) const {
   std::vector<std::uint32_t> out;
   if (!priorityMode()) return out;
-  const std::vector<Segment> own = clipToCircle(path, position, params_.r_thr);
+  const std::vector<Segment> own = clipToAnnulus(path, position, exemptRadius(params_), params_.r_thr);
   for (const PeerPath& p : peers) {
     if (relevant(own_id, own_priority, position, p) &&
         crosses(own, forbiddenOf(p, position), params_.rrt.crossing_clearance)) {
@@ -44,6 +46,7 @@ PriorityDecision PriorityPlanner::plan(const mapping::Clearance& map, std::uint3
   req.hint = hint;
   req.budget_ms = params_.frontend_budget_ms;
   req.forbidden_clearance = params_.rrt.crossing_clearance;
+  req.forbidden_exempt = exemptRadius(params_);
   // Serving a lower-priority peer's request: try a path that leaves its path inside r_thr alone first.
   if (avoid != nullptr && priorityMode()) {
     PlanRequest a = req;
@@ -120,6 +123,7 @@ PriorityDecision PriorityPlanner::plan(const mapping::Clearance& map, std::uint3
     }
   } else {
     d.yielding_to = target->id;
+    d.conflict_path_version = target->version;
     why << "yielding to agent " << target->id << ": its path still crosses ours inside r_thr after "
         << params_.rrt.max_escalations << " requests; the back end keeps us apart in time";
   }

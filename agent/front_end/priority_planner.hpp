@@ -34,6 +34,11 @@ struct PeerPath {
   std::uint32_t version = 0;
 };
 
+// The priority rules compare the part of a vehicle's own path inside r_thr, but for the part within this
+// distance of the vehicle (twice crossing_clearance): a vehicle that stands on or beside a higher-priority
+// path, as in a head-on, must be able to leave it sideways [m].
+double exemptRadius(const config::PlannerParams& params);
+
 // Higher priority: smaller priority number, ties broken by the smaller id.
 inline bool higherPriority(int prio_a, std::uint32_t id_a, int prio_b, std::uint32_t id_b) {
   return prio_a < prio_b || (prio_a == prio_b && id_a < id_b);
@@ -45,7 +50,7 @@ struct PriorityDecision {
   bool conflict = false;                    // the first path crossed a higher-priority path inside r_thr
   bool resolved = true;                     // the final path crosses none
   std::optional<std::uint32_t> ask_replan;  // send PRIORITY_REPLAN_REQUEST to this peer
-  std::uint32_t conflict_path_version = 0;  // ... about this version of its path
+  std::uint32_t conflict_path_version = 0;  // ... about this version of its path (also for a yield)
   std::uint32_t escalation = 0;             // ... the n-th request for this conflict
   std::optional<std::uint32_t> yielding_to; // gave up escalating: crossing this peer's path (PRIORITY_YIELD)
   std::optional<std::uint32_t> conflict_with;  // unresolved: the highest-priority peer whose path we cross

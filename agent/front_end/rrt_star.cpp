@@ -31,16 +31,21 @@ struct NodeCloud {
   }
 };
 
-using KdTree = nanoflann::KDTreeSingleIndexDynamicAdaptor<nanoflann::L2_Simple_Adaptor<double, NodeCloud>, NodeCloud, 2>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexDynamicAdaptor<nanoflann::L2_Simple_Adaptor<double, NodeCloud>, NodeCloud, 2>;
 
 }  // namespace
 
 const char* statusName(PlanStatus s) {
   switch (s) {
-    case PlanStatus::kSolved: return "solved";
-    case PlanStatus::kTimedOut: return "timed out";
-    case PlanStatus::kStartBlocked: return "start blocked";
-    case PlanStatus::kGoalBlocked: return "goal blocked";
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kTimedOut:
+      return "timed out";
+    case PlanStatus::kStartBlocked:
+      return "start blocked";
+    case PlanStatus::kGoalBlocked:
+      return "goal blocked";
   }
   return "?";
 }
@@ -50,7 +55,11 @@ RrtStar::RrtStar(const config::RrtParams& params, std::uint64_t seed) : params_(
 bool RrtStar::edgeValid(const mapping::Clearance& map, const PlanRequest& request, const Eigen::Vector2d& a,
                         const Eigen::Vector2d& b) {
   if (!map.segmentFree2D(a, b)) return false;
-  return request.forbidden.empty() || !crosses(Segment{a, b}, request.forbidden, request.forbidden_clearance);
+  if (request.forbidden.empty()) return true;
+  for (const Segment& piece : outsideCircle({a, b}, request.start, request.forbidden_exempt)) {
+    if (crosses(piece, request.forbidden, request.forbidden_clearance)) return false;
+  }
+  return true;
 }
 
 Path2D RrtStar::shorten(const mapping::Clearance& map, const PlanRequest& request, const Path2D& path) {
@@ -69,7 +78,8 @@ Path2D RrtStar::shorten(const mapping::Clearance& map, const PlanRequest& reques
 PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(req.budget_ms));
+  const auto deadline =
+      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(req.budget_ms));
   PlanResult result;
   auto finish = [&](PlanStatus s) {
     result.status = s;
@@ -218,7 +228,8 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
   result.nodes = static_cast<int>(nodes.size());
   if (goal_parent < 0) return finish(PlanStatus::kTimedOut);
   Path2D raw = {req.goal};
-  for (int i = goal_parent; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent) raw.push_back(nodes[static_cast<std::size_t>(i)].p);
+  for (int i = goal_parent; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent)
+    raw.push_back(nodes[static_cast<std::size_t>(i)].p);
   std::reverse(raw.begin(), raw.end());
   result.path = withEscape(shorten(map, req, raw));
   result.tree_length = pathLength(withEscape(raw));

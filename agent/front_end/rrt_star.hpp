@@ -28,6 +28,8 @@ struct PlanRequest {
   Eigen::Vector2d goal = Eigen::Vector2d::Zero();
   std::vector<Segment> forbidden;    // no edge may cross these
   double forbidden_clearance = 0.0;  // ... or come closer to them than this [m]
+  double forbidden_exempt = 0.0;     // ... except within this distance of the start: a vehicle that stands on
+                                     // or beside a forbidden path must be able to leave it [m]
   const Path2D* hint = nullptr;      // e.g. the previous path: its points are sampled first
   double budget_ms = 50.0;           // wall-clock budget [ms]
 };

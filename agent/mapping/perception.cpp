@@ -26,7 +26,7 @@ Perception::Perception(const config::MappingParams& params, double grid_cell, co
       field_(params, area_min.z()),
       persistent_(params.voxel),
       grid_(area_min.head<2>(), area_max.head<2>(), grid_cell, vehicle_radius + params.inflation_margin),
-      clearance_(grid_, field_) {
+      clearance_(grid_, field_, &local_, vehicle_radius) {
   band_z0_ = static_cast<int>(std::ceil((ground_z_ + params.band_min_above_ground) / params.voxel - 0.5));
   band_z1_ = static_cast<int>(std::ceil((ground_z_ + params.band_max) / params.voxel - 0.5));
 }

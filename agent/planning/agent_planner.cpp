@@ -10,17 +10,71 @@
 namespace swarm::planning {
 namespace {
 
-constexpr double kProgressStep = 0.5;        // getting this much closer to the goal counts as progress [m]
-constexpr double kHeartbeatPeriod = 5.0;     // swarm/priority heartbeat [s]
-constexpr double kPeerRangeMargin = 3.0;     // peers farther than the horizon's reach plus this are ignored [m]
+constexpr double kProgressStep = 0.5;     // getting this much closer to the goal counts as progress [m]
+constexpr double kHeartbeatPeriod = 5.0;  // swarm/priority heartbeat [s]
+constexpr double kPeerRangeMargin = 3.0;  // peers farther than the horizon's reach plus this are ignored [m]
 
 Eigen::Vector2d xy(const Eigen::Vector3d& p) { return p.head<2>(); }
 
 }  // namespace
 
-AgentPlanner::AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, double min_separation,
-                           std::uint64_t seed)
-    : params_(params), me_(me), front_end_(params, seed), horizon_(params, min_separation) {}
+AgentPlanner::AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed)
+    : params_(params), me_(me), front_end_(params, seed), horizon_(params) {}
+
+// The first replan slot of this agent at least half a period after `time` (a triggered run in between moves
+// the periodic ones no closer than that).
+double AgentPlanner::nextSlot(double time) const {
+  const double period = 1.0 / params_.replan_rate_hz;
+  const double k = std::ceil((time + 0.5 * period - me_.replan_offset) / period - 1e-9);
+  return me_.replan_offset + k * period;
+}
+
+// Every peer within reach, as the back end sees it: its last trajectory (after its end it rests there: a
+// peer holding at its goal publishes no more), or with none yet, where it is. The keep-out grows once the
+// peer itself has gone silent.
+std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const PlanningInput& in) const {
+  std::vector<back_end::PeerTrajectory> out;
+  const double horizon_s = params_.optimizer.horizon_segments * params_.knot_interval;
+  const double reach = 2.0 * params_.v_max * horizon_s + params_.d_uav + kPeerRangeMargin;
+  for (const PeerState& p : *in.peers) {
+    const bool has_trajectory = p.trajectory.version > 0 && !p.trajectory.spline.empty();
+    if (p.stamp < 0 && !has_trajectory) continue;  // never heard
+    // Where it is: its pose, or (no pose yet) its trajectory now.
+    const Eigen::Vector3d where = p.stamp >= 0 ? p.position : p.trajectory.spline.evaluate(in.time);
+    if ((where - in.position).norm() > reach) continue;
+    back_end::PeerTrajectory t;
+    t.id = p.id;
+    const double heard = p.stamp >= 0 ? p.stamp : p.trajectory.stamp;
+    const double silent = p.live ? in.time - heard : 1e3;
+    t.extra_keep_out = back_end::peerKeepOut(params_.optimizer, p.position_sigma, silent);
+    t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::string AgentPlanner::newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers) {
+  std::string conflict;
+  for (const PeerState& p : *in.peers) {
+    auto seen = std::find_if(trajectories_seen_.begin(), trajectories_seen_.end(),
+                             [&](const auto& s) { return s.first == p.id; });
+    if (seen == trajectories_seen_.end()) seen = trajectories_seen_.insert(seen, {p.id, 0});
+    if (seen->second == p.trajectory.version) continue;
+    seen->second = p.trajectory.version;
+    const auto t =
+        std::find_if(peers.begin(), peers.end(), [&](const back_end::PeerTrajectory& q) { return q.id == p.id; });
+    if (t == peers.end() || !horizon_.hasTrajectory() || !conflict.empty()) continue;
+    const UniformBSpline& own = horizon_.trajectory();
+    const double closest = back_end::closestApproach(own, *t, in.time, own.endTime());
+    if (closest < back_end::requiredSeparation(params_, *t)) {
+      std::ostringstream why;
+      why.precision(2);
+      why << "agent " << p.id << "'s new trajectory comes within " << closest << " m of ours";
+      conflict = why.str();
+    }
+  }
+  return conflict;
+}
 
 PriorityMessage AgentPlanner::message(PriorityKind kind, std::uint32_t target, double time) const {
   PriorityMessage m;
@@ -41,7 +95,8 @@ bool AgentPlanner::blockedAhead(const mapping::Clearance& map, const Eigen::Vect
   Eigen::Vector2d& from = ahead.front();
   const double first = (ahead[1] - from).norm();
   const Eigen::Vector2d dir = first > 1e-9 ? Eigen::Vector2d((ahead[1] - from) / first) : Eigen::Vector2d::Zero();
-  for (double s = 0.0; !map.free2D(from) && s < std::min(first, params_.rrt.escape_radius); s += 0.5 * params_.grid_cell) {
+  for (double s = 0.0; !map.free2D(from) && s < std::min(first, params_.rrt.escape_radius);
+       s += 0.5 * params_.grid_cell) {
     from += 0.5 * params_.grid_cell * dir;
   }
   for (std::size_t i = 0; i + 1 < ahead.size(); ++i) {
@@ -69,16 +124,16 @@ std::string AgentPlanner::frontEndTrigger(const PlanningInput& in, const std::ve
   }
   if (blocked_) return "an obstacle blocks the path";
   if (front_end_.priorityMode()) {
-    const std::vector<std::uint32_t> crossed =
-        front_end_.conflicts(me_.id, me_.priority, xy(in.position), front_end::aheadOf(path2d_, xy(in.position)), peers);
+    const std::vector<std::uint32_t> crossed = front_end_.conflicts(
+        me_.id, me_.priority, xy(in.position), front_end::aheadOf(path2d_, xy(in.position)), peers);
     for (std::uint32_t id : crossed) {
       // A crossing we already escalated about or yield to waits for that peer's next path (or the
       // escalation interval, above); any other is new: it came into the circle, or the peer re-planned.
       const auto p = std::find_if(peers.begin(), peers.end(), [&](const front_end::PeerPath& q) { return q.id == id; });
-      const auto seen = std::find_if(checked_against_.begin(), checked_against_.end(),
-                                     [&](const auto& c) { return c.first == id; });
-      const bool announced = (waiting_on_ == id || yielding_to_ == id) && seen != checked_against_.end() &&
-                             seen->second == p->version;
+      const auto seen =
+          std::find_if(checked_against_.begin(), checked_against_.end(), [&](const auto& c) { return c.first == id; });
+      const bool announced =
+          (waiting_on_ == id || yielding_to_ == id) && seen != checked_against_.end() && seen->second == p->version;
       if (!announced) return "new crossing with the path of agent " + std::to_string(id) + " inside r_thr";
     }
   }
@@ -91,7 +146,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   const double c0 = threadCpuMs();
   last_frontend_ = in.time;
   const bool fresh = trigger == "no progress";  // a new search, not a repair of the old path
-  const front_end::PeerPath* avoid = nullptr;  // the first requester's path (the search avoids one)
+  const front_end::PeerPath* avoid = nullptr;   // the first requester's path (the search avoids one)
   for (const front_end::PeerPath& p : peers) {
     if (!requests_.empty() && p.id == requests_.front()) avoid = &p;
   }
@@ -118,8 +173,8 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
     path_.stamp = in.time;
     out.path = path_;
     need_backend_ = true;
-    log << "; path v" << path_.version << ", " << path2d_.size() << " points, "
-        << front_end::pathLength(path2d_) << " m";
+    log << "; path v" << path_.version << ", " << path2d_.size() << " points, " << front_end::pathLength(path2d_)
+        << " m";
     checked_against_.clear();
     for (const front_end::PeerPath& p : peers) checked_against_.emplace_back(p.id, p.version);
   } else if (blocked_) {
@@ -158,6 +213,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   if (d.yielding_to) {
     yielding_to_ = d.yielding_to;
     PriorityMessage m = message(PriorityKind::kYield, *d.yielding_to, in.time);
+    m.conflict_path_version = d.conflict_path_version;
     m.reason = d.reason;
     out.messages.push_back(m);
     detail_ = d.reason;
@@ -167,9 +223,10 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
   out.log += log.str();
 }
 
-void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
+void AgentPlanner::runBackEnd(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers,
+                              PlanningOutput& out) {
   const double c0 = threadCpuMs();
-  next_backend_ = in.time + 1.0 / params_.replan_rate_hz;
+  next_backend_ = nextSlot(in.time);
   need_backend_ = false;
   if (!in.following) horizon_.reset(in.time, in.position, in.velocity);  // braking: start over from here
 
@@ -185,24 +242,8 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, PlanningOutput& out) {
   }
   const mapping::Clearance* map = in.map;
   h.distance = [map](const Eigen::Vector3d& p, Eigen::Vector3d* g) { return map->distance(p, g); };
-  const double horizon_s = params_.optimizer.horizon_segments * params_.knot_interval;
-  const double reach = 2.0 * params_.v_max * horizon_s + params_.d_uav + kPeerRangeMargin;
-  for (const PeerState& p : *in.peers) {
-    const bool has_trajectory = p.trajectory.version > 0 && !p.trajectory.spline.empty();
-    if (p.stamp < 0 && !has_trajectory) continue;  // never heard
-    // Where it is: its pose, or (no pose yet) its trajectory now.
-    const Eigen::Vector3d where = p.stamp >= 0 ? p.position : p.trajectory.spline.evaluate(in.time);
-    if ((where - in.position).norm() > reach) continue;
-    back_end::PeerTrajectory t;
-    t.id = p.id;
-    // Its last trajectory (after its end it rests there: a peer holding at its goal publishes no more), or
-    // with none yet, where it is. The keep-out grows once the peer itself has gone silent.
-    const double heard = p.stamp >= 0 ? p.stamp : p.trajectory.stamp;
-    const double silent = p.live ? in.time - heard : 1e3;
-    t.extra_keep_out = back_end::peerKeepOut(params_.optimizer, p.position_sigma, silent);
-    t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
-    h.peers.push_back(std::move(t));
-  }
+  h.known_free = [map](const Eigen::Vector3d& p) { return map->knownFree(p); };
+  h.peers = peers;
   const back_end::HorizonResult r = horizon_.replan(h);
   out.safe = r.safe;
   SharedTrajectory t;
@@ -272,7 +313,15 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   if (in.map_updated && !blocked_) blocked_ = blockedAhead(*in.map, xy(in.position));
   const std::string trigger = frontEndTrigger(in, peers);
   if (!trigger.empty()) runFrontEnd(in, peers, trigger, out);
-  if (in.plan_trajectory && (need_backend_ || in.time >= next_backend_ - 1e-9)) runBackEnd(in, out);
+  if (in.plan_trajectory) {
+    const std::vector<back_end::PeerTrajectory> near = peerTrajectories(in);
+    const std::string conflict = newPeerConflict(in, near);
+    if (!conflict.empty() && in.following) {
+      out.log += (out.log.empty() ? "" : "; ") + conflict + ": re-planning now";
+      need_backend_ = true;
+    }
+    if (need_backend_ || in.time >= next_backend_ - 1e-9) runBackEnd(in, near, out);
+  }
   return out;
 }
 

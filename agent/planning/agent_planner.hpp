@@ -7,7 +7,10 @@
 //   front end: no path yet; the path ahead is blocked on the grid (checked after every scan); a new crossing
 //     with a higher-priority path inside r_thr (priority mode); no progress towards the goal for
 //     progress_timeout; a peer asks this agent to re-plan; the peer it asked has re-planned.
-//   back end: every 1 / replan_rate (2 Hz), and at once after a new path.
+//   back end: every 1 / replan_rate (2 Hz) at the agent's own phase (replan_offset: agents of a swarm
+//     replan at different ticks, so that two never commit against each other's previous trajectory), at once
+//     after a new path, and at once when a peer's new trajectory comes closer to ours than the separation the
+//     check requires (a peer that committed at the same tick, or one that brakes).
 // What it produces (paths, priority messages, trajectories) the node publishes on swarm/path, swarm/priority
 // and swarm/trajectory.
 
@@ -55,13 +58,12 @@ struct AgentGoal {
   std::uint32_t id = 0;
   int priority = 0;
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  double replan_offset = 0.0;  // periodic back-end runs at replan_offset + k / replan_rate_hz [s]
 };
 
 class AgentPlanner {
  public:
-  // `min_separation`: closest allowed predicted distance to a peer's trajectory (vehicle centres) [m].
-  AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, double min_separation,
-               std::uint64_t seed);
+  AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed);
 
   PlanningOutput step(const PlanningInput& in);
 
@@ -76,7 +78,11 @@ class AgentPlanner {
   std::string frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers);
   void runFrontEnd(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers,
                    const std::string& trigger, PlanningOutput& out);
-  void runBackEnd(const PlanningInput& in, PlanningOutput& out);
+  void runBackEnd(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers, PlanningOutput& out);
+  std::vector<back_end::PeerTrajectory> peerTrajectories(const PlanningInput& in) const;
+  // A peer's trajectory that changed since the last call and comes closer to ours than the check allows.
+  std::string newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers);
+  double nextSlot(double time) const;
   bool blockedAhead(const mapping::Clearance& map, const Eigen::Vector2d& position) const;
   PriorityMessage message(PriorityKind kind, std::uint32_t target, double time) const;
 
@@ -100,6 +106,8 @@ class AgentPlanner {
   std::optional<std::uint32_t> yielding_to_;
   // The higher-priority peers' path versions the current path was checked against.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> checked_against_;
+  // The peers' trajectory versions our current trajectory was checked against (or seen since).
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> trajectories_seen_;
 };
 
 }  // namespace swarm::planning

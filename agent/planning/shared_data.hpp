@@ -33,7 +33,7 @@ struct PriorityMessage {
   int level = 0;                             // the sender's priority
   PriorityKind kind = PriorityKind::kHeartbeat;
   std::uint32_t target = 0;                  // whom a request / answer / yield is about (0 for heartbeats)
-  std::uint32_t conflict_path_version = 0;   // request: the target's path version found in conflict;
+  std::uint32_t conflict_path_version = 0;   // request and yield: the target's path version in conflict;
                                              // answer: the new path version that serves it
   std::uint32_t escalation = 0;              // how many requests the sender sent for this conflict
   std::string reason;

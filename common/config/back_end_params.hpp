@@ -16,15 +16,18 @@ struct BackEndParams {
   double acceleration_weight = 0.1;    // Q_q: integral of squared acceleration
   double jerk_weight = 0.1;            // Q_q: integral of squared jerk
   double snap_weight = 0.1;            // Q_q: integral of squared snap
-  double limit_weight = 1.0;           // Q_l: soft limits on v (v_max), a (a_max), jerk and snap
+  double limit_weight = 1000.0;        // Q_l: soft limits on v (v_max), a (a_max), jerk and snap (ewok: 1; that
+                                       // loses to Q_o in dense forests: trajectories 50 % above v_max, refused)
   double jerk_max = 0.0;               // [m/s^3] (0: no jerk limit; ewok has none)
   double snap_max = 0.0;               // [m/s^4] (0: no snap limit)
   int max_iterations = 100;            // NLopt evaluations per replan
   double max_time_ms = 20.0;           // NLopt wall-time cap per replan [ms]
   double xtol_rel = 1e-4;              // NLopt relative tolerance on the control points
   double safe_clearance = 0.3;         // a trajectory whose centre comes closer to an obstacle is unsafe [m]
-  double peer_margin = 0.1;            // added to d_uav for every peer: Q_c is zero from its distance on, so the
-                                       // optimum sits on it; this covers tracking error [m]
+  double peer_margin = 0.2;            // Q_c aims this far beyond d_uav for every peer: it is zero from its distance
+                                       // on, so the optimum sits on it [m]
+  double separation_margin = 0.05;     // a trajectory must keep d_uav plus this from every peer's (the hard
+                                       // check; the controller's tracking error) [m]
   double peer_timeout = 1.0;           // a peer silent (no pose) for longer than this is stale: its keep-out grows [s]
   double stale_growth = 0.5;           // keep-out growth per second of silence beyond peer_timeout, up to 3 m [m/s]
 
@@ -47,6 +50,7 @@ struct BackEndParams {
     v.number("xtol_rel", s.xtol_rel, "", 1e-12, 1.0);
     v.number("safe_clearance_m", s.safe_clearance, "m", 0.0, 10.0);
     v.number("peer_margin_m", s.peer_margin, "m", 0.0, 10.0);
+    v.number("separation_margin_m", s.separation_margin, "m", 0.0, 10.0);
     v.number("peer_timeout_s", s.peer_timeout, "s", 0.0, 100.0);
     v.number("stale_growth_mps", s.stale_growth, "m/s", 0.0, 100.0);
   }

@@ -8,12 +8,14 @@ struct RrtParams {
   double step = 3.0;                 // longest tree edge (steering distance) [m]
   double goal_bias = 0.15;           // probability of sampling the goal
   double rewire_radius = 4.0;        // upper bound of the RRT* neighbourhood radius [m]
-  int max_iterations = 4000;         // samples per search (the deterministic budget; the time budget also applies)
-  int refine_iterations = 0;         // samples drawn after the first solution to shorten it (0: stop at the first)
+  int max_iterations = 6000;         // samples per search (the deterministic budget; the time budget also applies)
+  int refine_iterations = 1500;      // samples drawn after the first solution to shorten it (0: stop at the first;
+                                     // the first solution of a random tree is far from the shortest way)
   int attempts = 3;                  // searches with the conflict constraints before escalating
   int max_escalations = 3;           // re-plan requests to one peer before yielding to it
   double escalation_interval = 2.0;  // at most one re-plan request per peer per this time [s]
-  double crossing_clearance = 0.0;   // paths closer than this also count as crossing [m] (0: intersection only)
+  double crossing_clearance = 1.0;   // paths closer than this count as crossing, parallel and collinear ones
+                                     // included: two vehicle radii and a margin [m] (0: intersection only)
   double progress_timeout = 6.0;     // no progress towards the goal for this long triggers a re-plan [s]
   double escape_radius = 1.0;        // a start inside the inflation leaves to a free cell within this [m]
 

@@ -17,7 +17,8 @@ struct MappingParams {
   double max_log_odds = 3.5;
   double band_min_above_ground = 0.3;  // the 2-D projection takes occupied voxels from this height ... [m]
   double band_max = 4.0;               // ... up to this height above the ground [m]
-  double inflation_margin = 0.25;   // the 2-D grid is inflated by the vehicle radius plus this [m]
+  double inflation_margin = 0.15;   // the 2-D grid is inflated by the vehicle radius plus this [m] (measured from
+                                    // occupied cell centres, which lie up to a cell inside the surface)
   double peer_mask_radius = 0.5;    // returns this close to a live peer's reported position are dropped [m]
 
   template <class Self, class V>

@@ -73,7 +73,13 @@ void MappingParams::validate() const {
 
 void RrtParams::validate() const { validateRanges(*this, "planner.rrt"); }
 
-void BackEndParams::validate() const { validateRanges(*this, "planner.optimizer"); }
+void BackEndParams::validate() const {
+  validateRanges(*this, "planner.optimizer");
+  if (separation_margin > peer_margin) {
+    throw ConfigError("planner.optimizer.separation_margin_m",
+                      "must not exceed peer_margin_m (the check would refuse what the reciprocal term aims for)");
+  }
+}
 
 void PlannerParams::validate() const {
   validateRanges(*this, "planner");

@@ -19,7 +19,8 @@ struct PlannerParams {
   double v_max = 1.5;                   // [m/s]
   double a_max = 3.0;                   // [m/s^2]
   double replan_rate_hz = 2.0;          // receding-horizon replanning [Hz]
-  double grid_cell = 0.5;               // 2-D global grid resolution [m] (paper: 1 m; finer allowed)
+  double grid_cell = 0.2;               // 2-D global grid resolution [m] (paper: 1 m; finer allowed: one voxel,
+                                        // so that gaps between trunks stay open, see bench_forest)
   double r_thr = 5.0;                   // path checks only inside this circle around the vehicle [m]
   double d_che = 10.0;                  // path checks only against vehicles closer than this [m]
   double d_uav = 1.0;                   // reciprocal term's safe distance between vehicle centres [m]

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "agent/core/agent_core.hpp"
+#include "agent/mapping/voxel_map.hpp"
 #include "tests/support/in_process_mission.hpp"
 
 namespace swarm {
@@ -49,7 +50,7 @@ TEST(AgentCore, RecordedInputsReplayToTheSameOutputsHoweverOftenTheWaitingTickWa
   const Scenario sc = pillar(0.02);  // with localisation noise: drawn per tick, not per call
   std::vector<agent::TickInput> inputs;
   std::vector<agent::TickOutput> outputs;
-  test::flyInProcess(sc, 20.0, [&](const agent::TickInput& in, const agent::TickOutput& out) {
+  test::flyInProcess(sc, 20.0, [&](const agent::AgentCore&, const agent::TickInput& in, const agent::TickOutput& out) {
     inputs.push_back(in);
     outputs.push_back(out);
   });
@@ -82,6 +83,49 @@ TEST(AgentCore, WaitingTicksNeitherFlyNorPlan) {
   }
   EXPECT_EQ(core.planner(), nullptr);
   EXPECT_EQ(core.state(), agent::MissionState::kStarting);
+}
+
+// Unknown space is never a hazard: at every tick of a flight at v_max around a corner with a pillar hidden
+// behind it, braking at a_max from any state the vehicle is committed to ends in space its lidar has
+// observed (every point of the brake has an observed voxel within the vehicle's height). Committed: the
+// trajectory until the next replan can take effect (at most 1.5 replan periods, plus the held knot
+// interval). The front end plans through unknown space optimistically; the back end never commits into it.
+TEST(AgentCore, NeverCommitsToATrajectoryThatCannotStopInObservedSpace) {
+  const Scenario sc = loadScenarioFile(std::string(SKYSWARM_TEST_DATA_DIR) + "/scenarios/hidden_corner.yaml");
+  int checked = 0, violations = 0;
+  double fastest = 0.0;
+  std::string first;
+  const test::InProcessResult r = test::flyInProcess(
+      sc, 60.0, [&](const agent::AgentCore& core, const agent::TickInput& in, const agent::TickOutput&) {
+        const planning::AgentPlanner* planner = core.planner();
+        if (core.state() != agent::MissionState::kFlying || planner == nullptr || planner->trajectory() == nullptr) {
+          return;
+        }
+        const UniformBSpline& s = *planner->trajectory();
+        fastest = std::max(fastest, s.evaluate(in.time, 1).norm());
+        const double until =
+            std::min(s.endTime(), in.time + 1.5 / sc.planner.replan_rate_hz + sc.planner.knot_interval);
+        const mapping::RollingVoxelMap& seen = core.perception().local();
+        for (double t = in.time; t <= until; t += 0.1) {
+          const Eigen::Vector3d p = s.evaluate(t), v = s.evaluate(t, 1);
+          const Eigen::Vector3d stop = p + v * (v.norm() / (2.0 * sc.planner.a_max));
+          for (int k = 0; k <= 10; ++k) {
+            const Eigen::Vector3d q = p + (stop - p) * (k / 10.0);
+            bool observed = false;
+            for (double dz = -sc.vehicle.radius; dz <= sc.vehicle.radius + 1e-9; dz += seen.voxel()) {
+              observed =
+                  observed || seen.state(seen.indexOf(q + Eigen::Vector3d(0, 0, dz))) != mapping::Occupancy::kUnknown;
+            }
+            if (!observed && violations++ == 0) first = "t=" + std::to_string(in.time) + " for " + std::to_string(t);
+          }
+        }
+        ++checked;
+      });
+  EXPECT_TRUE(r.all_reached);
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GT(checked, 500);
+  EXPECT_GT(fastest, 0.9 * sc.planner.v_max);  // it does fly at v_max on the way
+  EXPECT_EQ(violations, 0) << "first at " << first;
 }
 
 TEST(AgentCore, RefusesAnUnknownId) { EXPECT_THROW(agent::AgentCore(pillar(), 9), std::invalid_argument); }

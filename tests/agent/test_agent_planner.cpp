@@ -78,7 +78,7 @@ struct Flyer {
   std::vector<PriorityMessage> inbox;
 
   Flyer(const config::PlannerParams& params, const AgentGoal& me, const Eigen::Vector3d& from, std::uint64_t seed)
-      : planner(params, me, params.emergency_distance, seed), start(from) {}
+      : planner(params, me, seed), start(from) {}
 
   PlanningOutput step(double t, const mapping::Clearance& map, bool map_updated, bool active = true) {
     const UniformBSpline* s = planner.trajectory();

@@ -8,6 +8,7 @@
 #include <memory>
 #include <thread>
 
+#include "common/config/planner_params.hpp"
 #include "common/core/process.hpp"
 #include "tests/support/mission_runner.hpp"
 
@@ -33,6 +34,7 @@ void expectFlown(const test::MissionRun& r, const char* what) {
   EXPECT_EQ(r.report["collisions"]["obstacle"], 0) << what;
   EXPECT_EQ(r.report["collisions"]["inter_agent"], 0) << what;
   EXPECT_GT(r.ground_truth_csv.size(), 1000u) << what;
+  EXPECT_GE(r.report["min_separation_m"].get<double>(), config::PlannerParams{}.d_uav) << what;
 }
 
 // The first line where two CSV texts differ, for the failure message.

@@ -130,9 +130,28 @@ TEST(FrontEnd, PathGeometryClipsToTheCircleAndFindsCrossings) {
   const std::vector<Segment> v = {{{0, -1}, {0, 1}}};
   EXPECT_TRUE(crosses(in, v, 0.0));
   const std::vector<Segment> far = {{{7, -1}, {7, 1}}};
-  EXPECT_FALSE(crosses(in, far, 0.0));         // crosses the path, but outside the circle
+  EXPECT_FALSE(crosses(in, far, 0.0));                     // crosses the path, but outside the circle
   EXPECT_TRUE(crosses(in, {{{5.5, -1}, {5.5, 1}}}, 1.0));  // within the clearance
   EXPECT_NEAR(segmentDistance({{0, 0}, {1, 0}}, {{0, 2}, {1, 3}}), 2.0, 1e-12);
+}
+
+TEST(FrontEnd, ParallelAndCollinearPathsCloserThanTheClearanceConflict) {
+  // The paper's Fig. 8: two vehicles on one line in opposite directions never intersect "strictly" in the
+  // middle of their segments, yet they would meet head-on. With the default clearance (two radii and a
+  // margin) they conflict, as do parallel paths closer than it; paths farther apart do not.
+  const config::PlannerParams params;
+  ASSERT_GE(params.rrt.crossing_clearance, 2 * 0.25);
+  const PriorityPlanner planner(params, 1);
+  auto conflicts = [&](const Path2D& mine, const Path2D& theirs) {
+    const std::vector<PeerPath> peers = {{1, 1, theirs.front(), theirs, 1}};
+    return !planner.conflicts(2, 2, mine.front(), mine, peers).empty();
+  };
+  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{9, 0}, {0, 0}}));        // collinear, head-on
+  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{3, 0}, {8, 0}}));        // collinear, overlapping
+  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{4, 0.8}, {-3, 0.8}}));   // parallel, 0.8 m apart
+  EXPECT_FALSE(conflicts({{0, 0}, {10, 0}}, {{4, 1.5}, {-3, 1.5}}));  // parallel, 1.5 m apart
+  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{2, 3}, {2, -3}}));       // a plain crossing
+  EXPECT_FALSE(conflicts({{0, 0}, {10, 0}}, {{8, 3}, {8, -3}}));      // ... but outside r_thr
 }
 
 // The paper's 3-vehicle crossing (Figs. 3 and 7): three vehicles side by side whose straight lines cross
@@ -150,8 +169,8 @@ std::vector<PeerPath> planCrossing(const std::string& mode, const KnownMap& m, s
   std::vector<PeerPath> peers;
   for (int i = 0; i < 3; ++i) {
     PriorityPlanner planner(params, 100 + static_cast<std::uint64_t>(i));
-    PriorityDecision d = planner.plan(m.clearance, static_cast<std::uint32_t>(i + 1), i + 1, c.start[i], c.goal[i],
-                                      peers, 0.0);
+    PriorityDecision d =
+        planner.plan(m.clearance, static_cast<std::uint32_t>(i + 1), i + 1, c.start[i], c.goal[i], peers, 0.0);
     EXPECT_EQ(d.plan.status, PlanStatus::kSolved) << mode << " vehicle " << i + 1;
     peers.push_back({static_cast<std::uint32_t>(i + 1), i + 1, c.start[i], d.plan.path, 1});
     if (out != nullptr) out->push_back(d);
@@ -218,7 +237,8 @@ TEST(FrontEnd, AnUnresolvableConflictEscalatesABoundedNumberOfTimesThenYields) {
   // The higher-priority vehicle serving the request leaves the requester's path inside its r_thr alone.
   PriorityPlanner higher(params, 6);
   const PeerPath requester{2, 2, {0, 0}, d.back().plan.path, 3};
-  const PriorityDecision served = higher.plan(m.clearance, 1, 1, {3, -0.9}, {3, 0.9}, {requester}, 0.0, nullptr, &requester);
+  const PriorityDecision served =
+      higher.plan(m.clearance, 1, 1, {3, -0.9}, {3, 0.9}, {requester}, 0.0, nullptr, &requester);
   EXPECT_EQ(served.plan.status, PlanStatus::kSolved);
 }
 
@@ -237,7 +257,7 @@ TEST(FrontEnd, TwoEqualVehiclesHeadOnNeverDeadlock) {
     b_conflicts += db.conflict;
     ASSERT_EQ(da.plan.status, PlanStatus::kSolved);
     ASSERT_EQ(db.plan.status, PlanStatus::kSolved);
-    EXPECT_FALSE(da.conflict);                 // agent 1 outranks agent 2: it never checks
+    EXPECT_FALSE(da.conflict);  // agent 1 outranks agent 2: it never checks
     EXPECT_FALSE(da.ask_replan.has_value());
     EXPECT_FALSE(db.yielding_to && da.yielding_to);
     paths[0].path = da.plan.path;

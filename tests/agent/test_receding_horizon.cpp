@@ -57,7 +57,7 @@ Flight fly(RecedingHorizon& h, const std::vector<Eigen::Vector3d>& guidance, con
 
 TEST(RecedingHorizon, OpenLineFliesNearVmaxContinuouslyAndStopsAtTheGoal) {
   config::PlannerParams params;
-  RecedingHorizon h(params, 0.6);
+  RecedingHorizon h(params);
   const std::vector<Eigen::Vector3d> line{{0, 0, 1}, {30, 0, 1}};
   const Flight f = fly(h, line, {}, 30.0);
   EXPECT_EQ(f.refused, 0);
@@ -152,7 +152,7 @@ TEST(RecedingHorizon, PillarDistanceGradientMatchesFiniteDifferences) {
 
 TEST(RecedingHorizon, ReplansAtTimesOffTheKnotsKeepPositionVelocityAndAccelerationContinuous) {
   const config::PlannerParams params = deterministic();
-  RecedingHorizon h(params, 0.6);
+  RecedingHorizon h(params);
   // A corner that also climbs, so the guidance changes while the vehicle flies.
   const std::vector<Eigen::Vector3d> path{{0, 0, 1}, {8, 0, 1}, {8, 8, 2}};
   h.reset(0.0, path.front(), Eigen::Vector3d::Zero());
@@ -182,7 +182,7 @@ TEST(RecedingHorizon, ReplansAtTimesOffTheKnotsKeepPositionVelocityAndAccelerati
 
 TEST(RecedingHorizon, AvoidsAPillarOnTheGuidanceLineAndReachesTheGoal) {
   const config::PlannerParams params = deterministic();
-  RecedingHorizon h(params, 0.6);
+  RecedingHorizon h(params);
   const std::vector<Eigen::Vector3d> line{{0, 0, 1}, {20, 0, 1}};
   ASSERT_LT(pillarSurface({kPillarX, 0.0, 1.0}), 0.0) << "the guidance line must pass through the pillar";
   h.reset(0.0, line.front(), Eigen::Vector3d::Zero());
@@ -211,11 +211,10 @@ void cruise(RecedingHorizon& h, double duration) {
 
 TEST(RecedingHorizon, ARefusedReplanKeepsTheOldTrajectory) {
   const config::PlannerParams params = deterministic();
-  const double min_separation = params.emergency_distance;
   // Two ways to be refused: a peer parked on the segment the vehicle is committed to, and a distance field
   // that is negative everywhere ahead of the vehicle.
   for (int variant = 0; variant < 2; ++variant) {
-    RecedingHorizon h(params, min_separation);
+    RecedingHorizon h(params);
     cruise(h, 3.0);
     const double t = 3.2;  // between knots
     ASSERT_GT(h.trajectory().evaluate(t, 1).x(), 1.0) << "the vehicle must be cruising";
@@ -253,10 +252,67 @@ TEST(RecedingHorizon, ARefusedReplanKeepsTheOldTrajectory) {
   }
 }
 
+// Unknown space is never a hazard (FASTER's rule): the lidar has seen free only x < 8 m of a straight line
+// flown at v_max. The vehicle slows down and comes to rest before x = 8 m, and at every replan braking from
+// any state it is committed to until the next one ends short of the unseen space. Without the rule it flies
+// on through. Once the rest has been seen, it goes on.
+TEST(RecedingHorizon, NeverCommitsToATrajectoryThatCannotStopInSpaceSeenFree) {
+  const config::PlannerParams params;
+  const std::vector<Eigen::Vector3d> line{{0, 0, 1}, {30, 0, 1}};
+  const double frontier = 8.0;
+  auto seen = [&](const Eigen::Vector3d& p) { return p.x() < frontier; };
+  for (bool rule : {true, false}) {
+    RecedingHorizon h(params);
+    h.reset(0.0, line.front(), Eigen::Vector3d::Zero());
+    double farthest = 0.0, farthest_stop = 0.0, top = 0.0;
+    for (double t = 0.0; t < 14.0; t += 0.5) {
+      HorizonInput in;
+      in.time = t;
+      in.position = h.trajectory().evaluate(t);
+      in.velocity = h.trajectory().evaluate(t, 1);
+      in.guidance = line;
+      if (rule) in.known_free = seen;
+      h.replan(in);
+      for (double s = t; s <= t + 1.5 * 0.5 + params.knot_interval; s += 0.05) {
+        const Eigen::Vector3d p = h.trajectory().evaluate(s), v = h.trajectory().evaluate(s, 1);
+        farthest_stop = std::max(farthest_stop, (p + v * (v.norm() / (2.0 * params.a_max))).x());
+      }
+      for (double s = t; s < t + 0.5; s += 0.01) {
+        farthest = std::max(farthest, h.trajectory().evaluate(s).x());
+        top = std::max(top, h.trajectory().evaluate(s, 1).norm());
+      }
+    }
+    if (rule) {
+      EXPECT_LT(farthest_stop, frontier) << "a committed brake ends in unseen space";
+      EXPECT_LT(farthest, frontier - 0.3);
+      EXPECT_GT(farthest, frontier - 2.0) << "it stops in front of the unseen space, not far short of it";
+      EXPECT_GT(top, 0.9 * params.v_max) << "on the way it flies at v_max";
+      EXPECT_LT(h.trajectory().evaluate(14.0, 1).norm(), 0.05) << "at rest";
+    } else {
+      EXPECT_GT(farthest, frontier + 5.0) << "without the rule the vehicle flies into the unseen space";
+    }
+  }
+  // The rest of the line seen free: it flies on from rest.
+  RecedingHorizon h(params);
+  h.reset(0.0, line.front(), Eigen::Vector3d::Zero());
+  double t = 0.0;
+  for (; t < 14.0; t += 0.5) {
+    HorizonInput in;
+    in.time = t;
+    in.position = h.trajectory().evaluate(t);
+    in.velocity = h.trajectory().evaluate(t, 1);
+    in.guidance = line;
+    in.known_free =
+        t < 10.0 ? std::function<bool(const Eigen::Vector3d&)>(seen) : [](const Eigen::Vector3d&) { return true; };
+    h.replan(in);
+  }
+  EXPECT_GT(h.trajectory().evaluate(t).x(), frontier + 2.0);
+}
+
 TEST(RecedingHorizon, WithoutGuidanceItBrakesToRestWithoutTurningBack) {
   const config::PlannerParams params = deterministic();
   for (int variant = 0; variant < 2; ++variant) {  // guidance {} and {position}
-    RecedingHorizon h(params, 0.6);
+    RecedingHorizon h(params);
     cruise(h, 6.0);
     const double t0 = 6.0;
     ASSERT_GT(h.trajectory().evaluate(t0, 1).norm(), 0.85 * params.v_max) << "the vehicle must be cruising";
@@ -281,7 +337,7 @@ TEST(RecedingHorizon, WithoutGuidanceItBrakesToRestWithoutTurningBack) {
 
 TEST(RecedingHorizon, ResetStartsAtTheGivenState) {
   const config::PlannerParams params = deterministic();
-  RecedingHorizon h(params, 0.6);
+  RecedingHorizon h(params);
   EXPECT_FALSE(h.hasTrajectory());
   const Eigen::Vector3d p(1.0, -2.0, 3.0), v(0.5, -1.0, 0.2);
   h.reset(3.3, p, v);

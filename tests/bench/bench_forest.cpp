@@ -63,8 +63,8 @@ std::string scenarioText(int trunks, int vehicles, int seed, const std::string& 
     // Lanes 6 m apart; the goals are the lanes in reverse, so every pair of lines crosses.
     for (int i = 0; i < vehicles; ++i) {
       const double lane = -9.0 + 18.0 * i / std::max(1, vehicles - 1);
-      s << "  - {id: " << i + 1 << ", priority: " << i + 1 << ", start: [-2, " << lane << ", 1.0], goal: [36, "
-        << -lane << ", 1.0]}\n";
+      s << "  - {id: " << i + 1 << ", priority: " << i + 1 << ", start: [-2, " << lane << ", 1.0], goal: [36, " << -lane
+        << ", 1.0]}\n";
     }
   }
   s << "mission: {timeout_s: 180, goal_tolerance_m: 0.5}\n";
@@ -95,13 +95,20 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--seeds") seeds = std::stoi(next());
-    else if (a == "--trunks") trunk_counts = parseList(next());
-    else if (a == "--vehicles") fleets = parseList(next());
-    else if (a == "--jobs") jobs = std::max(1, std::stoi(next()));
-    else if (a == "--planner") planner = next();
-    else if (a == "--out") out_dir = next();
-    else if (a.rfind("--benchmark", 0) == 0) continue;  // Google Benchmark flags from `scripts/swarm bench`
+    if (a == "--seeds")
+      seeds = std::stoi(next());
+    else if (a == "--trunks")
+      trunk_counts = parseList(next());
+    else if (a == "--vehicles")
+      fleets = parseList(next());
+    else if (a == "--jobs")
+      jobs = std::max(1, std::stoi(next()));
+    else if (a == "--planner")
+      planner = next();
+    else if (a == "--out")
+      out_dir = next();
+    else if (a.rfind("--benchmark", 0) == 0)
+      continue;  // Google Benchmark flags from `scripts/swarm bench`
     else {
       std::fprintf(stderr, "bench_forest: unknown option %s\n", a.c_str());
       return 2;
@@ -132,9 +139,10 @@ int main(int argc, char** argv) {
     while (active.size() < static_cast<std::size_t>(jobs) && next < runs.size()) {
       swarm::ChildProcess::Options o;
       o.stdout_file = runs[next].out + ".log";
-      active.emplace_back(std::make_unique<swarm::ChildProcess>(
-                              std::vector<std::string>{launch, runs[next].scenario, "--out", runs[next].out, "--no-plot"}, o),
-                          next);
+      active.emplace_back(
+          std::make_unique<swarm::ChildProcess>(
+              std::vector<std::string>{launch, runs[next].scenario, "--out", runs[next].out, "--no-plot"}, o),
+          next);
       ++next;
     }
     for (auto it = active.begin(); it != active.end();) {
@@ -155,8 +163,8 @@ int main(int argc, char** argv) {
   }
 
   std::printf("\nForest benchmark: lockstep, %d seed(s) per row, speed against v_max = %.1f m/s\n", seeds, kVMax);
-  std::printf("%8s %7s %5s %8s %10s %9s %9s %11s %10s %9s %8s\n", "trunks", "fleet", "runs", "success",
-              "eff. med", "eff. min", "SPL", "t_goal med", "speed/vmax", "collis.", "min sep");
+  std::printf("%8s %7s %5s %8s %10s %9s %9s %11s %10s %9s %8s\n", "trunks", "fleet", "runs", "success", "eff. med",
+              "eff. min", "SPL", "t_goal med", "speed/vmax", "collis.", "min sep");
   nlohmann::json results = nlohmann::json::array();
   std::map<int, std::vector<double>> by_fleet;
   for (int v : fleets) {
@@ -171,7 +179,8 @@ int main(int argc, char** argv) {
         if (r.report.is_object()) {
           ok += r.report.value("success", false) ? 1 : 0;
           collisions += r.report["collisions"].value("obstacle", 0) + r.report["collisions"].value("inter_agent", 0);
-          if (r.report["min_separation_m"].is_number()) min_sep = std::min(min_sep, r.report["min_separation_m"].get<double>());
+          if (r.report["min_separation_m"].is_number())
+            min_sep = std::min(min_sep, r.report["min_separation_m"].get<double>());
           if (r.report["spl"].is_number()) spl.push_back(r.report["spl"].get<double>());
           for (const auto& a : r.report["agents"]) {
             // An agent that did not arrive counts as efficiency 0.

@@ -83,7 +83,7 @@ InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObs
         for (const planning::PriorityMessage& m : shared[j].messages) in.priority_messages.push_back(m);
       }
       const agent::TickOutput out = cores[i]->step(in);
-      if (observe) observe(in, out);
+      if (observe) observe(*cores[i], in, out);
       commands[i].rotor_speed = out.rotor_speed;
       commands[i].armed = out.armed;
       planning::PeerState& p = next[i].peer;

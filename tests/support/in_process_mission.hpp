@@ -24,8 +24,8 @@ struct InProcessResult {
 };
 
 // Flies `scenario` until every agent reached its goal, a collision, or `timeout_s` of sim time. `observe`
-// (optional) sees every tick's inputs and outputs of every agent.
-using TickObserver = std::function<void(const agent::TickInput&, const agent::TickOutput&)>;
+// (optional) sees every agent's core with the inputs and outputs of each of its ticks.
+using TickObserver = std::function<void(const agent::AgentCore&, const agent::TickInput&, const agent::TickOutput&)>;
 InProcessResult flyInProcess(const Scenario& scenario, double timeout_s, const TickObserver& observe = {});
 
 }  // namespace swarm::test
