@@ -315,8 +315,9 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   if (!trigger.empty()) runFrontEnd(in, peers, trigger, out);
   if (in.plan_trajectory) {
     const std::vector<back_end::PeerTrajectory> near = peerTrajectories(in);
-    const std::string conflict = newPeerConflict(in, near);
-    if (!conflict.empty() && in.following) {
+    // Checked only while following (braking, the next run starts over against every peer anyway).
+    const std::string conflict = in.following ? newPeerConflict(in, near) : std::string();
+    if (!conflict.empty()) {
       out.log += (out.log.empty() ? "" : "; ") + conflict + ": re-planning now";
       need_backend_ = true;
     }

@@ -14,8 +14,9 @@ struct RrtParams {
   int attempts = 3;                  // searches with the conflict constraints before escalating
   int max_escalations = 3;           // re-plan requests to one peer before yielding to it
   double escalation_interval = 2.0;  // at most one re-plan request per peer per this time [s]
-  double crossing_clearance = 1.0;   // paths closer than this count as crossing, parallel and collinear ones
-                                     // included: two vehicle radii and a margin [m] (0: intersection only)
+  double crossing_clearance = 0.75;  // paths closer than this count as crossing, parallel and collinear ones
+                                     // included: two vehicle radii and a margin [m] (0: intersection only; 1 m
+                                     // made four crossing vehicles in forests fly 4 % longer, bench_forest)
   double progress_timeout = 6.0;     // no progress towards the goal for this long triggers a re-plan [s]
   double escape_radius = 1.0;        // a start inside the inflation leaves to a free cell within this [m]
 

@@ -13,8 +13,7 @@
   Endpoint profiles are named after their topic ("swarm/path"), one data_writer and one data_reader each, so
   the code picks QoS by topic name and never sets QoS fields by hand. What lockstep depends on (clock, ground
   truth, scans, commands, paths, trajectories, priorities) is RELIABLE: a lost sample would stall or fork the
-  run. Ground truth and lidar are KEEP_LAST 1 per key, so a reliable writer never blocks on a slow reader and
-  a best-effort reader (a spy) still matches. Pose, path and trajectory keep the last 4 per key: in lockstep
+  run. Ground truth and lidar are KEEP_LAST 1 per key, so a reliable writer never blocks on a slow reader. Pose, path and trajectory keep the last 4 per key: in lockstep
   an agent uses exactly the version the clock lists, and a peer one tick ahead has already written the next
   one; a deeper history keeps the listed sample deliverable (repaired, if need be) until it has arrived.
 -->

@@ -187,6 +187,48 @@ TEST(AgentPlanner, TheBackEndRunsAtTheReplanRate) {
   EXPECT_GT(f.planner.trajectory()->evaluate(2.0).x(), 0.3) << "and it flies";
 }
 
+TEST(AgentPlanner, TheBackEndRunsAtTheAgentsOwnPhase) {
+  // A swarm's agents replan at different ticks (replan_offset), so that in lockstep no two commit against
+  // each other's previous trajectory. The first run follows the first path at once; then the slots.
+  KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
+  const config::PlannerParams params = deterministic();
+  Flyer f(params, {2, 2, {12, 0, 1.5}, 0.23}, {0, 0, 1.5}, 11);
+  std::vector<double> stamps;
+  for (int i = 0; i < 250; ++i) {
+    const PlanningOutput out = f.step(0.01 * i, m.clearance, i == 0);
+    if (out.trajectory) stamps.push_back(out.trajectory->stamp);
+  }
+  ASSERT_EQ(stamps.size(), 5u);
+  EXPECT_NEAR(stamps[0], 0.0, 1e-9);
+  for (std::size_t k = 1; k < stamps.size(); ++k) EXPECT_NEAR(stamps[k], 0.23 + 0.5 * static_cast<double>(k), 1e-9);
+}
+
+TEST(AgentPlanner, APeersNewTrajectoryThatComesTooCloseIsAnsweredAtOnce) {
+  // Our trajectory runs along +x; the peer (higher priority) publishes one that sits on our line 2 m ahead:
+  // at the next tick we re-plan instead of waiting for our slot.
+  KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
+  const config::PlannerParams params = deterministic();
+  Flyer f(params, {2, 2, {12, 0, 1.5}}, {0, 0, 1.5}, 11);
+  f.peers.push_back({});
+  f.peers[0].id = 1;
+  f.peers[0].priority = 1;
+  f.peers[0].position = Eigen::Vector3d(0, 6, 1.5);
+  for (int i = 0; i <= 60; ++i) f.step(0.01 * i, m.clearance, i == 0);  // first run at 0, slot at 0.5
+  SharedTrajectory t;
+  t.version = 1;
+  t.spline =
+      UniformBSpline(std::vector<Eigen::Vector3d>(6, Eigen::Vector3d(2.5, 0, 1.5)), 6, 0.0, params.knot_interval);
+  t.stamp = 0.6;
+  f.peers[0].trajectory = t;
+  f.peers[0].position = Eigen::Vector3d(2.5, 0, 1.5);
+  const PlanningOutput out = f.step(0.61, m.clearance, false);
+  ASSERT_TRUE(out.trajectory.has_value()) << "no re-plan before the slot at 1.0 s";
+  EXPECT_NE(out.log.find("agent 1's new trajectory comes within"), std::string::npos) << out.log;
+  // The same version again is no news.
+  const PlanningOutput next = f.step(0.62, m.clearance, false);
+  EXPECT_EQ(next.log.find("new trajectory"), std::string::npos) << next.log;
+}
+
 TEST(AgentPlanner, AReplanRequestForThisAgentIsAnsweredWithTheNewPathVersion) {
   KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
   const config::PlannerParams params = deterministic();

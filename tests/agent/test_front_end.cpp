@@ -148,7 +148,7 @@ TEST(FrontEnd, ParallelAndCollinearPathsCloserThanTheClearanceConflict) {
   };
   EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{9, 0}, {0, 0}}));        // collinear, head-on
   EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{3, 0}, {8, 0}}));        // collinear, overlapping
-  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{4, 0.8}, {-3, 0.8}}));   // parallel, 0.8 m apart
+  EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{4, 0.6}, {-3, 0.6}}));   // parallel, 0.6 m apart
   EXPECT_FALSE(conflicts({{0, 0}, {10, 0}}, {{4, 1.5}, {-3, 1.5}}));  // parallel, 1.5 m apart
   EXPECT_TRUE(conflicts({{0, 0}, {10, 0}}, {{2, 3}, {2, -3}}));       // a plain crossing
   EXPECT_FALSE(conflicts({{0, 0}, {10, 0}}, {{8, 3}, {8, -3}}));      // ... but outside r_thr
