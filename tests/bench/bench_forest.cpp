@@ -83,7 +83,7 @@ double quantile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int seeds = 3, jobs = 1;
+  int seeds = 5, jobs = 1;
   std::vector<int> trunk_counts = {20, 40, 70, 100}, fleets = {1, 4};
   std::string planner, out_dir = "out/bench_forest";
   for (int i = 1; i < argc; ++i) {
