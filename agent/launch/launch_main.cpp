@@ -1,6 +1,6 @@
 // swarm-launch SCENARIO: the whole mission on this host. Validates the scenario (exit 2 before anything
 // starts), starts one swarm-world and one swarm-agent per vehicle on a DDS domain of their own with the
-// localhost profile, shows progress, stops every process it started on exit or Ctrl-C (by pid; the children
+// participant profile asked for (--qos-profile, default localhost), shows progress, stops every process it started on exit or Ctrl-C (by pid; the children
 // also get SIGTERM from the kernel should the launcher die), cleans shared memory, plots, prints a summary,
 // and exits like the world: 0 success, 1 mission failed, 2 bad input or a process that could not start.
 #include <CLI/CLI.hpp>
@@ -96,6 +96,11 @@ int main(int argc, char** argv) {
   app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
       ->check(CLI::Range(0.01, 1000.0));
   app.add_option("--domain", domain, "DDS domain id (default: a free one in [1, 99])")->check(CLI::Range(0, 232));
+  std::string qos_profile, qos_file;
+  app.add_option("--qos-profile", qos_profile,
+                 "participant QoS profile for every process: localhost (default), localhost-udp (no shared memory) "
+                 "or network (default: SWARM_QOS_PROFILE or localhost)");
+  app.add_option("--qos-file", qos_file, "Fast DDS XML profile file (default: SWARM_QOS_FILE or the built-in one)");
   app.add_option("--timeout", timeout, "mission timeout [s of sim time] (default: the scenario's)")
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--references", references,
@@ -139,7 +144,8 @@ int main(int argc, char** argv) {
   fs::remove(out_dir + "/report.json", ec);
   swarm::dds::DdsOptions dds;
   try {
-    dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), "localhost", "");
+    dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), qos_profile, qos_file);
+    swarm::dds::checkParticipantProfile(dds);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 2;
@@ -149,7 +155,7 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   std::signal(SIGHUP, onSignal);
   const auto wall_start = WallClock::now();
-  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain), "--qos-profile", "localhost",
+  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain), "--qos-profile", dds.profile,
                                            "--qos-file", dds.qos_file, "--log-level", log_level};
   std::map<std::string, std::string> env = {{"SWARM_LAUNCHER_PID", std::to_string(getpid())}};
   std::vector<std::string> world_cmd = {bin + "/swarm-world", "--scenario", scenario_file, "--out", out_dir,
@@ -189,7 +195,8 @@ int main(int argc, char** argv) {
   std::unique_ptr<swarm::dds::Reader<swarm::GroundTruth>> truth;
   try {
     swarm::dds::DdsOptions watch = dds;
-    watch.profile = "localhost-udp";  // no shared memory: nothing left behind should the launcher be killed
+    // No shared memory for the watcher: nothing is left behind should the launcher be killed.
+    if (watch.profile == "localhost") watch.profile = "localhost-udp";
     participant = std::make_unique<swarm::dds::Participant>(watch, "swarm-launch");
     clock_reader = std::make_unique<swarm::dds::Reader<swarm::Clock>>(*participant);
     truth = std::make_unique<swarm::dds::Reader<swarm::GroundTruth>>(*participant);

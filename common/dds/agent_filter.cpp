@@ -44,7 +44,7 @@ bool AgentIdFilterFactory::agentIdOf(const unsigned char* data, unsigned length,
   const unsigned encapsulation = (static_cast<unsigned>(data[0]) << 8) | data[1];
   unsigned offset = 0;
   switch (encapsulation) {
-    case 0x0000: case 0x0001:  // CDR (XCDR1), big / little endian: no header for appendable types
+    case 0x0000: case 0x0001:  // CDR (XCDR1), big / little endian: no header (final and appendable types)
     case 0x0006: case 0x0007:  // PLAIN_CDR2
       offset = 4;
       break;

@@ -48,6 +48,16 @@ void loadQosFile(const std::string& path) {
   loaded.insert(path);
 }
 
+void checkParticipantProfile(const DdsOptions& options) {
+  loadQosFile(options.qos_file);
+  fdds::DomainParticipantQos qos;
+  if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(options.profile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("--qos-profile " + options.profile + ": no participant profile of that name in QoS file '" +
+                   options.qos_file + "'");
+  }
+}
+
 Participant::Participant(const DdsOptions& options, const std::string& name) : options_(options) {
   loadQosFile(options_.qos_file);
   // Type objects let tools learn the types and content filters parse their expressions.

@@ -64,5 +64,7 @@ class Participant {
 // Loads the QoS profile file into Fast DDS (once per file and process). Participant's constructor calls it;
 // exposed so that a tool can check a file without creating a participant. Throws DdsError.
 void loadQosFile(const std::string& path);
+// Loads the options' QoS file and checks that it has their participant profile; throws DdsError naming both.
+void checkParticipantProfile(const DdsOptions& options);
 
 }  // namespace swarm::dds

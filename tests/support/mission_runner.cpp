@@ -88,11 +88,12 @@ std::vector<GtRow> parseGroundTruth(const std::string& csv) {
   return rows;
 }
 
-Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s) {
+Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s,
+                 int domain) {
   Launch l;
   l.out = makeTempDir("skyswarm-launch") + "/out";
   std::vector<std::string> cmd = {binPath("swarm-launch"), scenario, "--out", l.out, "--domain",
-                                  std::to_string(claimDomain())};
+                                  std::to_string(domain >= 0 ? domain : claimDomain())};
   cmd.insert(cmd.end(), extra.begin(), extra.end());
   ChildProcess::Options o;
   o.stdout_file = l.out + ".log";

@@ -32,14 +32,16 @@ struct MissionSetup {
 
 MissionRun runMission(const MissionSetup& setup);
 
-// swarm-launch on a scenario with the test's own DDS domain (claimDomain) and a fresh output folder.
+// swarm-launch on a scenario with the test's own DDS domain (claimDomain, or `domain` when >= 0) and a fresh
+// output folder.
 struct Launch {
   int exit = -1;
   nlohmann::json report;
   std::string out;     // the output folder
   std::string output;  // the launcher's stdout and stderr
 };
-Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s = 240.0);
+Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s = 240.0,
+                 int domain = -1);
 
 // A fresh empty directory under /tmp.
 std::string makeTempDir(const std::string& prefix);
