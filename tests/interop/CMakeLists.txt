@@ -10,3 +10,8 @@ add_executable(cyclone_probe cyclone_probe.c)
 target_link_libraries(cyclone_probe PRIVATE swarm_idl_cyclone CycloneDDS::ddsc)
 skyswarm_test(test_interop SOURCES test_interop.cpp DEPS swarm_dds LABELS dds)
 add_dependencies(test_interop cyclone_probe)
+
+# Wireshark's tshark decodes a capture of a mission on the UDP-only profile (scripts/install-deps installs it).
+find_program(TSHARK tshark REQUIRED)
+skyswarm_test(test_wireshark SOURCES test_wireshark.cpp DEPS swarm_common LABELS process)
+add_dependencies(test_wireshark swarm-launch swarm-world swarm-agent)

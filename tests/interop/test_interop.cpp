@@ -44,7 +44,8 @@ TEST(Interop, CycloneDdsExchangesSamplesWithARunningMission) {
       "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
       "</Discovery></Domain></CycloneDDS>";
   ChildProcess probe({test::binPath("cyclone_probe"), std::to_string(domain), "600"}, o);
-  for (int i = 0; i < 200 && slurp(probe_out).find("READY") == std::string::npos; ++i) std::this_thread::sleep_for(100ms);
+  for (int i = 0; i < 200 && slurp(probe_out).find("READY") == std::string::npos; ++i)
+    std::this_thread::sleep_for(100ms);
   ASSERT_NE(slurp(probe_out).find("READY"), std::string::npos) << "the Cyclone probe did not start";
 
   const test::Launch l = test::runLaunch(scenario, {"--no-plot"}, 240, domain);
