@@ -28,6 +28,7 @@ skyswarm_test(test_config SOURCES common/test_config.cpp DEPS swarm_common LABEL
 skyswarm_test(test_idl_roundtrip SOURCES common/test_idl_roundtrip.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_timing_and_filter SOURCES common/test_timing_and_filter.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_bspline SOURCES common/test_bspline.cpp DEPS swarm_common LABELS unit)
+skyswarm_test(test_shm_ports SOURCES common/test_shm_ports.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
 
 # The second process of the DDS tests.

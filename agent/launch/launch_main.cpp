@@ -1,11 +1,12 @@
 // swarm-launch SCENARIO: the whole mission on this host. Validates the scenario (exit 2 before anything
 // starts), starts one swarm-world and one swarm-agent per vehicle on a DDS domain of their own with the
-// participant profile asked for (--qos-profile, default localhost), shows progress, stops every process it started on exit or Ctrl-C (by pid; the children
-// also get SIGTERM from the kernel should the launcher die), cleans shared memory, plots, prints a summary,
-// and exits like the world: 0 success, 1 mission failed, 2 bad input or a process that could not start.
+// participant profile asked for (--qos-profile, default localhost), shows progress, stops every process it started on
+// exit or Ctrl-C (by pid; the children also get SIGTERM from the kernel should the launcher die), cleans shared memory,
+// plots, prints a summary, and exits like the world: 0 success, 1 mission failed, 2 bad input or a process that could
+// not start.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include <unistd.h>
 
@@ -24,6 +25,7 @@
 #include "common/dds/convert.hpp"
 #include "common/dds/options.hpp"
 #include "common/dds/reader.hpp"
+#include "common/dds/shm_ports.hpp"
 #include "common/log/log.hpp"
 #include "common/scenario/scenario.hpp"
 
@@ -71,15 +73,18 @@ void printSummary(const nlohmann::json& r, const std::string& out_dir) {
     std::printf("%5d %7s %9s %9s %9s %6s %10s %9s %10s  %s\n", a.value("id", 0),
                 a.value("reached_goal", false) ? "yes" : "NO", fmtOr(a["time_to_goal_s"], "%.1f").c_str(),
                 fmtOr(a["path_length_m"], "%.1f").c_str(), fmtOr(a["shortest_path_m"], "%.1f").c_str(),
-                fmtOr(a["path_efficiency"], "%.2f").c_str(),
-                fmtOr(a["mean_speed_mps"], "%.2f").c_str(), fmtOr(a["max_speed_mps"], "%.2f").c_str(),
-                fmtOr(a["min_obstacle_clearance_m"], "%.2f").c_str(), a.value("final_state", "?").c_str());
+                fmtOr(a["path_efficiency"], "%.2f").c_str(), fmtOr(a["mean_speed_mps"], "%.2f").c_str(),
+                fmtOr(a["max_speed_mps"], "%.2f").c_str(), fmtOr(a["min_obstacle_clearance_m"], "%.2f").c_str(),
+                a.value("final_state", "?").c_str());
   }
   const auto& p = r["planning"];
   std::printf("planning: front end %s ms median (%d runs), back end %s ms median (%d runs)\n",
               fmtOr(p["frontend_ms"]["median"], "%.2f").c_str(), p["frontend_ms"].value("count", 0),
               fmtOr(p["backend_ms"]["median"], "%.2f").c_str(), p["backend_ms"].value("count", 0));
-  std::printf("output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, map3d-agent-K.bt, grid2d-agent-K.png, logs/)\n", out_dir.c_str());
+  std::printf(
+      "output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, map3d-agent-K.bt, grid2d-agent-K.png, "
+      "logs/)\n",
+      out_dir.c_str());
 }
 
 }  // namespace
@@ -142,6 +147,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   fs::remove(out_dir + "/report.json", ec);
+  // The processes append to their logs: a previous run's lines in the same folder would read as this run's.
+  for (const auto& entry : fs::directory_iterator(out_dir + "/logs", ec)) {
+    if (entry.path().extension() == ".log") fs::remove(entry.path(), ec);
+  }
   swarm::dds::DdsOptions dds;
   try {
     dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), qos_profile, qos_file);
@@ -155,11 +164,19 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   std::signal(SIGHUP, onSignal);
   const auto wall_start = WallClock::now();
-  const std::vector<std::string> common = {"--domain", std::to_string(dds.domain), "--qos-profile", dds.profile,
-                                           "--qos-file", dds.qos_file, "--log-level", log_level};
+  const std::vector<std::string> common = {
+      "--domain", std::to_string(dds.domain), "--qos-profile", dds.profile, "--qos-file", dds.qos_file, "--log-level",
+      log_level};
   std::map<std::string, std::string> env = {{"SWARM_LAUNCHER_PID", std::to_string(getpid())}};
-  std::vector<std::string> world_cmd = {bin + "/swarm-world", "--scenario", scenario_file, "--out", out_dir,
-                                        "--clock", clock, "--realtime-factor", std::to_string(realtime_factor)};
+  std::vector<std::string> world_cmd = {bin + "/swarm-world",
+                                        "--scenario",
+                                        scenario_file,
+                                        "--out",
+                                        out_dir,
+                                        "--clock",
+                                        clock,
+                                        "--realtime-factor",
+                                        std::to_string(realtime_factor)};
   if (timeout > 0) world_cmd.insert(world_cmd.end(), {"--timeout", std::to_string(timeout)});
   world_cmd.insert(world_cmd.end(), common.begin(), common.end());
 
@@ -171,8 +188,8 @@ int main(int argc, char** argv) {
     wo.stdout_file = out_dir + "/logs/world.log";
     world = std::make_unique<swarm::ChildProcess>(world_cmd, wo);
     for (const swarm::AgentSpec& a : sc.agents) {
-      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id", std::to_string(a.id),
-                                      "--out", out_dir};
+      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id",
+                                      std::to_string(a.id), "--out",      out_dir};
       if (!references.empty()) {
         cmd.insert(cmd.end(), {"--reference", references + "/agent-" + std::to_string(a.id) + ".json"});
       }
@@ -274,6 +291,9 @@ int main(int argc, char** argv) {
     } catch (const std::exception&) {
       // fastdds-tools absent: nothing to clean with.
     }
+    // What `fastdds shm clean` can not see: ports a killed process had opened as a sender.
+    const int orphans = swarm::dds::removeOrphanedPorts(dds.domain);
+    if (orphans > 0) spdlog::debug("removed {} orphaned shared-memory ports of domain {}", orphans, dds.domain);
   }
 
   std::ifstream in(out_dir + "/report.json");
