@@ -35,6 +35,7 @@ add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(simulator)
 add_subdirectory(agent)
+add_subdirectory(spy)
 
 if(SKYSWARM_BUILD_TESTS)
   enable_testing()

@@ -63,3 +63,4 @@ skyswarm_test(test_agent_core SOURCES agent/test_agent_core.cpp DEPS swarm_test_
 skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_agent_node LABELS unit)
 skyswarm_test(test_determinism SOURCES agent/test_determinism.cpp DEPS swarm_common LABELS process)
 add_dependencies(test_determinism swarm-world swarm-agent)
+add_subdirectory(spy)

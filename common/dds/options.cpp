@@ -90,12 +90,14 @@ void DdsOptions::resolve(std::optional<int> domain_flag, const std::string& prof
 void DdsFlags::addTo(CLI::App& app) {
   app.add_option("--domain", domain_, "DDS domain id (default: SWARM_DOMAIN or 0)");
   app.add_option("--qos-profile", profile_,
-                 "participant QoS profile: localhost or network (default: SWARM_QOS_PROFILE or localhost)");
+                 "participant QoS profile: localhost, localhost-udp or network (default: SWARM_QOS_PROFILE or " +
+                     default_profile_ + ")");
   app.add_option("--qos-file", file_, "Fast DDS XML profile file (default: SWARM_QOS_FILE or the built-in one)");
 }
 
 DdsOptions DdsFlags::finish() const {
   DdsOptions o;
+  o.profile = default_profile_;
   o.resolve(domain_, profile_, file_);
   return o;
 }

@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace CLI {
 class App;
@@ -13,9 +14,9 @@ class App;
 namespace swarm::dds {
 
 struct DdsOptions {
-  int domain = 0;                        // DDS domain id, 0..232 (Fast DDS port mapping limit)
-  std::string profile = "localhost";     // participant profile name in the QoS file
-  std::string qos_file;                  // absolute path of the Fast DDS XML profile file
+  int domain = 0;                     // DDS domain id, 0..232 (Fast DDS port mapping limit)
+  std::string profile = "localhost";  // participant profile name in the QoS file
+  std::string qos_file;               // absolute path of the Fast DDS XML profile file
 
   // Fills unset values from the environment and the defaults, then validates; throws std::invalid_argument
   // naming the variable or flag and why.
@@ -25,10 +26,13 @@ struct DdsOptions {
 // Adds --domain, --qos-profile and --qos-file to `app`; after app.parse(), call finish() to resolve them.
 class DdsFlags {
  public:
+  // `default_profile`: the participant profile when neither --qos-profile nor SWARM_QOS_PROFILE says.
+  explicit DdsFlags(std::string default_profile = "localhost") : default_profile_(std::move(default_profile)) {}
   void addTo(CLI::App& app);
   DdsOptions finish() const;
 
  private:
+  std::string default_profile_;
   std::optional<int> domain_;
   std::string profile_;
   std::string file_;

@@ -16,6 +16,8 @@
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <mutex>
 #include <set>
@@ -58,7 +60,8 @@ void checkParticipantProfile(const DdsOptions& options) {
   }
 }
 
-Participant::Participant(const DdsOptions& options, const std::string& name) : options_(options) {
+Participant::Participant(const DdsOptions& options, const std::string& name, fdds::DomainParticipantListener* listener)
+    : options_(options) {
   loadQosFile(options_.qos_file);
   // Type objects let tools learn the types and content filters parse their expressions.
   static std::once_flag types_once;
@@ -73,7 +76,13 @@ Participant::Participant(const DdsOptions& options, const std::string& name) : o
     throw DdsError("no participant profile '" + options_.profile + "' in QoS file '" + options_.qos_file + "'");
   }
   qos.name(name);
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos);
+  // Who we are, for tools (the spy): sent with the participant's discovery data.
+  char host[256] = "";
+  gethostname(host, sizeof host - 1);
+  qos.properties().properties().emplace_back(kHostProperty, host, true);
+  qos.properties().properties().emplace_back(kPidProperty, std::to_string(getpid()), true);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos, listener,
+                                             fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("could not create a DDS participant on domain " + std::to_string(options_.domain) +
                    " with profile '" + options_.profile + "'");

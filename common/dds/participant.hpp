@@ -13,6 +13,7 @@
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;
+class DomainParticipantListener;
 class Publisher;
 class Subscriber;
 class Topic;
@@ -22,6 +23,10 @@ class TopicDataType;
 
 namespace swarm::dds {
 
+// Participant properties every skyswarm process announces in discovery (propagated), for tools.
+inline constexpr const char* kHostProperty = "skyswarm.host";  // the host name
+inline constexpr const char* kPidProperty = "skyswarm.pid";    // the process id
+
 class DdsError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -29,8 +34,10 @@ class DdsError : public std::runtime_error {
 
 class Participant {
  public:
-  // `name` shows up in discovery (and in tools like the spy): e.g. "swarm-agent-3".
-  Participant(const DdsOptions& options, const std::string& name);
+  // `name` shows up in discovery (and in tools like the spy): e.g. "swarm-agent-3". `listener` (optional,
+  // not owned, must outlive the participant) hears discovery from the first moment on.
+  Participant(const DdsOptions& options, const std::string& name,
+              eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -11,6 +11,7 @@
 #include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -26,11 +27,12 @@
 namespace swarm::dds {
 
 struct ReaderOptions {
-  std::size_t queue_capacity = 0;          // samples kept in arrival order; 0 = latest-per-key only
-  std::optional<std::uint32_t> only_key;   // receive only this agent_id (a content filter: applied by the
-                                           // writer unless it filters at the reader, see writer.hpp)
-  Wakeup* wakeup = nullptr;                // rung after every received sample
-  std::string topic_name;                  // default: the type's topic
+  std::size_t queue_capacity = 0;         // samples kept in arrival order; 0 = latest-per-key only
+  std::optional<std::uint32_t> only_key;  // receive only this agent_id (a content filter: applied by the
+                                          // writer unless it filters at the reader, see writer.hpp)
+  Wakeup* wakeup = nullptr;               // rung after every received sample
+  std::string topic_name;                 // default: the type's topic
+  std::string profile;                    // data_reader profile; default: the one named after the topic
 };
 
 template <class T>
@@ -46,10 +48,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     if (options_.only_key) {
       description = participant.filteredTopic(topic, "agent_id = %0", std::to_string(*options_.only_key));
     }
-    reader_ = participant.subscriber()->create_datareader_with_profile(description, options_.topic_name, this);
+    const std::string& profile = options_.profile.empty() ? options_.topic_name : options_.profile;
+    reader_ = participant.subscriber()->create_datareader_with_profile(description, profile, this);
     if (reader_ == nullptr) {
-      throw DdsError("could not create a reader on " + options_.topic_name + " (no data_reader profile '" +
-                     options_.topic_name + "' in " + participant.options().qos_file + "?)");
+      throw DdsError("could not create a reader on " + options_.topic_name + " (no data_reader profile '" + profile +
+                     "' in " + participant.options().qos_file + "?)");
     }
   }
   ~Reader() override {
@@ -78,6 +81,17 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<T> out(std::make_move_iterator(queue_.begin()), std::make_move_iterator(queue_.end()));
     queue_.clear();
+    arrivals_.clear();
+    return out;
+  }
+  // The same with each sample's arrival time (steady clock, seconds since its epoch), for rate measurements.
+  std::vector<std::pair<T, double>> takeWithArrival() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::pair<T, double>> out;
+    out.reserve(queue_.size());
+    for (std::size_t i = 0; i < queue_.size(); ++i) out.emplace_back(std::move(queue_[i]), arrivals_[i]);
+    queue_.clear();
+    arrivals_.clear();
     return out;
   }
 
@@ -119,9 +133,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
       if (options_.queue_capacity > 0) {
         if (queue_.size() >= options_.queue_capacity) {
           queue_.pop_front();
+          arrivals_.pop_front();
           ++overflowed_;
         }
         queue_.push_back(sample);
+        arrivals_.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count());
       }
       latest_[Traits::key(sample)] = std::move(sample);
       any = true;
@@ -144,6 +160,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   mutable std::mutex mutex_;
   std::map<std::uint32_t, T> latest_;
   std::deque<T> queue_;
+  std::deque<double> arrivals_;  // of the queued samples [s]
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
   int alive_writers_ = 0;

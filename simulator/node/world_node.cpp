@@ -105,8 +105,8 @@ class WorldNode {
         ground_truth_w_(participant_),
         lidar_w_(participant_, dds::TopicTraits<LidarScan>::kTopic, dds::Writer<LidarScan>::Filtering::kAtReader),
         collision_w_(participant_),
-        command_r_(participant_, {65536, std::nullopt, &wakeup_, ""}),
-        status_r_(participant_, {4096, std::nullopt, &wakeup_, ""}),
+        command_r_(participant_, {65536, std::nullopt, &wakeup_, "", ""}),
+        status_r_(participant_, {4096, std::nullopt, &wakeup_, "", ""}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;

@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
 
   if (mode == "echo") {
     swarm::Wakeup wakeup;
-    swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, &wakeup, ""});
+    swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, &wakeup, "", ""});
     swarm::dds::Writer<swarm::Pose> writer(participant);
     std::cout << "READY" << std::endl;
     while (running()) {

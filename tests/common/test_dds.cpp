@@ -62,7 +62,7 @@ TEST(Dds, TwoProcessesExchangeKeyedSamples) {
   const dds::DdsOptions options = testOptions();
   dds::Participant participant(options, "test_dds");
   Wakeup wakeup;
-  dds::Reader<Pose> reader(participant, {0, std::nullopt, &wakeup, ""});
+  dds::Reader<Pose> reader(participant, {0, std::nullopt, &wakeup, "", ""});
   dds::Writer<Pose> writer(participant);
   auto peer = startPeer("echo", options);
   expectLine(*peer, "READY");
@@ -98,7 +98,7 @@ TEST(Dds, LateJoinerGetsTheLastTransientLocalSamplePerKey) {
   // Join only now, after every sample was written.
   dds::Participant participant(options, "test_dds_late");
   Wakeup wakeup;
-  dds::Reader<Path> reader(participant, {64, std::nullopt, &wakeup, ""});
+  dds::Reader<Path> reader(participant, {64, std::nullopt, &wakeup, "", ""});
   const bool all = wakeup.waitFor(
       [&] {
         return reader.latestAll().size() == 3 && reader.latest(1)->version() == 5 &&

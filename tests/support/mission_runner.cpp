@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/core/process.hpp"
+#include "common/dds/shm_ports.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm::test {
@@ -31,49 +32,72 @@ std::string makeTempDir(const std::string& prefix) {
   return pattern;
 }
 
-MissionRun runMission(const MissionSetup& setup) {
-  MissionRun run;
-  run.out_dir = makeTempDir("skyswarm-mission");
-  const std::string domain = std::to_string(claimDomain());
+RunningMission startMission(const MissionSetup& setup) {
+  RunningMission m;
+  m.out_dir = makeTempDir("skyswarm-mission");
+  m.domain = claimDomain();
+  m.wall_timeout_s = setup.wall_timeout_s;
+  const std::string domain = std::to_string(m.domain);
   const std::string qos = std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml";
-  std::vector<std::string> world = {binPath("swarm-world"), "--scenario", setup.scenario, "--domain", domain,
-                                    "--qos-profile", "localhost", "--qos-file", qos, "--out", run.out_dir};
+  std::vector<std::string> world = {
+      binPath("swarm-world"), "--scenario", setup.scenario, "--domain", domain, "--qos-profile", "localhost",
+      "--qos-file",           qos,          "--out",        m.out_dir};
   world.insert(world.end(), setup.world_args.begin(), setup.world_args.end());
   ChildProcess::Options world_opts;
-  world_opts.stdout_file = run.out_dir + "/world.log";
-  auto world_proc = std::make_unique<ChildProcess>(world, world_opts);
-  std::vector<std::unique_ptr<ChildProcess>> agents;
+  world_opts.stdout_file = m.out_dir + "/world.log";
+  m.world = std::make_unique<ChildProcess>(world, world_opts);
   std::vector<int> order = setup.start_order;
   if (order.empty()) {
     for (int i = 1; i <= setup.agents; ++i) order.push_back(i);
   }
   for (int i : order) {
-    if (!agents.empty() && setup.start_interval_s > 0) {
+    if (!m.agents.empty() && setup.start_interval_s > 0) {
       std::this_thread::sleep_for(std::chrono::duration<double>(setup.start_interval_s));
     }
-    std::vector<std::string> args = {binPath(setup.agent_binary), "--scenario", setup.scenario, "--id",
-                                     std::to_string(i), "--domain", domain, "--qos-profile", "localhost",
-                                     "--qos-file", qos};
+    std::vector<std::string> args = {binPath(setup.agent_binary),
+                                     "--scenario",
+                                     setup.scenario,
+                                     "--id",
+                                     std::to_string(i),
+                                     "--domain",
+                                     domain,
+                                     "--qos-profile",
+                                     "localhost",
+                                     "--qos-file",
+                                     qos};
     if (static_cast<std::size_t>(i - 1) < setup.agent_args.size()) {
       const auto& extra = setup.agent_args[static_cast<std::size_t>(i - 1)];
       args.insert(args.end(), extra.begin(), extra.end());
     }
     ChildProcess::Options o;
-    o.stdout_file = run.out_dir + "/agent" + std::to_string(i) + ".log";
-    agents.push_back(std::make_unique<ChildProcess>(args, o));
+    o.stdout_file = m.out_dir + "/agent" + std::to_string(i) + ".log";
+    m.agents[i] = std::make_unique<ChildProcess>(args, o);
   }
-  const auto timeout = std::chrono::milliseconds(static_cast<long>(setup.wall_timeout_s * 1000));
-  const auto status = world_proc->wait(timeout);
-  run.world_exit = status ? *status : world_proc->stop();
-  for (auto& a : agents) {
+  return m;
+}
+
+MissionRun finishMission(RunningMission& m) {
+  MissionRun run;
+  run.out_dir = m.out_dir;
+  const auto timeout = std::chrono::milliseconds(static_cast<long>(m.wall_timeout_s * 1000));
+  const auto status = m.world->wait(timeout);
+  run.world_exit = status ? *status : m.world->stop();
+  for (auto& [id, a] : m.agents) {
     const auto s = a->wait(std::chrono::seconds(10));
     run.agent_exits.push_back(s ? *s : a->stop());
   }
-  run.world_log = slurp(run.out_dir + "/world.log");
-  const std::string report = slurp(run.out_dir + "/report.json");
+  // A killed process's shared-memory ports would outlive the test (common/dds/shm_ports.hpp).
+  dds::removeOrphanedPorts(m.domain);
+  run.world_log = slurp(m.out_dir + "/world.log");
+  const std::string report = slurp(m.out_dir + "/report.json");
   if (!report.empty()) run.report = nlohmann::json::parse(report);
-  run.ground_truth_csv = slurp(run.out_dir + "/ground_truth.csv");
+  run.ground_truth_csv = slurp(m.out_dir + "/ground_truth.csv");
   return run;
+}
+
+MissionRun runMission(const MissionSetup& setup) {
+  RunningMission m = startMission(setup);
+  return finishMission(m);
 }
 
 std::vector<GtRow> parseGroundTruth(const std::string& csv) {
@@ -92,13 +116,18 @@ Launch runLaunch(const std::string& scenario, const std::vector<std::string>& ex
                  int domain) {
   Launch l;
   l.out = makeTempDir("skyswarm-launch") + "/out";
-  std::vector<std::string> cmd = {binPath("swarm-launch"), scenario, "--out", l.out, "--domain",
+  std::vector<std::string> cmd = {binPath("swarm-launch"),
+                                  scenario,
+                                  "--out",
+                                  l.out,
+                                  "--domain",
                                   std::to_string(domain >= 0 ? domain : claimDomain())};
   cmd.insert(cmd.end(), extra.begin(), extra.end());
   ChildProcess::Options o;
   o.stdout_file = l.out + ".log";
   ChildProcess p(cmd, o);
-  const auto s = p.wait(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(wall_timeout_s)));
+  const auto s =
+      p.wait(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(wall_timeout_s)));
   l.exit = s ? *s : p.stop();
   std::ifstream log(l.out + ".log");
   std::stringstream text;

@@ -4,8 +4,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "common/core/process.hpp"
 
 namespace swarm::test {
 
@@ -19,18 +23,29 @@ struct MissionRun {
 };
 
 struct MissionSetup {
-  std::string scenario;                        // path
-  std::vector<std::string> world_args;         // e.g. {"--clock", "realtime"}
+  std::string scenario;                 // path
+  std::vector<std::string> world_args;  // e.g. {"--clock", "realtime"}
   std::string agent_binary = "swarm_scripted_agent";
   // Extra arguments per agent id (1-based index into the scenario's agent list order).
   std::vector<std::vector<std::string>> agent_args;
-  int agents = 0;                              // how many agent processes (ids 1..agents)
-  std::vector<int> start_order;                // the ids in the order their processes start (default 1..agents)
-  double start_interval_s = 0.0;               // wall time between two agent starts
+  int agents = 0;                 // how many agent processes (ids 1..agents)
+  std::vector<int> start_order;   // the ids in the order their processes start (default 1..agents)
+  double start_interval_s = 0.0;  // wall time between two agent starts
   double wall_timeout_s = 240.0;
 };
 
 MissionRun runMission(const MissionSetup& setup);
+
+// The same in two steps, for tests that act on the processes while the mission flies (signals, tools).
+struct RunningMission {
+  int domain = 0;
+  std::string out_dir;
+  std::unique_ptr<ChildProcess> world;
+  std::map<int, std::unique_ptr<ChildProcess>> agents;  // by agent id
+  double wall_timeout_s = 240.0;
+};
+RunningMission startMission(const MissionSetup& setup);
+MissionRun finishMission(RunningMission& mission);
 
 // swarm-launch on a scenario with the test's own DDS domain (claimDomain, or `domain` when >= 0) and a fresh
 // output folder.

@@ -1,0 +1,221 @@
+// swarm-spy: inspect a running swarm, like `ros2 node list` / `ros2 topic list|echo|hz|bw|info` and Fast DDS
+// Spy. Passive: it only ever reads (best effort where it can), so it changes nothing in a lockstep run.
+//   swarm-spy participants            every process on the domain: role, host, pid, alive / lost / left
+//   swarm-spy topics                  every topic: type, writers, readers, measured rate
+//   swarm-spy echo TOPIC              samples as YAML (or --json lines); --agent K --count N --field a.b --full
+//   swarm-spy hz TOPIC / bw TOPIC     rate / bandwidth per agent and in total
+//   swarm-spy info TOPIC [-v]         every endpoint with its QoS
+// Common options: --domain N (or SWARM_DOMAIN), --qos-profile (default localhost-udp: no shared memory, so a
+// killed spy leaves nothing behind), --qos-file. Exit status: 0, 1 when nothing arrived within --timeout, 2
+// on bad arguments or a DDS error.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <thread>
+
+#include "common/dds/options.hpp"
+#include "common/dds/participant.hpp"
+#include "spy/spy_model.hpp"
+#include "spy/spy_node.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double steadySeconds(Clock::time_point t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+
+// Samples that arrive this soon after a reader opens are the writers' history (transient local topics hand
+// their last samples to a new reader at once): they are shown by echo but left out of rates.
+constexpr double kHistoryBurst = 0.5;  // [s]
+
+// Sleeps on the spy's doorbell until `seconds` passed or a signal came; calls `tick` after every ring.
+template <class F>
+void runFor(swarm::spy::Spy& spy, double seconds, F tick) {
+  const auto t0 = Clock::now();
+  while (!g_stop && secondsSince(t0) < seconds) {
+    spy.wakeup().waitFor([] { return false; }, std::chrono::milliseconds(50));
+    tick();
+  }
+}
+
+bool knownTopic(const std::string& topic) {
+  for (const std::string& t : swarm::spy::swarmTopics()) {
+    if (t == topic) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("swarm-spy: inspect a running skyswarm (participants, topics, echo, hz, bw, info)");
+  app.require_subcommand(1);
+  swarm::dds::DdsFlags dds_flags("localhost-udp");
+  dds_flags.addTo(app);
+
+  double discovery_s = 3.0;
+  auto* participants =
+      app.add_subcommand("participants", "every process on the domain, with role, host, pid and liveness");
+  participants->add_option("--duration", discovery_s, "listen this long before printing [s]")
+      ->check(CLI::PositiveNumber);
+
+  auto* topics = app.add_subcommand("topics", "every topic: type, writers, readers and measured rate");
+  topics->add_option("--duration", discovery_s, "listen and measure this long [s]")->check(CLI::PositiveNumber);
+
+  std::string topic, field;
+  std::optional<std::uint32_t> agent;
+  std::optional<int> count;
+  double timeout_s = 10.0;
+  bool json = false, full = false, verbose = false;
+  std::optional<double> duration;
+  double every_s = 2.0;
+  auto* echo = app.add_subcommand("echo", "print samples of a topic");
+  echo->add_option("topic", topic, "e.g. swarm/pose")->required();
+  echo->add_option("--agent", agent, "only this agent_id");
+  echo->add_option("--count", count, "stop after this many samples")->check(CLI::PositiveNumber);
+  echo->add_option("--timeout", timeout_s, "exit 1 when no sample arrives for this long [s]")
+      ->check(CLI::PositiveNumber);
+  echo->add_flag("--json", json, "one JSON object per line");
+  echo->add_option("--field", field, "print only this member (dotted path, e.g. position.x or waypoints.0)");
+  echo->add_flag("--full", full, "print long arrays (lidar ranges and points) whole, not summarised");
+
+  auto* hz = app.add_subcommand("hz", "rate of a topic, per agent and in total");
+  auto* bw = app.add_subcommand("bw", "bandwidth of a topic, per agent and in total");
+  for (CLI::App* c : {hz, bw}) {
+    c->add_option("topic", topic, "e.g. swarm/pose")->required();
+    c->add_option("--agent", agent, "only this agent_id");
+    c->add_option("--duration", duration, "stop after this long (default: until Ctrl-C) [s]")
+        ->check(CLI::PositiveNumber);
+    c->add_option("--every", every_s, "print the table this often [s]")->check(CLI::PositiveNumber);
+  }
+
+  auto* info = app.add_subcommand("info", "every endpoint of a topic with its QoS");
+  info->add_option("topic", topic, "e.g. swarm/pose")->required();
+  info->add_flag("-v,--verbose", verbose, "with GUIDs and locators");
+  info->add_option("--duration", discovery_s, "listen this long before printing [s]")->check(CLI::PositiveNumber);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  if (!topic.empty() && !knownTopic(topic)) {
+    std::string known;
+    for (const std::string& t : swarm::spy::swarmTopics()) known += " " + t;
+    std::fprintf(stderr, "swarm-spy: unknown topic '%s'; the swarm's topics:%s\n", topic.c_str(), known.c_str());
+    return 2;
+  }
+
+  try {
+    const swarm::dds::DdsOptions options = dds_flags.finish();
+    swarm::spy::Spy spy(options);
+
+    if (*participants) {
+      runFor(spy, discovery_s, [] {});
+      std::cout << swarm::spy::participantsTable(spy.participants()) << std::flush;
+      return 0;
+    }
+    if (*topics) {
+      std::map<std::string, std::unique_ptr<swarm::spy::Stream>> streams;
+      std::map<std::string, swarm::spy::RateMeter> meters;
+      for (const std::string& t : swarm::spy::swarmTopics()) streams[t] = spy.open(t, false);
+      const double t0 = steadySeconds(Clock::now());
+      runFor(spy, discovery_s, [&] {
+        for (auto& [name, s] : streams) {
+          s->take([&](swarm::spy::Sample&& sample) {
+            if (sample.arrival - t0 > kHistoryBurst) meters[name].add(sample.agent_id, sample.arrival, sample.bytes);
+          });
+        }
+      });
+      // Summed per-agent rates; a topic with too few samples for that gets its samples per second over the
+      // window (one sample in it is a rate too).
+      std::map<std::string, double> rates;
+      for (const auto& [name, m] : meters) {
+        const swarm::spy::RateStats total = m.total();
+        rates[name] = total.rate_hz > 0
+                          ? total.rate_hz
+                          : static_cast<double>(total.count) / std::max(1e-3, discovery_s - kHistoryBurst);
+      }
+      std::cout << swarm::spy::topicsTable(swarm::spy::summarizeTopics(spy.endpoints(), rates)) << std::flush;
+      return 0;
+    }
+    if (*info) {
+      runFor(spy, discovery_s, [] {});
+      std::cout << swarm::spy::infoText(topic, spy.endpoints(), verbose) << std::flush;
+      return 0;
+    }
+    auto stream = spy.open(topic, bool(*echo));  // rates count live samples only
+    if (*echo) {
+      int printed = 0;
+      bool no_such_field = false;
+      auto last = Clock::now();
+      while (!g_stop && (!count || printed < *count)) {
+        spy.wakeup().waitFor([] { return false; }, std::chrono::milliseconds(50));
+        stream->take([&](swarm::spy::Sample&& s) {
+          if ((agent && s.agent_id != *agent) || (count && printed >= *count) || no_such_field) return;
+          nlohmann::json value = full ? std::move(s.value) : swarm::spy::summarized(s.value);
+          if (!field.empty()) {
+            const auto f = swarm::spy::field(value, field);
+            if (!f) {
+              no_such_field = true;
+              return;
+            }
+            value = *f;
+          }
+          if (json) {
+            std::cout << value.dump() << "\n";
+          } else {
+            std::cout << swarm::spy::toYaml(value) << "---\n";
+          }
+          ++printed;
+          last = Clock::now();
+        });
+        std::cout << std::flush;
+        if (no_such_field) {
+          std::fprintf(stderr, "swarm-spy: %s has no member '%s'\n", topic.c_str(), field.c_str());
+          return 2;
+        }
+        if (secondsSince(last) > timeout_s) {
+          std::fprintf(stderr, "swarm-spy: no %s sample%s for %.3g s\n", topic.c_str(),
+                       agent ? (" of agent " + std::to_string(*agent)).c_str() : "", timeout_s);
+          return 1;
+        }
+      }
+      return 0;
+    }
+    // hz / bw
+    swarm::spy::RateMeter meter;
+    const auto t0 = Clock::now();
+    double next_print = every_s;
+    runFor(spy, duration.value_or(1e12), [&] {
+      stream->take([&](swarm::spy::Sample&& s) {
+        if ((!agent || s.agent_id == *agent) && s.arrival - steadySeconds(t0) > kHistoryBurst) {
+          meter.add(s.agent_id, s.arrival, s.bytes);
+        }
+      });
+      if (!duration && secondsSince(t0) >= next_print) {
+        next_print += every_s;
+        std::cout << (*hz ? swarm::spy::hzTable(meter) : swarm::spy::bwTable(meter)) << "\n" << std::flush;
+      }
+    });
+    std::cout << (*hz ? swarm::spy::hzTable(meter) : swarm::spy::bwTable(meter)) << std::flush;
+    return meter.total().count > 0 ? 0 : 1;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "swarm-spy: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "swarm-spy: %s\n", e.what());
+    return 2;
+  }
+}

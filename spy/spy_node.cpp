@@ -1,0 +1,307 @@
+#include "spy/spy_node.hpp"
+
+#include <fastdds/rtps/builtin/data/ParticipantProxyData.h>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/reader/ReaderDiscoveryInfo.h>
+#include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <sstream>
+#include <stdexcept>
+
+#include "common/dds/participant.hpp"
+#include "common/dds/reader.hpp"
+#include "common/dds/topics.hpp"
+#include "spy/idl_json.hpp"
+
+namespace swarm::spy {
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+template <class T>
+std::string text(const T& v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string seconds(const eprosima::fastrtps::Duration_t& d) {
+  if (d == eprosima::fastrtps::c_TimeInfinite) return "infinite";
+  std::ostringstream s;
+  s << d.to_ns() * 1e-9 << " s";
+  return s.str();
+}
+
+const char* reliabilityName(fdds::ReliabilityQosPolicyKind k) {
+  return k == fdds::RELIABLE_RELIABILITY_QOS ? "reliable" : "best effort";
+}
+
+const char* durabilityName(fdds::DurabilityQosPolicyKind k) {
+  switch (k) {
+    case fdds::VOLATILE_DURABILITY_QOS:
+      return "volatile";
+    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS:
+      return "transient local";
+    case fdds::TRANSIENT_DURABILITY_QOS:
+      return "transient";
+    case fdds::PERSISTENT_DURABILITY_QOS:
+      return "persistent";
+  }
+  return "?";
+}
+
+std::string livelinessText(const fdds::LivelinessQosPolicy& l) {
+  const char* kind = l.kind == fdds::AUTOMATIC_LIVELINESS_QOS               ? "automatic"
+                     : l.kind == fdds::MANUAL_BY_PARTICIPANT_LIVELINESS_QOS ? "manual by participant"
+                                                                            : "manual by topic";
+  return std::string(kind) + ", lease " + seconds(l.lease_duration);
+}
+
+std::string partitionsText(const fdds::PartitionQosPolicy& p) {
+  std::string out;
+  for (const std::string& n : p.names()) out += (out.empty() ? "" : ",") + n;
+  return out;
+}
+
+std::string prefixOf(const rtps::GUID_t& guid) { return text(guid.guidPrefix); }
+
+// The topics whose last samples survive for late joiners: read reliably and transient local.
+bool latched(const std::string& topic) {
+  return topic == "swarm/path" || topic == "swarm/priority" || topic == "swarm/trajectory" || topic == "swarm/status" ||
+         topic == "swarm/collision";
+}
+
+template <class T>
+class TypedStream : public Stream {
+ public:
+  TypedStream(dds::Participant& participant, Wakeup* wakeup, bool history)
+      : reader_(participant, options(wakeup, history)) {}
+
+  void take(const std::function<void(Sample&&)>& on) override {
+    for (auto& [s, arrival] : reader_.takeWithArrival()) {
+      Sample out;
+      out.arrival = arrival;
+      out.agent_id = s.agent_id();
+      out.bytes = serializedSize(s);
+      out.value = toJson(s);
+      on(std::move(out));
+    }
+  }
+
+ private:
+  using Traits = dds::TopicTraits<T>;
+  static dds::ReaderOptions options(Wakeup* wakeup, bool history) {
+    dds::ReaderOptions o;
+    o.queue_capacity = 1 << 16;
+    o.wakeup = wakeup;
+    o.profile = history && latched(Traits::kTopic) ? "spy-latched" : "spy";
+    return o;
+  }
+  std::size_t serializedSize(T& s) {
+    rtps::SerializedPayload_t payload(type_.getSerializedSizeProvider(&s)());
+    return type_.serialize(&s, &payload) ? payload.length : 0;
+  }
+  typename Traits::PubSubType type_;
+  dds::Reader<T> reader_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& swarmTopics() {
+  static const std::vector<std::string> topics = {
+      dds::TopicTraits<Clock>::kTopic,          dds::TopicTraits<GroundTruth>::kTopic,
+      dds::TopicTraits<LidarScan>::kTopic,      dds::TopicTraits<ControlCommand>::kTopic,
+      dds::TopicTraits<CollisionEvent>::kTopic, dds::TopicTraits<Pose>::kTopic,
+      dds::TopicTraits<Path>::kTopic,           dds::TopicTraits<Priority>::kTopic,
+      dds::TopicTraits<Trajectory>::kTopic,     dds::TopicTraits<Status>::kTopic};
+  return topics;
+}
+
+// Discovery, as Fast DDS reports it on its own threads: kept under a lock, read by the tool's loop.
+class Spy::Listener : public fdds::DomainParticipantListener {
+ public:
+  explicit Listener(Wakeup& wakeup) : wakeup_(wakeup) {}
+
+  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::string key = text(info.info.m_guid.guidPrefix);
+    ParticipantInfo& p = participants_[key];
+    p.guid = key;
+    if (info.status == rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT ||
+        info.status == rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT) {
+      p.name = info.info.m_participantName.to_string();
+      p.lease_s = static_cast<double>(info.info.m_leaseDuration.to_ns()) * 1e-9;
+      p.liveness = Liveness::kAlive;
+      for (auto it = info.info.m_properties.begin(); it != info.info.m_properties.end(); ++it) {
+        if (it->first() == dds::kHostProperty) p.host = it->second();
+        if (it->first() == dds::kPidProperty) p.pid = std::atol(it->second().c_str());
+      }
+    } else if (info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT) {
+      p.liveness = Liveness::kLost;  // its lease expired
+    } else if (info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT) {
+      p.liveness = Liveness::kLeft;
+    }
+    wakeup_.notify();
+  }
+
+  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+    const bool removed = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
+    EndpointInfo e;
+    e.writer = true;
+    e.guid = text(info.info.guid());
+    e.topic = info.info.topicName().to_string();
+    e.type = info.info.typeName().to_string();
+    const auto& q = info.info.m_qos;
+    e.reliability = reliabilityName(q.m_reliability.kind);
+    e.durability = durabilityName(q.m_durability.kind);
+    e.deadline = seconds(q.m_deadline.period);
+    e.liveliness = livelinessText(q.m_liveliness);
+    e.partitions = partitionsText(q.m_partition);
+    e.ownership = q.m_ownership.kind == fdds::EXCLUSIVE_OWNERSHIP_QOS ? "exclusive" : "shared";
+    for (const auto& l : info.info.remote_locators().unicast) e.locators.push_back(text(l));
+    update(std::move(e), prefixOf(info.info.guid()), removed);
+  }
+
+  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+    const bool removed = info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER;
+    EndpointInfo e;
+    e.writer = false;
+    e.guid = text(info.info.guid());
+    e.topic = info.info.topicName().to_string();
+    e.type = info.info.typeName().to_string();
+    const auto& q = info.info.m_qos;
+    e.reliability = reliabilityName(q.m_reliability.kind);
+    e.durability = durabilityName(q.m_durability.kind);
+    e.deadline = seconds(q.m_deadline.period);
+    e.liveliness = livelinessText(q.m_liveliness);
+    e.partitions = partitionsText(q.m_partition);
+    e.ownership = q.m_ownership.kind == fdds::EXCLUSIVE_OWNERSHIP_QOS ? "exclusive" : "shared";
+    for (const auto& l : info.info.remote_locators().unicast) e.locators.push_back(text(l));
+    update(std::move(e), prefixOf(info.info.guid()), removed);
+  }
+
+  std::vector<ParticipantInfo> participants() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<ParticipantInfo> out;
+    for (const auto& [key, p] : participants_) out.push_back(p);
+    return out;
+  }
+
+  std::vector<EndpointInfo> endpoints() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<EndpointInfo> out;
+    for (const auto& [guid, e] : endpoints_) {
+      EndpointInfo copy = e.info;
+      const auto p = participants_.find(e.participant);
+      copy.participant = p != participants_.end() && !p->second.name.empty() ? p->second.name : e.participant;
+      out.push_back(std::move(copy));
+    }
+    return out;
+  }
+
+ private:
+  struct Known {
+    EndpointInfo info;
+    std::string participant;  // GUID prefix
+  };
+  void update(EndpointInfo&& e, const std::string& participant, bool removed) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (removed) {
+      endpoints_.erase(e.guid);
+    } else {
+      const std::string guid = e.guid;
+      endpoints_[guid] = {std::move(e), participant};
+    }
+    wakeup_.notify();
+  }
+
+  Wakeup& wakeup_;
+  mutable std::mutex mutex_;
+  std::map<std::string, ParticipantInfo> participants_;
+  std::map<std::string, Known> endpoints_;
+};
+
+Spy::Spy(const dds::DdsOptions& options)
+    : options_(options),
+      listener_(std::make_unique<Listener>(wakeup_)),
+      participant_(std::make_unique<dds::Participant>(options, "swarm-spy", listener_.get())) {}
+
+Spy::~Spy() {
+  participant_.reset();  // before the listener it reports to
+}
+
+std::vector<ParticipantInfo> Spy::participants() const { return listener_->participants(); }
+
+std::vector<EndpointInfo> Spy::endpoints() const {
+  std::vector<EndpointInfo> out;
+  const std::string own = text(participant_->raw()->guid().guidPrefix);
+  for (EndpointInfo& e : listener_->endpoints()) {
+    if (e.guid.rfind(own, 0) != 0) out.push_back(std::move(e));  // not the spy's own readers
+  }
+  // History is local QoS (not announced): for the swarm's own processes it is their topic's profile.
+  for (EndpointInfo& e : out) {
+    const bool ours = roleOf(e.participant) != "unknown";
+    std::string profile = e.topic;
+    if (roleOf(e.participant) == "spy") profile = latched(e.topic) ? "spy-latched" : "spy";
+    std::string history = "not announced in discovery";
+    if (ours) {
+      if (e.writer) {
+        fdds::DataWriterQos q;
+        if (participant_->publisher()->get_datawriter_qos_from_profile(profile, q) == ReturnCode_t::RETCODE_OK) {
+          history = q.history().kind == fdds::KEEP_ALL_HISTORY_QOS ? "keep all"
+                                                                   : "keep last " + std::to_string(q.history().depth);
+        }
+      } else {
+        fdds::DataReaderQos q;
+        if (participant_->subscriber()->get_datareader_qos_from_profile(profile, q) == ReturnCode_t::RETCODE_OK) {
+          history = q.history().kind == fdds::KEEP_ALL_HISTORY_QOS ? "keep all"
+                                                                   : "keep last " + std::to_string(q.history().depth);
+        }
+      }
+      history += " (QoS profile '" + profile + "')";
+    }
+    e.history = history;
+  }
+  return out;
+}
+
+std::unique_ptr<Stream> Spy::open(const std::string& topic, bool history) {
+  if (topic == dds::TopicTraits<Clock>::kTopic)
+    return std::make_unique<TypedStream<Clock>>(*participant_, &wakeup_, history);
+  if (topic == dds::TopicTraits<GroundTruth>::kTopic) {
+    return std::make_unique<TypedStream<GroundTruth>>(*participant_, &wakeup_, history);
+  }
+  if (topic == dds::TopicTraits<LidarScan>::kTopic)
+    return std::make_unique<TypedStream<LidarScan>>(*participant_, &wakeup_, history);
+  if (topic == dds::TopicTraits<ControlCommand>::kTopic) {
+    return std::make_unique<TypedStream<ControlCommand>>(*participant_, &wakeup_, history);
+  }
+  if (topic == dds::TopicTraits<CollisionEvent>::kTopic) {
+    return std::make_unique<TypedStream<CollisionEvent>>(*participant_, &wakeup_, history);
+  }
+  if (topic == dds::TopicTraits<Pose>::kTopic)
+    return std::make_unique<TypedStream<Pose>>(*participant_, &wakeup_, history);
+  if (topic == dds::TopicTraits<Path>::kTopic)
+    return std::make_unique<TypedStream<Path>>(*participant_, &wakeup_, history);
+  if (topic == dds::TopicTraits<Priority>::kTopic)
+    return std::make_unique<TypedStream<Priority>>(*participant_, &wakeup_, history);
+  if (topic == dds::TopicTraits<Trajectory>::kTopic) {
+    return std::make_unique<TypedStream<Trajectory>>(*participant_, &wakeup_, history);
+  }
+  if (topic == dds::TopicTraits<Status>::kTopic)
+    return std::make_unique<TypedStream<Status>>(*participant_, &wakeup_, history);
+  std::string known;
+  for (const std::string& t : swarmTopics()) known += (known.empty() ? "" : ", ") + t;
+  throw std::invalid_argument("unknown topic '" + topic + "' (the swarm's topics: " + known + ")");
+}
+
+}  // namespace swarm::spy
