@@ -13,7 +13,6 @@ skyswarm_library(swarm_dds
   SOURCES
     dds/options.cpp
     dds/participant.cpp
-    dds/agent_filter.cpp
     dds/shm_ports.cpp
   DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)
 target_compile_definitions(swarm_dds PRIVATE SKYSWARM_QOS_FILE="${SKYSWARM_QOS_FILE}")

@@ -80,6 +80,9 @@ bool latched(const std::string& topic) {
          topic == "swarm/collision";
 }
 
+// The topics the world writes per vehicle, in that agent's partition.
+bool ownData(const std::string& topic) { return topic == "swarm/ground_truth" || topic == "swarm/lidar"; }
+
 template <class T>
 class TypedStream : public Stream {
  public:
@@ -104,6 +107,9 @@ class TypedStream : public Stream {
     o.queue_capacity = 1 << 16;
     o.wakeup = wakeup;
     o.profile = history && latched(Traits::kTopic) ? "spy-latched" : "spy";
+    // Every vehicle's own data (ground truth, scans) is in its agent's partition; "*" matches those, not the
+    // default partition the other topics use.
+    if (ownData(Traits::kTopic)) o.partition = dds::kEveryPartition;
     return o;
   }
   std::size_t serializedSize(T& s) {

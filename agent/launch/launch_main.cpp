@@ -216,7 +216,9 @@ int main(int argc, char** argv) {
     if (watch.profile == "localhost") watch.profile = "localhost-udp";
     participant = std::make_unique<swarm::dds::Participant>(watch, "swarm-launch");
     clock_reader = std::make_unique<swarm::dds::Reader<swarm::Clock>>(*participant);
-    truth = std::make_unique<swarm::dds::Reader<swarm::GroundTruth>>(*participant);
+    swarm::dds::ReaderOptions every_vehicle;
+    every_vehicle.partition = swarm::dds::kEveryPartition;
+    truth = std::make_unique<swarm::dds::Reader<swarm::GroundTruth>>(*participant, every_vehicle);
   } catch (const std::exception& e) {
     spdlog::warn("no progress display: {}", e.what());
   }

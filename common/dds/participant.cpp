@@ -7,11 +7,9 @@
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
-#include "common/dds/agent_filter.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
@@ -63,7 +61,7 @@ void checkParticipantProfile(const DdsOptions& options) {
 Participant::Participant(const DdsOptions& options, const std::string& name, fdds::DomainParticipantListener* listener)
     : options_(options) {
   loadQosFile(options_.qos_file);
-  // Type objects let tools learn the types and content filters parse their expressions.
+  // Type objects let tools (the spy, Wireshark, other vendors) learn the types.
   static std::once_flag types_once;
   std::call_once(types_once, [] {
     registercommonTypes();
@@ -87,18 +85,14 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
     throw DdsError("could not create a DDS participant on domain " + std::to_string(options_.domain) +
                    " with profile '" + options_.profile + "'");
   }
-  // Registered on every participant, so that writers filter on their side (see agent_filter.hpp).
-  static AgentIdFilterFactory agent_filter;
-  if (participant_->register_content_filter_factory(kAgentFilterClass, &agent_filter) != ReturnCode_t::RETCODE_OK) {
-    factory->delete_participant(participant_);
-    throw DdsError("could not register the agent_id content filter");
-  }
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher_ == nullptr || subscriber_ == nullptr) {
+  try {
+    publisher("");
+    subscriber("");
+  } catch (const DdsError&) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
-    throw DdsError("could not create a publisher/subscriber on domain " + std::to_string(options_.domain));
+    participant_ = nullptr;
+    throw;
   }
 }
 
@@ -128,15 +122,28 @@ fdds::Topic* Participant::topic(const std::string& topic_name, const std::string
   return t;
 }
 
-fdds::ContentFilteredTopic* Participant::filteredTopic(fdds::Topic* topic, const std::string& expression,
-                                                       const std::string& parameter) {
+fdds::Publisher* Participant::publisher(const std::string& partition) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const std::string name = topic->get_name() + "/filtered" + std::to_string(++filtered_count_);
-  auto* cft = participant_->create_contentfilteredtopic(name, topic, expression, {parameter}, kAgentFilterClass);
-  if (cft == nullptr) {
-    throw DdsError("could not create a content filter '" + expression + "' on " + topic->get_name());
-  }
-  return cft;
+  if (auto it = publishers_.find(partition); it != publishers_.end()) return it->second;
+  fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  fdds::Publisher* p = participant_->create_publisher(qos);
+  if (p == nullptr) throw DdsError("could not create a publisher in partition '" + partition + "'");
+  publishers_[partition] = p;
+  return p;
 }
+
+fdds::Subscriber* Participant::subscriber(const std::string& partition) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = subscribers_.find(partition); it != subscribers_.end()) return it->second;
+  fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  fdds::Subscriber* s = participant_->create_subscriber(qos);
+  if (s == nullptr) throw DdsError("could not create a subscriber in partition '" + partition + "'");
+  subscribers_[partition] = s;
+  return s;
+}
+
+std::string agentPartition(std::uint32_t agent_id) { return "agent-" + std::to_string(agent_id); }
 
 }  // namespace swarm::dds

@@ -3,6 +3,7 @@
 // profile file: the file is loaded before any QoS is asked for, the participant is created from a named
 // profile, and writers/readers from profiles named after their topics (see deploy/qos/skyswarm_qos.xml).
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -17,7 +18,6 @@ class DomainParticipantListener;
 class Publisher;
 class Subscriber;
 class Topic;
-class ContentFilteredTopic;
 class TopicDataType;
 }  // namespace eprosima::fastdds::dds
 
@@ -26,6 +26,13 @@ namespace swarm::dds {
 // Participant properties every skyswarm process announces in discovery (propagated), for tools.
 inline constexpr const char* kHostProperty = "skyswarm.host";  // the host name
 inline constexpr const char* kPidProperty = "skyswarm.pid";    // the process id
+
+// Own data (a vehicle's ground truth and lidar scans) travels in a partition of its own, so that over the
+// wire each agent receives only its own: the world writes agent K's in agentPartition(K), agent K reads
+// there. Tools that watch every vehicle read those topics in kEveryPartition (it matches every agent's
+// partition, but not the default partition that the other topics use).
+std::string agentPartition(std::uint32_t agent_id);
+inline constexpr const char* kEveryPartition = "*";
 
 class DdsError : public std::runtime_error {
  public:
@@ -44,28 +51,22 @@ class Participant {
 
   const DdsOptions& options() const { return options_; }
   eprosima::fastdds::dds::DomainParticipant* raw() const { return participant_; }
-  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
-  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  // The publisher / subscriber of `partition` ("" = the default partition), made on first use.
+  eprosima::fastdds::dds::Publisher* publisher(const std::string& partition = "");
+  eprosima::fastdds::dds::Subscriber* subscriber(const std::string& partition = "");
 
   // The topic `topic_name` with the given type, registering the type on first use. `make_type` creates the
   // type support (called only the first time the type is seen).
   eprosima::fastdds::dds::Topic* topic(const std::string& topic_name, const std::string& type_name,
                                        eprosima::fastdds::dds::TopicDataType* (*make_type)());
 
-  // A view of `topic` with only the samples whose agent_id equals `parameter` (common/dds/agent_filter.hpp);
-  // `expression` documents the filter for tools ("agent_id = %0").
-  eprosima::fastdds::dds::ContentFilteredTopic* filteredTopic(eprosima::fastdds::dds::Topic* topic,
-                                                              const std::string& expression,
-                                                              const std::string& parameter);
-
  private:
   DdsOptions options_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
-  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
-  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::mutex mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;    // by partition
+  std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;  // by partition
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
-  int filtered_count_ = 0;
 };
 
 // Loads the QoS profile file into Fast DDS (once per file and process). Participant's constructor calls it;

@@ -8,7 +8,6 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <chrono>
@@ -28,8 +27,10 @@ namespace swarm::dds {
 
 struct ReaderOptions {
   std::size_t queue_capacity = 0;         // samples kept in arrival order; 0 = latest-per-key only
-  std::optional<std::uint32_t> only_key;  // receive only this agent_id (a content filter: applied by the
-                                          // writer unless it filters at the reader, see writer.hpp)
+  std::optional<std::uint32_t> only_key;  // this agent's own data: read in agentPartition(only_key), where the
+                                          // world writes only that agent's samples; any other key there is
+                                          // dropped and counted (foreign())
+  std::string partition;                  // the partition to read in without only_key ("" = default)
   Wakeup* wakeup = nullptr;               // rung after every received sample
   std::string topic_name;                 // default: the type's topic
   std::string profile;                    // data_reader profile; default: the one named after the topic
@@ -44,12 +45,9 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
       : participant_(participant), options_(std::move(options)) {
     if (options_.topic_name.empty()) options_.topic_name = Traits::kTopic;
     auto* topic = participant.topic(options_.topic_name, Traits::kTypeName, &makeType);
-    eprosima::fastdds::dds::TopicDescription* description = topic;
-    if (options_.only_key) {
-      description = participant.filteredTopic(topic, "agent_id = %0", std::to_string(*options_.only_key));
-    }
+    if (options_.only_key) options_.partition = agentPartition(*options_.only_key);
     const std::string& profile = options_.profile.empty() ? options_.topic_name : options_.profile;
-    reader_ = participant.subscriber()->create_datareader_with_profile(description, profile, this);
+    reader_ = participant.subscriber(options_.partition)->create_datareader_with_profile(topic, profile, this);
     if (reader_ == nullptr) {
       throw DdsError("could not create a reader on " + options_.topic_name + " (no data_reader profile '" + profile +
                      "' in " + participant.options().qos_file + "?)");
@@ -57,7 +55,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
   ~Reader() override {
     reader_->set_listener(nullptr);
-    participant_.subscriber()->delete_datareader(reader_);
+    participant_.subscriber(options_.partition)->delete_datareader(reader_);
   }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -99,6 +97,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return received_;
   }
+  // Samples of another key than only_key that arrived anyway (none unless someone writes in our partition).
+  std::uint64_t foreign() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return foreign_;
+  }
   // Samples pushed out of a full queue before the loop took them.
   std::uint64_t overflowed() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -129,6 +132,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
       std::lock_guard<std::mutex> lock(mutex_);
+      if (options_.only_key && Traits::key(sample) != *options_.only_key) {
+        ++foreign_;
+        continue;
+      }
       ++received_;
       if (options_.queue_capacity > 0) {
         if (queue_.size() >= options_.queue_capacity) {
@@ -163,6 +170,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::deque<double> arrivals_;  // of the queued samples [s]
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
+  std::uint64_t foreign_ = 0;
   int alive_writers_ = 0;
 };
 

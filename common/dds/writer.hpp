@@ -17,33 +17,23 @@ class Writer {
  public:
   using Traits = TopicTraits<T>;
 
-  enum class Filtering { kAtWriter, kAtReader };
-
-  // `filtering`: where readers' content filters (ReaderOptions::only_key) are applied. kAtReader sends every
-  // sample to every reader, which then drops the others' — needed for large samples: Fast DDS 2.9 adds the
-  // filter's inline QoS to a DATA submessage after deciding the sample needs no fragmentation, so a sample a
-  // little under 64 kB overflows the message ("Cannot add RTPS submessage ... Buffer too small") and is never
-  // delivered (seen with swarm/lidar scans of ~65 kB, which stalled a lockstep mission).
+  // `partition`: "" for the default partition; agentPartition(K) for agent K's own data (participant.hpp).
   explicit Writer(Participant& participant, const std::string& topic_name = Traits::kTopic,
-                  Filtering filtering = Filtering::kAtWriter)
-      : participant_(participant) {
+                  const std::string& partition = "")
+      : participant_(participant), partition_(partition) {
     auto* topic = participant.topic(topic_name, Traits::kTypeName, &makeType);
     eprosima::fastdds::dds::DataWriterQos qos;
-    if (participant.publisher()->get_datawriter_qos_from_profile(profileFor(topic_name), qos) !=
+    if (participant.publisher(partition_)->get_datawriter_qos_from_profile(profileFor(topic_name), qos) !=
         ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_writer profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file);
     }
-    if (filtering == Filtering::kAtReader) {
-      qos.writer_resource_limits().reader_filters_allocation =
-          eprosima::fastrtps::ResourceLimitedContainerConfig::fixed_size_configuration(0);
-    }
-    writer_ = participant.publisher()->create_datawriter(topic, qos);
+    writer_ = participant.publisher(partition_)->create_datawriter(topic, qos);
     if (writer_ == nullptr) {
       throw DdsError("could not create a writer on " + topic_name + " with the QoS of profile '" +
                      profileFor(topic_name) + "' in " + participant.options().qos_file);
     }
   }
-  ~Writer() { participant_.publisher()->delete_datawriter(writer_); }
+  ~Writer() { participant_.publisher(partition_)->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
@@ -69,6 +59,7 @@ class Writer {
   static std::string profileFor(const std::string& topic_name) { return topic_name; }
 
   Participant& participant_;
+  std::string partition_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
 

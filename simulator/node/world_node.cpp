@@ -26,11 +26,16 @@ using dds::toIdl;
 
 ::swarm::VehicleState toIdl(VehicleMode m) {
   switch (m) {
-    case VehicleMode::kLanded: return VEHICLE_LANDED;
-    case VehicleMode::kFlying: return VEHICLE_FLYING;
-    case VehicleMode::kFailsafe: return VEHICLE_FAILSAFE;
-    case VehicleMode::kCrashed: return VEHICLE_CRASHED;
-    case VehicleMode::kLost: return VEHICLE_LOST;
+    case VehicleMode::kLanded:
+      return VEHICLE_LANDED;
+    case VehicleMode::kFlying:
+      return VEHICLE_FLYING;
+    case VehicleMode::kFailsafe:
+      return VEHICLE_FAILSAFE;
+    case VehicleMode::kCrashed:
+      return VEHICLE_CRASHED;
+    case VehicleMode::kLost:
+      return VEHICLE_LOST;
   }
   return VEHICLE_LOST;
 }
@@ -80,16 +85,16 @@ nlohmann::json worldJson(const Scenario& sc, const MissionRecorder& recorder) {
 struct Slot {
   bool joined = false;
   bool lost = false;
-  bool has_command = false;        // a valid command for the tick being waited on
+  bool has_command = false;  // a valid command for the tick being waited on
   std::uint64_t command_tick = 0;
   VehicleCommand command;
   std::uint64_t last_seq = 0;
   std::uint32_t path_version = 0, trajectory_version = 0, priority_version = 0, status_version = 0;
   std::uint64_t pose_seq = 0;
   std::uint64_t scan_seq = 0;
-  std::uint32_t status_seen = 0;   // newest swarm/status version applied
+  std::uint32_t status_seen = 0;       // newest swarm/status version applied
   std::vector<Status> pending_status;  // received, not yet covered by an accepted command
-  bool done = false;               // its status says goal reached
+  bool done = false;                   // its status says goal reached
   WallClock::time_point last_heard;
 };
 
@@ -102,14 +107,15 @@ class WorldNode {
         recorder_(sc),
         participant_(dds_options, "swarm-world"),
         clock_w_(participant_),
-        ground_truth_w_(participant_),
-        lidar_w_(participant_, dds::TopicTraits<LidarScan>::kTopic, dds::Writer<LidarScan>::Filtering::kAtReader),
         collision_w_(participant_),
-        command_r_(participant_, {65536, std::nullopt, &wakeup_, "", ""}),
-        status_r_(participant_, {4096, std::nullopt, &wakeup_, "", ""}),
+        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", ""}),
+        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
+    // Each vehicle's ground truth and scans go to its own partition: over the wire, agent K receives only its
+    // own (a scan is ~50-100 kB, 10 Hz; every agent receiving every scan cost N times the lidar bandwidth).
+    for (const AgentSpec& a : sc.agents) own_.push_back(std::make_unique<OwnWriters>(participant_, a.id));
     std::filesystem::create_directories(options.out_dir);
     writeJson(options.out_dir + "/world.json", worldJson(sc, recorder_));
     gt_log_ = std::fopen((options.out_dir + "/ground_truth.csv").c_str(), "w");
@@ -157,8 +163,8 @@ class WorldNode {
         waitForCommands(stop);
       } else {
         const double wall_target = sim_.time() / options_.realtime_factor;
-        std::this_thread::sleep_until(run_start + std::chrono::duration_cast<WallClock::duration>(
-                                                      std::chrono::duration<double>(wall_target)));
+        std::this_thread::sleep_until(
+            run_start + std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(wall_target)));
         collectCommands();
       }
     }
@@ -203,8 +209,7 @@ class WorldNode {
         for (std::size_t i = 0; i < slots_.size(); ++i) {
           if (!slots_[i].joined) missing += (missing.empty() ? "" : ", ") + std::to_string(sc_.agents[i].id);
         }
-        spdlog::error("agents {} did not join within {} s (world.start_timeout_s)", missing,
-                      sc_.world.start_timeout_s);
+        spdlog::error("agents {} did not join within {} s (world.start_timeout_s)", missing, sc_.world.start_timeout_s);
         return false;
       }
     }
@@ -269,9 +274,12 @@ class WorldNode {
       std::string why;
       const double max = sc_.vehicle.rotor_speed_max;
       for (double w : c.rotor_speed()) {
-        if (!std::isfinite(w)) why = "non-finite rotor speed";
-        else if (w < 0.0) why = "negative rotor speed";
-        else if (w > max + 1e-6) why = "rotor speed above the maximum";
+        if (!std::isfinite(w))
+          why = "non-finite rotor speed";
+        else if (w < 0.0)
+          why = "negative rotor speed";
+        else if (w > max + 1e-6)
+          why = "rotor speed above the maximum";
         if (!why.empty()) break;
       }
       if (why.empty() && !std::isfinite(c.header().stamp())) why = "non-finite stamp";
@@ -310,14 +318,16 @@ class WorldNode {
     }
     for (Slot& slot : slots_) {
       auto& pending = slot.pending_status;
-      std::sort(pending.begin(), pending.end(), [](const Status& a, const Status& b) { return a.version() < b.version(); });
+      std::sort(pending.begin(), pending.end(),
+                [](const Status& a, const Status& b) { return a.version() < b.version(); });
       std::size_t used = 0;
       for (; used < pending.size(); ++used) {
         const Status& st = pending[used];
         if (options_.lockstep && st.version() > slot.status_version) break;
         if (st.version() <= slot.status_seen) continue;  // an older sample arriving late
         AgentPlanning p;
-        if (!timing(st.mapping(), p.mapping) || !timing(st.frontend(), p.frontend) || !timing(st.backend(), p.backend)) {
+        if (!timing(st.mapping(), p.mapping) || !timing(st.frontend(), p.frontend) ||
+            !timing(st.backend(), p.backend)) {
           spdlog::warn("swarm/status of agent {} has inconsistent timing statistics; ignored", st.agent_id());
           continue;
         }
@@ -370,16 +380,18 @@ class WorldNode {
     ev.position(toIdl(e.position));
     ev.relative_speed(e.relative_speed);
     collision_w_.write(ev);
-    const char* kind = e.kind == ContactEpisode::Kind::kVehicle ? "inter_agent"
-                       : e.kind == ContactEpisode::Kind::kGround ? "ground" : "obstacle";
-    nlohmann::json j = {{"t", sim_.time()}, {"kind", kind}, {"agent", e.vehicle},
+    const char* kind = e.kind == ContactEpisode::Kind::kVehicle  ? "inter_agent"
+                       : e.kind == ContactEpisode::Kind::kGround ? "ground"
+                                                                 : "obstacle";
+    nlohmann::json j = {{"t", sim_.time()},
+                        {"kind", kind},
+                        {"agent", e.vehicle},
                         {"position", {e.position.x(), e.position.y(), e.position.z()}},
                         {"relative_speed_mps", e.relative_speed}};
     if (e.kind == ContactEpisode::Kind::kVehicle) j["other_agent"] = e.other_vehicle;
     if (e.kind == ContactEpisode::Kind::kObstacle) j["obstacle"] = sc_.obstacles[e.obstacle_index].describe();
     events_.push_back(j);
-    spdlog::warn("collision at t={:.2f} s: agent {} {} ({:.2f} m/s)", sim_.time(), e.vehicle, kind,
-                 e.relative_speed);
+    spdlog::warn("collision at t={:.2f} s: agent {} {} ({:.2f} m/s)", sim_.time(), e.vehicle, kind, e.relative_speed);
   }
 
   void recordTick() {
@@ -389,9 +401,8 @@ class WorldNode {
     recorder_.record(sim_.time(), states);
     for (const VehicleState& s : states) {
       std::fprintf(gt_log_, "%.17g,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s\n", sim_.time(),
-                   s.id, s.position.x(), s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(),
-                   s.velocity.z(), s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(),
-                   modeName(s.mode));
+                   s.id, s.position.x(), s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(), s.velocity.z(),
+                   s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(), modeName(s.mode));
     }
   }
 
@@ -443,12 +454,12 @@ class WorldNode {
       g.angular_velocity(toIdl(s.angular_velocity));
       g.rotor_speed(s.rotor_speed);
       g.state(toIdl(s.mode));
-      ground_truth_w_.write(g);
+      own_[i]->ground_truth.write(g);
     }
     // Scans go out once when cast; while waiting for agents they are repeated for late joiners.
     if (scans_fresh_ || phase == PHASE_WAITING) {
       for (std::size_t i = 0; i < scans_.size(); ++i) {
-        if (scans_[i].header().seq() > 0) lidar_w_.write(scans_[i]);
+        if (scans_[i].header().seq() > 0) own_[i]->lidar.write(scans_[i]);
       }
       scans_fresh_ = false;
     }
@@ -491,8 +502,14 @@ class WorldNode {
   MissionRecorder recorder_;
   dds::Participant participant_;
   dds::Writer<Clock> clock_w_;
-  dds::Writer<GroundTruth> ground_truth_w_;
-  dds::Writer<LidarScan> lidar_w_;
+  struct OwnWriters {
+    OwnWriters(dds::Participant& p, std::uint32_t id)
+        : ground_truth(p, dds::TopicTraits<GroundTruth>::kTopic, dds::agentPartition(id)),
+          lidar(p, dds::TopicTraits<LidarScan>::kTopic, dds::agentPartition(id)) {}
+    dds::Writer<GroundTruth> ground_truth;
+    dds::Writer<LidarScan> lidar;
+  };
+  std::vector<std::unique_ptr<OwnWriters>> own_;  // by agent index
   dds::Writer<CollisionEvent> collision_w_;
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;

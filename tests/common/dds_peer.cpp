@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
 
   if (mode == "echo") {
     swarm::Wakeup wakeup;
-    swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, &wakeup, "", ""});
+    swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, "", &wakeup, "", ""});
     swarm::dds::Writer<swarm::Pose> writer(participant);
     std::cout << "READY" << std::endl;
     while (running()) {
@@ -84,10 +84,19 @@ int main(int argc, char** argv) {
     std::cout << "PUBLISHED" << std::endl;
     while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   } else {
-    swarm::dds::Writer<swarm::LidarScan> writer(participant);
+    // Each agent's scans in its own partition, as the world writes them; plus a forger that writes agent 3's
+    // key into agent 2's partition.
+    std::vector<std::unique_ptr<swarm::dds::Writer<swarm::LidarScan>>> writers;
+    for (std::uint32_t id = 1; id <= 3; ++id) {
+      writers.push_back(std::make_unique<swarm::dds::Writer<swarm::LidarScan>>(
+          participant, swarm::dds::TopicTraits<swarm::LidarScan>::kTopic, swarm::dds::agentPartition(id)));
+    }
+    swarm::dds::Writer<swarm::LidarScan> forger(participant, swarm::dds::TopicTraits<swarm::LidarScan>::kTopic,
+                                                swarm::dds::agentPartition(2));
     std::cout << "READY" << std::endl;
     for (unsigned long long seq = 1; running(); ++seq) {
-      for (std::uint32_t id = 1; id <= 3; ++id) writer.write(makeScan(id, seq));
+      for (std::uint32_t id = 1; id <= 3; ++id) writers[id - 1]->write(makeScan(id, seq));
+      forger.write(makeScan(3, seq));
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }

@@ -1,5 +1,5 @@
 // The DDS layer across real processes: keyed samples travel both ways, a late joiner gets the last
-// transient-local sample per key, a content filter delivers only the own key, and the localhost profile
+// transient-local sample per key, own data arrives only in the agent's partition, and the localhost profile
 // keeps every socket on loopback. Each test process uses a domain id of its own.
 #include <gtest/gtest.h>
 
@@ -62,7 +62,7 @@ TEST(Dds, TwoProcessesExchangeKeyedSamples) {
   const dds::DdsOptions options = testOptions();
   dds::Participant participant(options, "test_dds");
   Wakeup wakeup;
-  dds::Reader<Pose> reader(participant, {0, std::nullopt, &wakeup, "", ""});
+  dds::Reader<Pose> reader(participant, {0, std::nullopt, "", &wakeup, "", ""});
   dds::Writer<Pose> writer(participant);
   auto peer = startPeer("echo", options);
   expectLine(*peer, "READY");
@@ -98,11 +98,11 @@ TEST(Dds, LateJoinerGetsTheLastTransientLocalSamplePerKey) {
   // Join only now, after every sample was written.
   dds::Participant participant(options, "test_dds_late");
   Wakeup wakeup;
-  dds::Reader<Path> reader(participant, {64, std::nullopt, &wakeup, "", ""});
+  dds::Reader<Path> reader(participant, {64, std::nullopt, "", &wakeup, "", ""});
   const bool all = wakeup.waitFor(
       [&] {
-        return reader.latestAll().size() == 3 && reader.latest(1)->version() == 5 &&
-               reader.latest(2)->version() == 5 && reader.latest(3)->version() == 5;
+        return reader.latestAll().size() == 3 && reader.latest(1)->version() == 5 && reader.latest(2)->version() == 5 &&
+               reader.latest(3)->version() == 5;
       },
       20s);
   ASSERT_TRUE(all) << "have " << reader.latestAll().size() << " keys";
@@ -120,25 +120,34 @@ TEST(Dds, LateJoinerGetsTheLastTransientLocalSamplePerKey) {
   EXPECT_EQ(peer->stop(), 0);
 }
 
-TEST(Dds, ContentFilterDeliversOnlyTheOwnKeyOfLargeScans) {
+TEST(Dds, OwnDataArrivesOnlyInTheAgentsPartition) {
   const dds::DdsOptions options = testOptions();
   auto peer = startPeer("publish-scans", options);
   expectLine(*peer, "READY");
-  dds::Participant participant(options, "test_dds_filter");
+  dds::Participant participant(options, "test_dds_partition");
   Wakeup wakeup;
   dds::ReaderOptions ro;
   ro.only_key = 2;
   ro.queue_capacity = 64;
   ro.wakeup = &wakeup;
   dds::Reader<LidarScan> reader(participant, ro);
-  ASSERT_TRUE(wakeup.waitFor([&] { return reader.received() >= 5; }, 20s));
-  const auto all = reader.latestAll();
-  ASSERT_EQ(all.size(), 1u);
-  EXPECT_EQ(all.begin()->first, 2u);
-  const LidarScan scan = all.begin()->second;
+  dds::ReaderOptions all;
+  all.partition = dds::kEveryPartition;
+  all.wakeup = &wakeup;
+  dds::Reader<LidarScan> watcher(participant, all);
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.received() >= 5 && watcher.latestAll().size() == 3; }, 20s));
+  const auto own = reader.latestAll();
+  ASSERT_EQ(own.size(), 1u);
+  EXPECT_EQ(own.begin()->first, 2u);
+  const LidarScan scan = own.begin()->second;
   ASSERT_EQ(scan.ranges().size(), 16u * 360u);
   EXPECT_EQ(scan.ranges()[100], 2.0f);
   for (const LidarScan& s : reader.take()) EXPECT_EQ(s.agent_id(), 2u);
+  // Agents 1's and 3's partitions never reach the reader; the forged key in agent 2's partition does, and is
+  // dropped.
+  EXPECT_GT(reader.foreign(), 0u);
+  EXPECT_EQ(reader.matchedWriters(), 2) << "agent 2's writer and the forger, nobody else's";
+  EXPECT_EQ(watcher.matchedWriters(), 4);
   EXPECT_EQ(peer->stop(), 0);
 }
 
@@ -188,8 +197,8 @@ TEST(Dds, LocalhostProfileOpensSocketsOnLoopbackOnly) {
   for (const std::string& a : addresses) {
     const std::string local = a.substr(a.find(' ') + 1);
     const std::string host = local.substr(0, local.find(':'));
-    const bool ipv4_loopback = host == "0100007F";                                // 127.0.0.1
-    const bool ipv6_loopback = host == "00000000000000000000000001000000";        // ::1
+    const bool ipv4_loopback = host == "0100007F";                          // 127.0.0.1
+    const bool ipv6_loopback = host == "00000000000000000000000001000000";  // ::1
     EXPECT_TRUE(ipv4_loopback || ipv6_loopback) << "socket bound beyond loopback: " << a;
   }
 }
