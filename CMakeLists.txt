@@ -28,14 +28,36 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
-# The QoS profile file every process loads (overridable at run time with SWARM_QOS_FILE).
-set(SKYSWARM_QOS_FILE ${CMAKE_SOURCE_DIR}/deploy/qos/skyswarm_qos.xml)
+# Data the binaries find relative to themselves (common/core/paths.hpp): <prefix>/share/skyswarm, laid out the
+# same in the build tree (copied on every build, so an edited QoS file or scenario takes effect) and in an
+# install (cmake --install build --prefix P).
+set(SKYSWARM_SHARE_FILES
+  deploy/qos/skyswarm_qos.xml qos/skyswarm_qos.xml
+  scripts/plot_mission.py plot_mission.py)
+file(GLOB SKYSWARM_SCENARIOS RELATIVE ${CMAKE_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scripts/scenarios/*.yaml)
+set(SKYSWARM_SHARE_COPIES)
+set(SKYSWARM_SHARE_DIR ${CMAKE_BINARY_DIR}/share/skyswarm)
+foreach(scenario ${SKYSWARM_SCENARIOS})
+  get_filename_component(name ${scenario} NAME)
+  list(APPEND SKYSWARM_SHARE_FILES ${scenario} scenarios/${name})
+endforeach()
+while(SKYSWARM_SHARE_FILES)
+  list(POP_FRONT SKYSWARM_SHARE_FILES source destination)
+  add_custom_command(OUTPUT ${SKYSWARM_SHARE_DIR}/${destination}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_SOURCE_DIR}/${source} ${SKYSWARM_SHARE_DIR}/${destination}
+    DEPENDS ${CMAKE_SOURCE_DIR}/${source})
+  list(APPEND SKYSWARM_SHARE_COPIES ${SKYSWARM_SHARE_DIR}/${destination})
+  get_filename_component(install_dir share/skyswarm/${destination} DIRECTORY)
+  install(FILES ${source} DESTINATION ${install_dir})
+endwhile()
+add_custom_target(skyswarm_share ALL DEPENDS ${SKYSWARM_SHARE_COPIES})
 
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(simulator)
 add_subdirectory(agent)
 add_subdirectory(spy)
+install(TARGETS swarm-world swarm-agent swarm-launch swarm-spy RUNTIME DESTINATION bin)
 
 if(SKYSWARM_BUILD_TESTS)
   enable_testing()

@@ -34,7 +34,6 @@ skyswarm_executable(swarm-agent SOURCES main.cpp
 
 skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
   DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(swarm-launch PRIVATE SKYSWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(swarm-launch swarm-world swarm-agent)
 
 # Front end (paper section 4.1): RRT* on the 2-D grid and the priority rules.

@@ -13,6 +13,7 @@
 #include "agent/core/agent_core.hpp"
 #include "agent/mission/reference_file.hpp"
 #include "agent/node/agent_link.hpp"
+#include "common/core/paths.hpp"
 #include "common/core/process.hpp"
 #include "common/log/log.hpp"
 #include "common/scenario/scenario.hpp"
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
   std::string scenario_file, reference_file, out_dir, log_level = "info";
   std::uint32_t id = 0;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
+      ->required();
   app.add_option("--id", id, "this agent's id in the scenario")->required();
   app.add_option("--reference", reference_file,
                  "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning; the "
@@ -55,7 +57,7 @@ int main(int argc, char** argv) {
 
   try {
     swarm::log::init("swarm-agent-" + std::to_string(id), log_level);
-    const swarm::Scenario sc = swarm::loadScenarioFile(scenario_file);
+    const swarm::Scenario sc = swarm::loadScenarioFile(swarm::resolveScenario(scenario_file));
     const swarm::AgentSpec* me = sc.findAgent(id);
     if (me == nullptr) {
       spdlog::error("{}: agents: no agent with id {}", scenario_file, id);

@@ -6,6 +6,7 @@ skyswarm_library(swarm_common
     scenario/scenario.cpp
     log/log.cpp
     core/process.cpp
+    core/paths.cpp
     math/bspline.cpp
   DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog)
 
@@ -15,4 +16,3 @@ skyswarm_library(swarm_dds
     dds/participant.cpp
     dds/shm_ports.cpp
   DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)
-target_compile_definitions(swarm_dds PRIVATE SKYSWARM_QOS_FILE="${SKYSWARM_QOS_FILE}")

@@ -1,10 +1,11 @@
 // swarm-world: the one process that knows the truth. See simulator/node/world_node.hpp.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <csignal>
 
+#include "common/core/paths.hpp"
 #include "common/core/process.hpp"
 #include "common/log/log.hpp"
 #include "common/scenario/scenario.hpp"
@@ -20,7 +21,8 @@ int main(int argc, char** argv) {
   std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
   double realtime_factor = 1.0, timeout = 0.0;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("--scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
+      ->required();
   app.add_option("--clock", clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
       ->check(CLI::Range(0.01, 1000.0));
@@ -36,6 +38,7 @@ int main(int argc, char** argv) {
   }
   try {
     swarm::log::init("swarm-world", log_level);
+    scenario_file = swarm::resolveScenario(scenario_file);
     const swarm::Scenario scenario = swarm::loadScenarioFile(scenario_file);
     const swarm::dds::DdsOptions dds = dds_flags.finish();
     swarm::sim::WorldOptions options;
@@ -46,8 +49,9 @@ int main(int argc, char** argv) {
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
-    spdlog::info("scenario '{}' from {}: {} agents, {} obstacles; DDS domain {} ({})", scenario.name, scenario_file,
-                 scenario.agents.size(), scenario.obstacles.size(), dds.domain, dds.profile);
+    spdlog::info("scenario '{}' from {}: {} agents, {} obstacles; DDS domain {} (profile {} of {})", scenario.name,
+                 scenario_file, scenario.agents.size(), scenario.obstacles.size(), dds.domain, dds.profile,
+                 dds.qos_file);
     return static_cast<int>(swarm::sim::runWorld(scenario, dds, options, g_stop));
   } catch (const swarm::ScenarioError& e) {
     spdlog::error("{}", e.what());

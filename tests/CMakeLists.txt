@@ -64,3 +64,6 @@ skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_a
 skyswarm_test(test_determinism SOURCES agent/test_determinism.cpp DEPS swarm_common LABELS process)
 add_dependencies(test_determinism swarm-world swarm-agent)
 add_subdirectory(spy)
+skyswarm_test(test_install SOURCES agent/test_install.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process)
+target_compile_definitions(test_install PRIVATE SKYSWARM_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_install swarm-world swarm-agent swarm-launch swarm-spy skyswarm_share)

@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "agent/mission/reference_file.hpp"
+#include "common/core/paths.hpp"
 #include "common/core/process.hpp"
 #include "common/dds/convert.hpp"
 #include "common/dds/options.hpp"
@@ -37,12 +38,6 @@ std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
 
 using WallClock = std::chrono::steady_clock;
-
-std::string binDir(const char* argv0) {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path(argv0).parent_path().string() : self.parent_path().string();
-}
 
 std::string fmtOr(const nlohmann::json& j, const char* format, const char* none = "-") {
   if (j.is_null()) return none;
@@ -95,7 +90,7 @@ int main(int argc, char** argv) {
   double realtime_factor = 1.0, timeout = 0.0;
   std::optional<int> domain;
   bool no_plot = false;
-  app.add_option("scenario", scenario_file, "scenario YAML file")->required();
+  app.add_option("scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")->required();
   app.add_option("--out", out_dir, "output folder (default out/<scenario name>)");
   app.add_option("--clock", clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
@@ -122,6 +117,7 @@ int main(int argc, char** argv) {
   // Everything that can be checked is checked before any process starts.
   swarm::Scenario sc;
   try {
+    scenario_file = swarm::resolveScenario(scenario_file);
     sc = swarm::loadScenarioFile(scenario_file);
     if (!references.empty()) {
       for (const swarm::AgentSpec& a : sc.agents) {
@@ -133,7 +129,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (out_dir.empty()) out_dir = "out/" + sc.name;
-  const std::string bin = binDir(argv[0]);
+  const std::string bin = swarm::executableDir();
   for (const char* exe : {"swarm-world", "swarm-agent"}) {
     if (access((bin + "/" + exe).c_str(), X_OK) != 0) {
       spdlog::error("{}/{} is missing: build the project first", bin, exe);
@@ -311,13 +307,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!no_plot) {
-    const fs::path script = fs::path(bin).parent_path().parent_path() / "scripts" / "plot_mission.py";
-    const std::string source_script = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/plot_mission.py";
+    const std::string script = swarm::shareDir() + "/plot_mission.py";
     swarm::ChildProcess::Options o;
     o.stdout_file = out_dir + "/logs/plot.log";
     o.env = {{"MPLBACKEND", "Agg"}};
     try {
-      swarm::ChildProcess plot({"/usr/bin/python3", fs::exists(script) ? script.string() : source_script, out_dir}, o);
+      swarm::ChildProcess plot({"/usr/bin/python3", script, out_dir}, o);
       const auto s = plot.wait(std::chrono::seconds(60));
       if (!s || *s != 0) spdlog::warn("no trajectories.png (see {}/logs/plot.log)", out_dir);
     } catch (const std::exception& e) {

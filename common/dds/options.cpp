@@ -1,5 +1,7 @@
 #include "common/dds/options.hpp"
 
+#include "common/core/paths.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <fcntl.h>
@@ -10,10 +12,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
-
-#ifndef SKYSWARM_QOS_FILE
-#error "SKYSWARM_QOS_FILE must be defined by the build"
-#endif
 
 namespace swarm::dds {
 namespace {
@@ -36,7 +34,7 @@ int parseDomain(const std::string& text, const std::string& where) {
 
 }  // namespace
 
-const char* defaultQosFile() { return SKYSWARM_QOS_FILE; }
+std::string defaultQosFile() { return shareDir() + "/qos/skyswarm_qos.xml"; }
 
 int claimFreeDomain(int lo, int hi) {
   const int span = hi - lo + 1;

@@ -43,7 +43,7 @@ class DdsFlags {
 // never see each other. Throws std::runtime_error when all are taken.
 int claimFreeDomain(int lo, int hi);
 
-// The compiled-in default QoS file (the source tree's deploy/qos/skyswarm_qos.xml).
-const char* defaultQosFile();
+// The default QoS file: share/skyswarm/qos/skyswarm_qos.xml next to the running binary (common/core/paths.hpp).
+std::string defaultQosFile();
 
 }  // namespace swarm::dds

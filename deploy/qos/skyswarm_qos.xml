@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  skyswarm's QoS: the one profile file every process loads (SWARM_QOS_FILE, else the copy in the source tree).
+  skyswarm's QoS: the one profile file every process loads (SWARM_QOS_FILE, else share/skyswarm/qos/ next to the
+  binary, where the build and cmake --install copy this file).
 
   Participant profiles (the transport), chosen with SWARM_QOS_PROFILE or the processes' flag:
     localhost  the embedded default and every test: shared memory plus UDP on 127.0.0.1 only. Discovery is

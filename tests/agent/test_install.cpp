@@ -1,0 +1,59 @@
+// cmake --install: the binaries, the QoS file, the plot script and the shipped scenarios land in an FHS layout
+// and are found relative to the installed binary. The prefix is moved after installing, so nothing may point
+// into the build or the source tree: the installed launcher flies a shipped scenario by name, the world says
+// which QoS file it loaded, and the plot is drawn.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "common/core/process.hpp"
+#include "tests/support/mission_runner.hpp"
+#include "tests/support/test_domain.hpp"
+
+namespace swarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(Install, TheInstalledTreeIsRelocatableAndFliesAShippedScenario) {
+  const fs::path tmp = test::makeTempDir("skyswarm-install");
+  ChildProcess::Options quiet;
+  quiet.stdout_file = (tmp / "install.log").string();
+  ChildProcess install({"cmake", "--install", SKYSWARM_BUILD_DIR, "--prefix", (tmp / "a").string()}, quiet);
+  ASSERT_EQ(install.wait(std::chrono::seconds(120)), 0) << slurp(tmp / "install.log");
+  for (const char* f : {"bin/swarm-world", "bin/swarm-agent", "bin/swarm-launch", "bin/swarm-spy",
+                        "share/skyswarm/qos/skyswarm_qos.xml", "share/skyswarm/plot_mission.py",
+                        "share/skyswarm/scenarios/forest-3.yaml", "share/skyswarm/scenarios/head-on-2.yaml"}) {
+    EXPECT_TRUE(fs::exists(tmp / "a" / f)) << f;
+  }
+  fs::rename(tmp / "a", tmp / "b");
+
+  const fs::path out = tmp / "out";
+  ChildProcess::Options o;
+  o.stdout_file = (tmp / "launch.log").string();
+  o.env = {{"SWARM_QOS_FILE", ""}, {"FASTRTPS_DEFAULT_PROFILES_FILE", ""}};
+  ChildProcess launch({(tmp / "b/bin/swarm-launch").string(), "head-on-2", "--out", out.string(), "--domain",
+                       std::to_string(test::claimDomain())},
+                      o);
+  ASSERT_EQ(launch.wait(std::chrono::seconds(300)), 0) << slurp(tmp / "launch.log");
+  const nlohmann::json report = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_TRUE(report.value("success", false));
+  const std::string world_log = slurp(out / "logs/world.log");
+  EXPECT_NE(world_log.find((tmp / "b/share/skyswarm/qos/skyswarm_qos.xml").string()), std::string::npos) << world_log;
+  EXPECT_NE(world_log.find((tmp / "b/share/skyswarm/scenarios/head-on-2.yaml").string()), std::string::npos)
+      << world_log;
+  EXPECT_TRUE(fs::exists(out / "trajectories.png")) << slurp(out / "logs/plot.log");
+  fs::remove_all(tmp);
+}
+
+}  // namespace
+}  // namespace swarm
