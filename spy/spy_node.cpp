@@ -160,39 +160,32 @@ class Spy::Listener : public fdds::DomainParticipantListener {
   }
 
   void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
-    const bool removed = info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER;
-    EndpointInfo e;
-    e.writer = true;
-    e.guid = text(info.info.guid());
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    const auto& q = info.info.m_qos;
-    e.reliability = reliabilityName(q.m_reliability.kind);
-    e.durability = durabilityName(q.m_durability.kind);
-    e.deadline = seconds(q.m_deadline.period);
-    e.liveliness = livelinessText(q.m_liveliness);
-    e.partitions = partitionsText(q.m_partition);
-    e.ownership = q.m_ownership.kind == fdds::EXCLUSIVE_OWNERSHIP_QOS ? "exclusive" : "shared";
-    for (const auto& l : info.info.remote_locators().unicast) e.locators.push_back(text(l));
-    update(std::move(e), prefixOf(info.info.guid()), removed);
+    update(endpointOf(info.info, true), prefixOf(info.info.guid()),
+           info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER);
   }
 
   void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
-    const bool removed = info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER;
+    update(endpointOf(info.info, false), prefixOf(info.info.guid()),
+           info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER);
+  }
+
+  // A writer's or reader's discovery data (WriterProxyData and ReaderProxyData share these members).
+  template <class ProxyData>
+  static EndpointInfo endpointOf(const ProxyData& d, bool writer) {
     EndpointInfo e;
-    e.writer = false;
-    e.guid = text(info.info.guid());
-    e.topic = info.info.topicName().to_string();
-    e.type = info.info.typeName().to_string();
-    const auto& q = info.info.m_qos;
+    e.writer = writer;
+    e.guid = text(d.guid());
+    e.topic = d.topicName().to_string();
+    e.type = d.typeName().to_string();
+    const auto& q = d.m_qos;
     e.reliability = reliabilityName(q.m_reliability.kind);
     e.durability = durabilityName(q.m_durability.kind);
     e.deadline = seconds(q.m_deadline.period);
     e.liveliness = livelinessText(q.m_liveliness);
     e.partitions = partitionsText(q.m_partition);
     e.ownership = q.m_ownership.kind == fdds::EXCLUSIVE_OWNERSHIP_QOS ? "exclusive" : "shared";
-    for (const auto& l : info.info.remote_locators().unicast) e.locators.push_back(text(l));
-    update(std::move(e), prefixOf(info.info.guid()), removed);
+    for (const auto& l : d.remote_locators().unicast) e.locators.push_back(text(l));
+    return e;
   }
 
   std::vector<ParticipantInfo> participants() const {
