@@ -15,4 +15,5 @@ skyswarm_library(swarm_dds
     dds/options.cpp
     dds/participant.cpp
     dds/shm_ports.cpp
+    dds/network.cpp
   DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   CLI::App app("swarm-world: ODE physics, lidar, collisions, clock and mission report for a skyswarm mission");
   std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
   double realtime_factor = 1.0, timeout = 0.0;
+  int serve_discovery = 0;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
       ->required();
@@ -30,6 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", timeout, "override the scenario's mission timeout [s of sim time]")
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  app.add_option("--serve-discovery", serve_discovery,
+                 "be the swarm's discovery server on this UDP port (with --interface: on that address), for "
+                 "networks without multicast; agents then take --discovery-server THIS_HOST:PORT")
+      ->check(CLI::Range(1, 65535));
   dds_flags.addTo(app);
   try {
     app.parse(argc, argv);
@@ -40,7 +45,8 @@ int main(int argc, char** argv) {
     swarm::log::init("swarm-world", log_level);
     scenario_file = swarm::resolveScenario(scenario_file);
     const swarm::Scenario scenario = swarm::loadScenarioFile(scenario_file);
-    const swarm::dds::DdsOptions dds = dds_flags.finish();
+    swarm::dds::DdsOptions dds = dds_flags.finish();
+    dds.serve_discovery_port = serve_discovery;
     swarm::sim::WorldOptions options;
     options.lockstep = clock == "lockstep";
     options.realtime_factor = realtime_factor;

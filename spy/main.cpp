@@ -118,7 +118,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    const swarm::dds::DdsOptions options = dds_flags.finish();
+    swarm::dds::DdsOptions options = dds_flags.finish();
+    options.super_client = true;  // through a discovery server, learn every endpoint (not only our matches)
     swarm::spy::Spy spy(options);
 
     if (*participants) {

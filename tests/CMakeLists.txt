@@ -17,7 +17,7 @@ function(skyswarm_test name)
   # Whole missions run one at a time: on two cores, two realtime missions side by side starve each other
   # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware).
   set(lock)
-  if("process" IN_LIST ARG_LABELS)
+  if("process" IN_LIST ARG_LABELS OR "netns" IN_LIST ARG_LABELS)
     set(lock RESOURCE_LOCK mission)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}" ${lock})
@@ -67,3 +67,6 @@ add_subdirectory(spy)
 skyswarm_test(test_install SOURCES agent/test_install.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process)
 target_compile_definitions(test_install PRIVATE SKYSWARM_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_install swarm-world swarm-agent swarm-launch swarm-spy skyswarm_share)
+# Separate hosts as network namespaces (root, iproute2): label netns, run by CI with everything but the soak.
+skyswarm_test(test_hosts SOURCES agent/test_hosts.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS netns)
+add_dependencies(test_hosts swarm-world swarm-agent skyswarm_share)

@@ -101,6 +101,10 @@ int main(int argc, char** argv) {
                  "participant QoS profile for every process: localhost (default), localhost-udp (no shared memory) "
                  "or network (default: SWARM_QOS_PROFILE or localhost)");
   app.add_option("--qos-file", qos_file, "Fast DDS XML profile file (default: SWARM_QOS_FILE or the built-in one)");
+  std::string net_interface, discovery_server;
+  app.add_option("--interface", net_interface,
+                 "with --qos-profile network: UDP only on this interface (name or IPv4 address), passed on");
+  app.add_option("--discovery-server", discovery_server, "HOST:PORT of a discovery server, passed on");
   app.add_option("--timeout", timeout, "mission timeout [s of sim time] (default: the scenario's)")
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--references", references,
@@ -150,6 +154,7 @@ int main(int argc, char** argv) {
   swarm::dds::DdsOptions dds;
   try {
     dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), qos_profile, qos_file);
+    dds.resolveNetwork(net_interface, discovery_server);
     swarm::dds::checkParticipantProfile(dds);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
@@ -160,9 +165,11 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   std::signal(SIGHUP, onSignal);
   const auto wall_start = WallClock::now();
-  const std::vector<std::string> common = {
+  std::vector<std::string> common = {
       "--domain", std::to_string(dds.domain), "--qos-profile", dds.profile, "--qos-file", dds.qos_file, "--log-level",
       log_level};
+  if (!dds.interface_address.empty()) common.insert(common.end(), {"--interface", dds.interface_address});
+  if (!dds.discovery_server.empty()) common.insert(common.end(), {"--discovery-server", dds.discovery_server});
   std::map<std::string, std::string> env = {{"SWARM_LAUNCHER_PID", std::to_string(getpid())}};
   std::vector<std::string> world_cmd = {bin + "/swarm-world",
                                         "--scenario",

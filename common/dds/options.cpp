@@ -1,6 +1,7 @@
 #include "common/dds/options.hpp"
 
 #include "common/core/paths.hpp"
+#include "common/dds/network.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -85,18 +86,38 @@ void DdsOptions::resolve(std::optional<int> domain_flag, const std::string& prof
   }
 }
 
+void DdsOptions::resolveNetwork(const std::string& interface_flag, const std::string& server_flag) {
+  if (!interface_flag.empty()) {
+    interface_address = interfaceAddress(interface_flag, "--interface");
+  } else if (const std::string name = env("SWARM_INTERFACE"); !name.empty()) {
+    interface_address = interfaceAddress(name, "SWARM_INTERFACE");
+  }
+  if (!server_flag.empty()) {
+    discovery_server = resolveServer(server_flag, "--discovery-server");
+  } else if (const std::string server = env("SWARM_DISCOVERY_SERVER"); !server.empty()) {
+    discovery_server = resolveServer(server, "SWARM_DISCOVERY_SERVER");
+  }
+}
+
 void DdsFlags::addTo(CLI::App& app) {
   app.add_option("--domain", domain_, "DDS domain id (default: SWARM_DOMAIN or 0)");
   app.add_option("--qos-profile", profile_,
                  "participant QoS profile: localhost, localhost-udp or network (default: SWARM_QOS_PROFILE or " +
                      default_profile_ + ")");
   app.add_option("--qos-file", file_, "Fast DDS XML profile file (default: SWARM_QOS_FILE or the built-in one)");
+  app.add_option("--interface", interface_,
+                 "separate hosts: UDP (and multicast discovery) only on this interface, by name or IPv4 address "
+                 "(default: SWARM_INTERFACE)");
+  app.add_option("--discovery-server", server_,
+                 "separate hosts without multicast: HOST:PORT of a discovery server (default: "
+                 "SWARM_DISCOVERY_SERVER)");
 }
 
 DdsOptions DdsFlags::finish() const {
   DdsOptions o;
   o.profile = default_profile_;
   o.resolve(domain_, profile_, file_);
+  o.resolveNetwork(interface_, server_);
   return o;
 }
 

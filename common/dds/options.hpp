@@ -18,9 +18,18 @@ struct DdsOptions {
   std::string profile = "localhost";  // participant profile name in the QoS file
   std::string qos_file;               // absolute path of the Fast DDS XML profile file
 
+  // Separate hosts (applied on top of the participant profile, see common/dds/network.hpp):
+  std::string interface_address;  // UDP only on this IPv4 address (--interface NAME|ADDR, SWARM_INTERFACE)
+  std::string discovery_server;   // "IP:PORT" of a discovery server (--discovery-server, SWARM_DISCOVERY_SERVER)
+  int serve_discovery_port = 0;   // > 0: this participant is the discovery server, on this UDP port
+  bool super_client = false;      // a tool: learns every endpoint from the server, not only its matches
+
   // Fills unset values from the environment and the defaults, then validates; throws std::invalid_argument
   // naming the variable or flag and why.
   void resolve(std::optional<int> domain_flag, const std::string& profile_flag, const std::string& file_flag);
+  // The same for the network settings: an interface name becomes its IPv4 address, a server's host name its
+  // address.
+  void resolveNetwork(const std::string& interface_flag, const std::string& server_flag);
 };
 
 // Adds --domain, --qos-profile and --qos-file to `app`; after app.parse(), call finish() to resolve them.
@@ -36,6 +45,8 @@ class DdsFlags {
   std::optional<int> domain_;
   std::string profile_;
   std::string file_;
+  std::string interface_;
+  std::string server_;
 };
 
 // Claims a DDS domain id in [lo, hi] that no other process of this machine has claimed through this function

@@ -10,6 +10,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "common/dds/network.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
@@ -79,6 +80,7 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
   gethostname(host, sizeof host - 1);
   qos.properties().properties().emplace_back(kHostProperty, host, true);
   qos.properties().properties().emplace_back(kPidProperty, std::to_string(getpid()), true);
+  applyNetwork(options_, qos);
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos, listener,
                                              fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -14,13 +14,13 @@ namespace swarm::dds {
 template <class T>
 struct TopicTraits;
 
-#define SKYSWARM_TOPIC(Type, topic_name)                                                        \
-  template <>                                                                                   \
-  struct TopicTraits<::swarm::Type> {                                                          \
-    using PubSubType = ::swarm::Type##PubSubType;                                              \
-    static constexpr const char* kTopic = topic_name;                                          \
-    static constexpr const char* kTypeName = "swarm::" #Type;                                  \
-    static std::uint32_t key(const ::swarm::Type& sample) { return sample.agent_id(); }        \
+#define SKYSWARM_TOPIC(Type, topic_name)                                                \
+  template <>                                                                           \
+  struct TopicTraits<::swarm::Type> {                                                   \
+    using PubSubType = ::swarm::Type##PubSubType;                                       \
+    static constexpr const char* kTopic = topic_name;                                   \
+    static constexpr const char* kTypeName = "swarm::" #Type;                           \
+    static std::uint32_t key(const ::swarm::Type& sample) { return sample.agent_id(); } \
   };
 
 SKYSWARM_TOPIC(Clock, "swarm/clock")

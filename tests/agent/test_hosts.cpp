@@ -1,0 +1,260 @@
+// Separate hosts: the world and each agent in a network namespace of its own, joined by a bridge in a
+// namespace of its own (nothing is added to this machine's own namespace, and nothing can leave). Every
+// process runs on the `network` profile bound to its namespace's one interface, and a whole mission flies:
+// with multicast discovery, through a discovery server (the world's --serve-discovery), and in realtime mode
+// with a netem delay on every link where the kernel has netem. Each time: the report (success, no
+// collision, min separation >= d_uav), every socket of every process on its namespace's address (or a
+// multicast listener), and each agent host received about its own scans only.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/config/planner_params.hpp"
+#include "common/core/process.hpp"
+#include "tests/support/mission_runner.hpp"
+#include "tests/support/test_domain.hpp"
+
+namespace swarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Runs a command to its end; returns its exit status and, in `output`, what it printed.
+int run(const std::vector<std::string>& cmd, std::string* output = nullptr) {
+  const std::string log = test::makeTempDir("skyswarm-cmd") + "/out.log";
+  ChildProcess::Options o;
+  o.stdout_file = log;
+  ChildProcess p(cmd, o);
+  const auto s = p.wait(std::chrono::seconds(30));
+  if (output != nullptr) *output = slurp(log);
+  fs::remove_all(fs::path(log).parent_path());
+  return s ? *s : p.stop();
+}
+
+// The private network: namespace <tag>-sw holds the bridge; host i (0 = the world) is namespace <tag>-h<i>
+// with interface eth0 at 198.18.0.(10 + i)/24 (the benchmarking range: never routed, and here not even
+// reachable from this machine's own namespace).
+class PrivateNetwork {
+ public:
+  explicit PrivateNetwork(int hosts) : tag_("sk" + std::to_string(getpid())) {
+    ok_ = sh({"ip", "netns", "add", sw()}) && sh({"ip", "-n", sw(), "link", "add", "br0", "type", "bridge"}) &&
+          sh({"ip", "-n", sw(), "link", "set", "br0", "up"});
+    for (int i = 0; ok_ && i < hosts; ++i) {
+      const std::string h = host(i), port = "p" + std::to_string(i);
+      ok_ = sh({"ip", "netns", "add", h}) &&
+            sh({"ip", "-n", sw(), "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", h}) &&
+            sh({"ip", "-n", sw(), "link", "set", port, "master", "br0", "up"}) &&
+            sh({"ip", "-n", h, "addr", "add", address(i) + "/24", "dev", "eth0"}) &&
+            sh({"ip", "-n", h, "link", "set", "eth0", "up"}) &&
+            sh({"ip", "-n", h, "route", "add", "224.0.0.0/4", "dev", "eth0"});
+      if (ok_) hosts_.push_back(h);
+    }
+  }
+  ~PrivateNetwork() {
+    for (const std::string& h : hosts_) run({"ip", "netns", "del", h});
+    run({"ip", "netns", "del", sw()});
+  }
+  bool ok() const { return ok_; }
+  const std::string& error() const { return error_; }
+  std::string host(int i) const { return tag_ + "-h" + std::to_string(i); }
+  static std::string address(int i) { return "198.18.0." + std::to_string(10 + i); }
+
+  // Delay (and jitter) on every host's interface; false when the kernel has no netem.
+  bool delay(const std::string& mean, const std::string& jitter) {
+    for (const std::string& h : hosts_) {
+      if (!sh({"ip", "netns", "exec", h, "tc", "qdisc", "add", "dev", "eth0", "root", "netem", "delay", mean,
+               jitter})) {
+        return false;
+      }
+    }
+    return true;
+  }
+  // Bytes the bridge sent to host i (what host i received).
+  long long receivedBy(int i) const { return counter("p" + std::to_string(i), "tx_bytes"); }
+  long long sentBy(int i) const { return counter("p" + std::to_string(i), "rx_bytes"); }
+
+ private:
+  std::string sw() const { return tag_ + "-sw"; }
+  bool sh(const std::vector<std::string>& cmd) {
+    std::string out;
+    if (run(cmd, &out) == 0) return true;
+    error_ = out;
+    for (const std::string& c : cmd) error_ += " " + c;
+    return false;
+  }
+  long long counter(const std::string& port, const std::string& name) const {
+    std::string out;
+    run({"ip", "netns", "exec", sw(), "cat", "/sys/class/net/" + port + "/statistics/" + name}, &out);
+    return std::atoll(out.c_str());
+  }
+  std::string tag_;
+  bool ok_ = false;
+  std::string error_;
+  std::vector<std::string> hosts_;
+};
+
+// The local IPv4 addresses of a process's UDP and TCP sockets (its namespace's /proc tables, its own fds).
+std::vector<std::string> socketAddresses(pid_t pid) {
+  std::set<std::string> inodes;
+  std::error_code ec;
+  for (const auto& fd : fs::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    const std::string t = fs::read_symlink(fd.path(), ec).string();
+    if (t.rfind("socket:[", 0) == 0) inodes.insert(t.substr(8, t.size() - 9));
+  }
+  std::vector<std::string> out;
+  for (const char* table : {"udp", "tcp", "udp6", "tcp6"}) {
+    std::istringstream in(slurp("/proc/" + std::to_string(pid) + "/net/" + table));
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::istringstream row(line);
+      std::string slot, local, remote, state, queues, timer, retr, uid, timeout, inode;
+      row >> slot >> local >> remote >> state >> queues >> timer >> retr >> uid >> timeout >> inode;
+      if (!inodes.count(inode)) continue;
+      if (std::string(table).find('6') != std::string::npos) {
+        out.push_back(std::string("IPv6 ") + local);
+        continue;
+      }
+      const unsigned long a = std::stoul(local.substr(0, 8), nullptr, 16);  // little-endian hex
+      char text[32];
+      std::snprintf(text, sizeof text, "%lu.%lu.%lu.%lu", a & 0xff, (a >> 8) & 0xff, (a >> 16) & 0xff, a >> 24);
+      out.push_back(text);
+    }
+  }
+  return out;
+}
+
+struct HostsRun {
+  nlohmann::json report;
+  std::string logs;
+  std::vector<std::string> stray_sockets;  // "host: address" of sockets outside the host's address
+  std::vector<long long> received;         // bytes each host received
+  long long world_sent = 0;
+};
+
+// The mission `scenario` with the world on host 0 and agent k on host k, all on the network profile.
+HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const std::vector<std::string>& world_extra,
+             const std::vector<std::string>& agent_extra) {
+  HostsRun r;
+  const std::string out = test::makeTempDir("skyswarm-hosts");
+  const std::string domain = std::to_string(test::claimDomain());
+  auto start = [&](int host, std::vector<std::string> args, const std::string& log) {
+    std::vector<std::string> cmd = {"ip", "netns", "exec", net.host(host)};
+    cmd.insert(cmd.end(), args.begin(), args.end());
+    for (const std::string& a : {std::string("--domain"), domain, std::string("--qos-profile"), std::string("network"),
+                                 std::string("--interface"), std::string("eth0")}) {
+      cmd.push_back(a);
+    }
+    ChildProcess::Options o;
+    o.stdout_file = out + "/" + log;
+    return std::make_unique<ChildProcess>(cmd, o);
+  };
+  std::vector<std::string> world = {test::binPath("swarm-world"), "--scenario", scenario, "--out", out + "/world"};
+  world.insert(world.end(), world_extra.begin(), world_extra.end());
+  auto w = start(0, world, "world.log");
+  std::vector<std::unique_ptr<ChildProcess>> a;
+  for (int k = 1; k <= agents; ++k) {
+    std::vector<std::string> cmd = {
+        test::binPath("swarm-agent"), "--scenario", scenario, "--id", std::to_string(k), "--out", out + "/world"};
+    cmd.insert(cmd.end(), agent_extra.begin(), agent_extra.end());
+    a.push_back(start(k, cmd, "agent-" + std::to_string(k) + ".log"));
+  }
+  // While they fly: every socket of every process, once every agent has joined.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (slurp(out + "/world.log").find("agents joined") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  auto check = [&](const ChildProcess& p, int host) {
+    const std::vector<std::string> sockets = socketAddresses(p.pid());
+    if (sockets.empty()) r.stray_sockets.push_back(net.host(host) + ": no socket seen (process gone?)");
+    std::set<std::string> distinct(sockets.begin(), sockets.end());
+    std::printf("host %d: %zu sockets on", host, sockets.size());
+    for (const std::string& d : distinct) std::printf(" %s", d.c_str());
+    std::printf("\n");
+    for (const std::string& s : sockets) {
+      if (s != PrivateNetwork::address(host) && s != "0.0.0.0" && s.rfind("239.", 0) != 0) {
+        r.stray_sockets.push_back(net.host(host) + ": " + s);
+      }
+    }
+  };
+  check(*w, 0);
+  for (int k = 1; k <= agents; ++k) check(*a[k - 1], k);
+  const auto status = w->wait(std::chrono::seconds(400));
+  if (!status) w->stop();
+  for (auto& p : a) {
+    if (!p->wait(std::chrono::seconds(15))) p->stop();
+  }
+  for (int h = 0; h <= agents; ++h) r.received.push_back(net.receivedBy(h));
+  r.world_sent = net.sentBy(0);
+  r.logs = slurp(out + "/world.log");
+  const std::string report = slurp(out + "/world/report.json");
+  if (!report.empty()) r.report = nlohmann::json::parse(report);
+  fs::remove_all(out);
+  return r;
+}
+
+void expectSafeSuccess(const HostsRun& r) {
+  ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
+  EXPECT_TRUE(r.report.value("success", false)) << r.report.dump(1);
+  EXPECT_EQ(r.report["collisions"]["obstacle"], 0) << r.report.dump(1);
+  EXPECT_EQ(r.report["collisions"]["inter_agent"], 0) << r.report.dump(1);
+  ASSERT_TRUE(r.report["min_separation_m"].is_number()) << r.report.dump(1);
+  EXPECT_GE(r.report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << r.report.dump(1);
+  EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
+}
+
+class Hosts : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CI runs as root)";
+    net_ = std::make_unique<PrivateNetwork>(4);
+    ASSERT_TRUE(net_->ok()) << "could not build the private network: " << net_->error();
+  }
+  std::unique_ptr<PrivateNetwork> net_;
+};
+
+TEST_F(Hosts, MulticastDiscoveryFliesTheForestAndEachAgentReceivesOnlyItsOwnScans) {
+  const HostsRun r = fly(*net_, "forest-3", 3, {}, {});
+  expectSafeSuccess(r);
+  // Without per-agent partitions every agent host would receive every scan: about what the world sent.
+  for (int k = 1; k <= 3; ++k) {
+    std::printf("host %d received %lld bytes; the world sent %lld\n", k, r.received[k], r.world_sent);
+    EXPECT_LT(static_cast<double>(r.received[k]), 0.6 * static_cast<double>(r.world_sent)) << "host " << k;
+  }
+}
+
+TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
+  const std::string server = PrivateNetwork::address(0) + ":11811";
+  const HostsRun r = fly(*net_, "head-on-2", 2, {"--serve-discovery", "11811"}, {"--discovery-server", server});
+  expectSafeSuccess(r);
+}
+
+TEST_F(Hosts, RealtimeWithDelayOnEveryLink) {
+  if (!net_->delay("20ms", "5ms")) {
+    std::printf("this kernel has no netem qdisc: realtime across the namespaces without added delay\n");
+  }
+  const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {});
+  expectSafeSuccess(r);
+}
+
+}  // namespace
+}  // namespace swarm
