@@ -49,66 +49,98 @@ int run(const std::vector<std::string>& cmd, std::string* output = nullptr) {
   return s ? *s : p.stop();
 }
 
-// The private network: namespace <tag>-sw holds the bridge; host i (0 = the world) is namespace <tag>-h<i>
-// with interface eth0 at 198.18.0.(10 + i)/24 (the benchmarking range: never routed, and here not even
-// reachable from this machine's own namespace).
+// The private network. Each namespace is held by a sleeping process made with `unshare --net` (no mount, no
+// name under /run/netns: it disappears with its process), and commands enter it with `nsenter --net`. One
+// namespace holds the bridge; host i (0 = the world) has interface eth0 at 198.18.0.(10 + i)/24 (the
+// benchmarking range: never routed, and here not even reachable from this machine's own namespace).
 class PrivateNetwork {
  public:
-  explicit PrivateNetwork(int hosts) : tag_("sk" + std::to_string(getpid())) {
-    ok_ = sh({"ip", "netns", "add", sw()}) && sh({"ip", "-n", sw(), "link", "add", "br0", "type", "bridge"}) &&
-          sh({"ip", "-n", sw(), "link", "set", "br0", "up"});
+  explicit PrivateNetwork(int hosts) {
+    sw_ = makeNamespace();
+    ok_ = sw_ != nullptr && in(*sw_, {"ip", "link", "add", "br0", "type", "bridge"}) &&
+          in(*sw_, {"ip", "link", "set", "br0", "up"});
     for (int i = 0; ok_ && i < hosts; ++i) {
-      const std::string h = host(i), port = "p" + std::to_string(i);
-      ok_ = sh({"ip", "netns", "add", h}) &&
-            sh({"ip", "-n", sw(), "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", h}) &&
-            sh({"ip", "-n", sw(), "link", "set", port, "master", "br0", "up"}) &&
-            sh({"ip", "-n", h, "addr", "add", address(i) + "/24", "dev", "eth0"}) &&
-            sh({"ip", "-n", h, "link", "set", "eth0", "up"}) &&
-            sh({"ip", "-n", h, "route", "add", "224.0.0.0/4", "dev", "eth0"});
-      if (ok_) hosts_.push_back(h);
+      auto h = makeNamespace();
+      const std::string port = "p" + std::to_string(i);
+      ok_ = h != nullptr &&
+            in(*sw_, {"ip", "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns",
+                      std::to_string(h->pid())}) &&
+            in(*sw_, {"ip", "link", "set", port, "master", "br0", "up"}) &&
+            in(*h, {"ip", "addr", "add", address(i) + "/24", "dev", "eth0"}) &&
+            in(*h, {"ip", "link", "set", "eth0", "up"}) && in(*h, {"ip", "route", "add", "224.0.0.0/4", "dev", "eth0"});
+      if (h != nullptr) hosts_.push_back(std::move(h));
     }
   }
   ~PrivateNetwork() {
-    for (const std::string& h : hosts_) run({"ip", "netns", "del", h});
-    run({"ip", "netns", "del", sw()});
+    for (auto& h : hosts_) h->stop(std::chrono::milliseconds(500));
+    if (sw_ != nullptr) sw_->stop(std::chrono::milliseconds(500));
   }
   bool ok() const { return ok_; }
   const std::string& error() const { return error_; }
-  std::string host(int i) const { return tag_ + "-h" + std::to_string(i); }
   static std::string address(int i) { return "198.18.0." + std::to_string(10 + i); }
+  // `cmd` as it runs inside host i.
+  std::vector<std::string> on(int i, const std::vector<std::string>& cmd) const { return entering(*hosts_[i], cmd); }
 
   // Delay (and jitter) on every host's interface; false when the kernel has no netem.
   bool delay(const std::string& mean, const std::string& jitter) {
-    for (const std::string& h : hosts_) {
-      if (!sh({"ip", "netns", "exec", h, "tc", "qdisc", "add", "dev", "eth0", "root", "netem", "delay", mean,
-               jitter})) {
-        return false;
-      }
+    for (auto& h : hosts_) {
+      if (!in(*h, {"tc", "qdisc", "add", "dev", "eth0", "root", "netem", "delay", mean, jitter})) return false;
     }
     return true;
   }
-  // Bytes the bridge sent to host i (what host i received).
-  long long receivedBy(int i) const { return counter("p" + std::to_string(i), "tx_bytes"); }
-  long long sentBy(int i) const { return counter("p" + std::to_string(i), "rx_bytes"); }
+  // Bytes the bridge sent to host i (what host i received), and what it sent.
+  long long receivedBy(int i) const { return counter(i, 9); }
+  long long sentBy(int i) const { return counter(i, 1); }
 
  private:
-  std::string sw() const { return tag_ + "-sw"; }
-  bool sh(const std::vector<std::string>& cmd) {
+  static std::vector<std::string> entering(const ChildProcess& holder, const std::vector<std::string>& cmd) {
+    std::vector<std::string> full = {"nsenter", "--target", std::to_string(holder.pid()), "--net"};
+    full.insert(full.end(), cmd.begin(), cmd.end());
+    return full;
+  }
+  // A new network namespace, held by a sleeper; nullptr if unshare failed.
+  std::unique_ptr<ChildProcess> makeNamespace() {
+    auto holder = std::make_unique<ChildProcess>(std::vector<std::string>{"unshare", "--net", "sleep", "infinity"},
+                                                 ChildProcess::Options{});
+    std::error_code ec;
+    const auto own = fs::read_symlink("/proc/self/ns/net", ec);
+    for (int i = 0; i < 100; ++i) {  // until unshare has switched the sleeper into its own namespace
+      const auto theirs = fs::read_symlink("/proc/" + std::to_string(holder->pid()) + "/ns/net", ec);
+      if (!ec && theirs != own) return holder;
+      if (holder->wait(std::chrono::milliseconds(20))) break;
+    }
+    error_ = "unshare --net did not make a network namespace";
+    return nullptr;
+  }
+  bool in(const ChildProcess& holder, const std::vector<std::string>& cmd) {
     std::string out;
-    if (run(cmd, &out) == 0) return true;
+    if (run(entering(holder, cmd), &out) == 0) return true;
     error_ = out;
     for (const std::string& c : cmd) error_ += " " + c;
     return false;
   }
-  long long counter(const std::string& port, const std::string& name) const {
+  // Field `column` (1 = rx bytes, 9 = tx bytes) of bridge port p<i> in the switch's /proc/net/dev.
+  long long counter(int i, int column) const {
     std::string out;
-    run({"ip", "netns", "exec", sw(), "cat", "/sys/class/net/" + port + "/statistics/" + name}, &out);
-    return std::atoll(out.c_str());
+    run(entering(*sw_, {"cat", "/proc/net/dev"}), &out);
+    std::istringstream in(out);
+    std::string line;
+    const std::string name = "p" + std::to_string(i) + ":";
+    while (std::getline(in, line)) {
+      std::istringstream row(line);
+      std::string first;
+      row >> first;
+      if (first != name) continue;
+      long long v = 0;
+      for (int c = 1; c <= column; ++c) row >> v;
+      return v;
+    }
+    return -1;
   }
-  std::string tag_;
   bool ok_ = false;
   std::string error_;
-  std::vector<std::string> hosts_;
+  std::unique_ptr<ChildProcess> sw_;
+  std::vector<std::unique_ptr<ChildProcess>> hosts_;
 };
 
 // The local IPv4 addresses of a process's UDP and TCP sockets (its namespace's /proc tables, its own fds).
@@ -156,9 +188,8 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   HostsRun r;
   const std::string out = test::makeTempDir("skyswarm-hosts");
   const std::string domain = std::to_string(test::claimDomain());
-  auto start = [&](int host, std::vector<std::string> args, const std::string& log) {
-    std::vector<std::string> cmd = {"ip", "netns", "exec", net.host(host)};
-    cmd.insert(cmd.end(), args.begin(), args.end());
+  auto start = [&](int host, const std::vector<std::string>& args, const std::string& log) {
+    std::vector<std::string> cmd = net.on(host, args);
     for (const std::string& a : {std::string("--domain"), domain, std::string("--qos-profile"), std::string("network"),
                                  std::string("--interface"), std::string("eth0")}) {
       cmd.push_back(a);
@@ -185,14 +216,14 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   }
   auto check = [&](const ChildProcess& p, int host) {
     const std::vector<std::string> sockets = socketAddresses(p.pid());
-    if (sockets.empty()) r.stray_sockets.push_back(net.host(host) + ": no socket seen (process gone?)");
+    if (sockets.empty()) r.stray_sockets.push_back("host " + std::to_string(host) + ": no socket seen (process gone?)");
     std::set<std::string> distinct(sockets.begin(), sockets.end());
     std::printf("host %d: %zu sockets on", host, sockets.size());
     for (const std::string& d : distinct) std::printf(" %s", d.c_str());
     std::printf("\n");
     for (const std::string& s : sockets) {
       if (s != PrivateNetwork::address(host) && s != "0.0.0.0" && s.rfind("239.", 0) != 0) {
-        r.stray_sockets.push_back(net.host(host) + ": " + s);
+        r.stray_sockets.push_back("host " + std::to_string(host) + ": " + s);
       }
     }
   };
