@@ -32,10 +32,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+std::string slurp(const fs::path& p) { return test::slurp(p.string()); }
 
 // Runs a command to its end; returns its exit status and, in `output`, what it printed.
 int run(const std::vector<std::string>& cmd, std::string* output = nullptr) {

@@ -19,10 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+std::string slurp(const fs::path& p) { return test::slurp(p.string()); }
 
 TEST(Install, TheInstalledTreeIsRelocatableAndFliesAShippedScenario) {
   const fs::path tmp = test::makeTempDir("skyswarm-install");

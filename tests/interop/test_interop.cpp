@@ -24,12 +24,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 TEST(Interop, CycloneDdsExchangesSamplesWithARunningMission) {
   const std::string scenario = std::string(SKYSWARM_TEST_DATA_DIR) + "/scenarios/open_3.yaml";

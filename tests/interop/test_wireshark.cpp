@@ -32,12 +32,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 // tshark -r FILE -Y FILTER -T fields -e ... : one line per packet, fields separated by '|', repeated fields
 // by ','.

@@ -15,7 +15,6 @@
 #include "tests/support/test_domain.hpp"
 
 namespace swarm::test {
-namespace {
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path);
@@ -23,8 +22,6 @@ std::string slurp(const std::string& path) {
   s << in.rdbuf();
   return s.str();
 }
-
-}  // namespace
 
 std::string makeTempDir(const std::string& prefix) {
   std::string pattern = "/tmp/" + prefix + "-XXXXXX";

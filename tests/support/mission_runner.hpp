@@ -58,6 +58,9 @@ struct Launch {
 Launch runLaunch(const std::string& scenario, const std::vector<std::string>& extra, double wall_timeout_s = 240.0,
                  int domain = -1);
 
+// The whole file ("" when it can not be read).
+std::string slurp(const std::string& path);
+
 // A fresh empty directory under /tmp.
 std::string makeTempDir(const std::string& prefix);
 
