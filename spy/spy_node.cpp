@@ -122,13 +122,19 @@ class TypedStream : public Stream {
 
 }  // namespace
 
+// Every type of the swarm, one topic each, in the order tools list them.
+template <class... Types>
+struct SwarmTypes {
+  static std::vector<std::string> topics() { return {dds::TopicTraits<Types>::kTopic...}; }
+  // A stream of the type whose topic is `topic`; nullptr for no such topic.
+  template <class... Args>
+  static std::unique_ptr<Stream> open(const std::string& topic, Args&&... args);
+};
+using AllTypes =
+    SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority, Trajectory, Status>;
+
 const std::vector<std::string>& swarmTopics() {
-  static const std::vector<std::string> topics = {
-      dds::TopicTraits<Clock>::kTopic,          dds::TopicTraits<GroundTruth>::kTopic,
-      dds::TopicTraits<LidarScan>::kTopic,      dds::TopicTraits<ControlCommand>::kTopic,
-      dds::TopicTraits<CollisionEvent>::kTopic, dds::TopicTraits<Pose>::kTopic,
-      dds::TopicTraits<Path>::kTopic,           dds::TopicTraits<Priority>::kTopic,
-      dds::TopicTraits<Trajectory>::kTopic,     dds::TopicTraits<Status>::kTopic};
+  static const std::vector<std::string> topics = AllTypes::topics();
   return topics;
 }
 
@@ -273,31 +279,19 @@ std::vector<EndpointInfo> Spy::endpoints() const {
   return out;
 }
 
+template <class... Types>
+template <class... Args>
+std::unique_ptr<Stream> SwarmTypes<Types...>::open(const std::string& topic, Args&&... args) {
+  std::unique_ptr<Stream> stream;
+  ((stream == nullptr && topic == dds::TopicTraits<Types>::kTopic
+        ? void(stream = std::make_unique<TypedStream<Types>>(std::forward<Args>(args)...))
+        : void()),
+   ...);
+  return stream;
+}
+
 std::unique_ptr<Stream> Spy::open(const std::string& topic, bool history) {
-  if (topic == dds::TopicTraits<Clock>::kTopic)
-    return std::make_unique<TypedStream<Clock>>(*participant_, &wakeup_, history);
-  if (topic == dds::TopicTraits<GroundTruth>::kTopic) {
-    return std::make_unique<TypedStream<GroundTruth>>(*participant_, &wakeup_, history);
-  }
-  if (topic == dds::TopicTraits<LidarScan>::kTopic)
-    return std::make_unique<TypedStream<LidarScan>>(*participant_, &wakeup_, history);
-  if (topic == dds::TopicTraits<ControlCommand>::kTopic) {
-    return std::make_unique<TypedStream<ControlCommand>>(*participant_, &wakeup_, history);
-  }
-  if (topic == dds::TopicTraits<CollisionEvent>::kTopic) {
-    return std::make_unique<TypedStream<CollisionEvent>>(*participant_, &wakeup_, history);
-  }
-  if (topic == dds::TopicTraits<Pose>::kTopic)
-    return std::make_unique<TypedStream<Pose>>(*participant_, &wakeup_, history);
-  if (topic == dds::TopicTraits<Path>::kTopic)
-    return std::make_unique<TypedStream<Path>>(*participant_, &wakeup_, history);
-  if (topic == dds::TopicTraits<Priority>::kTopic)
-    return std::make_unique<TypedStream<Priority>>(*participant_, &wakeup_, history);
-  if (topic == dds::TopicTraits<Trajectory>::kTopic) {
-    return std::make_unique<TypedStream<Trajectory>>(*participant_, &wakeup_, history);
-  }
-  if (topic == dds::TopicTraits<Status>::kTopic)
-    return std::make_unique<TypedStream<Status>>(*participant_, &wakeup_, history);
+  if (auto stream = AllTypes::open(topic, *participant_, &wakeup_, history)) return stream;
   std::string known;
   for (const std::string& t : swarmTopics()) known += (known.empty() ? "" : ", ") + t;
   throw std::invalid_argument("unknown topic '" + topic + "' (the swarm's topics: " + known + ")");

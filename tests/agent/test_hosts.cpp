@@ -253,7 +253,7 @@ void expectSafeSuccess(const HostsRun& r) {
 class Hosts : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CI runs as root)";
+    ASSERT_EQ(geteuid(), 0u) << "network namespaces need root (CI runs as root); run the netns label as root";
     net_ = std::make_unique<PrivateNetwork>(4);
     ASSERT_TRUE(net_->ok()) << "could not build the private network: " << net_->error();
   }
