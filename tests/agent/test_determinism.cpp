@@ -8,9 +8,9 @@
 #include <memory>
 #include <thread>
 
-#include "common/config/planner_params.hpp"
 #include "common/core/process.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 
 namespace swarm {
 namespace {
@@ -30,11 +30,9 @@ test::MissionRun fly(std::vector<int> order, double interval_s) {
 
 void expectFlown(const test::MissionRun& r, const char* what) {
   ASSERT_EQ(r.world_exit, 0) << what << "\n" << r.world_log;
-  EXPECT_EQ(r.report["success"], true) << what;
-  EXPECT_EQ(r.report["collisions"]["obstacle"], 0) << what;
-  EXPECT_EQ(r.report["collisions"]["inter_agent"], 0) << what;
-  EXPECT_GT(r.ground_truth_csv.size(), 1000u) << what;
-  EXPECT_GE(r.report["min_separation_m"].get<double>(), config::PlannerParams{}.d_uav) << what;
+  SCOPED_TRACE(what);
+  test::expectSafeSuccess(r.report);
+  EXPECT_GT(r.ground_truth_csv.size(), 1000u);
 }
 
 // The first line where two CSV texts differ, for the failure message.

@@ -22,9 +22,9 @@
 #include <thread>
 #include <vector>
 
-#include "common/config/planner_params.hpp"
 #include "common/core/process.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm {
@@ -33,18 +33,6 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string slurp(const fs::path& p) { return test::slurp(p.string()); }
-
-// Runs a command to its end; returns its exit status and, in `output`, what it printed.
-int run(const std::vector<std::string>& cmd, std::string* output = nullptr) {
-  const std::string log = test::makeTempDir("skyswarm-cmd") + "/out.log";
-  ChildProcess::Options o;
-  o.stdout_file = log;
-  ChildProcess p(cmd, o);
-  const auto s = p.wait(std::chrono::seconds(30));
-  if (output != nullptr) *output = slurp(log);
-  fs::remove_all(fs::path(log).parent_path());
-  return s ? *s : p.stop();
-}
 
 // The private network. Each namespace is held by a sleeping process made with `unshare --net` (no mount, no
 // name under /run/netns: it disappears with its process), and commands enter it with `nsenter --net`. One
@@ -111,7 +99,7 @@ class PrivateNetwork {
   }
   bool in(const ChildProcess& holder, const std::vector<std::string>& cmd) {
     std::string out;
-    if (run(entering(holder, cmd), &out) == 0) return true;
+    if (test::runCommand(entering(holder, cmd), &out) == 0) return true;
     error_ = out;
     for (const std::string& c : cmd) error_ += " " + c;
     return false;
@@ -119,7 +107,7 @@ class PrivateNetwork {
   // Field `column` (1 = rx bytes, 9 = tx bytes) of bridge port p<i> in the switch's /proc/net/dev.
   long long counter(int i, int column) const {
     std::string out;
-    run(entering(*sw_, {"cat", "/proc/net/dev"}), &out);
+    test::runCommand(entering(*sw_, {"cat", "/proc/net/dev"}), &out);
     std::istringstream in(out);
     std::string line;
     const std::string name = "p" + std::to_string(i) + ":";
@@ -242,11 +230,7 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
 
 void expectSafeSuccess(const HostsRun& r) {
   ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
-  EXPECT_TRUE(r.report.value("success", false)) << r.report.dump(1);
-  EXPECT_EQ(r.report["collisions"]["obstacle"], 0) << r.report.dump(1);
-  EXPECT_EQ(r.report["collisions"]["inter_agent"], 0) << r.report.dump(1);
-  ASSERT_TRUE(r.report["min_separation_m"].is_number()) << r.report.dump(1);
-  EXPECT_GE(r.report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << r.report.dump(1);
+  test::expectSafeSuccess(r.report);
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
 

@@ -18,6 +18,7 @@
 #include "common/dds/reader.hpp"
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm {
@@ -53,13 +54,8 @@ double longestStandstill(const test::Launch& l, unsigned id, double from, double
 // on its way (`max_standstill_s`).
 void expectSuccess(const test::Launch& l, double max_standstill_s = 5.0) {
   ASSERT_EQ(l.exit, 0) << l.output;
-  EXPECT_EQ(l.report["success"], true);
-  EXPECT_EQ(l.report["collisions"]["obstacle"], 0);
-  EXPECT_EQ(l.report["collisions"]["inter_agent"], 0);
-  const config::PlannerParams defaults;
-  if (l.report["min_separation_m"].is_number()) {
-    EXPECT_GE(l.report["min_separation_m"].get<double>(), defaults.d_uav) << l.out;
-  }
+  SCOPED_TRACE(l.out);
+  test::expectSafeSuccess(l.report);
   for (const auto& a : l.report["agents"]) {
     EXPECT_EQ(a["reached_goal"], true) << a.dump();
     EXPECT_GT(a["planning"]["backend_ms"]["count"].get<int>(), 10) << a.dump();

@@ -1,9 +1,13 @@
 #include "tests/support/mission_runner.hpp"
 
+#include <gtest/gtest.h>
+
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -23,9 +27,52 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
+int runCommand(const std::vector<std::string>& cmd, std::string* output, double timeout_s,
+               const std::map<std::string, std::string>& env) {
+  const std::string dir = makeTempDir("skyswarm-cmd");
+  ChildProcess::Options o;
+  o.stdout_file = dir + "/out.log";
+  o.env = env;
+  int status = -1;
+  {
+    ChildProcess p(cmd, o);
+    const auto s = p.wait(std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000)));
+    status = s ? *s : p.stop();
+  }
+  if (output != nullptr) *output = slurp(dir + "/out.log");
+  std::filesystem::remove_all(dir);
+  return status;
+}
+
+namespace {
+
+std::vector<std::string>& tempDirs() {
+  static std::vector<std::string> dirs;
+  return dirs;
+}
+
+// At exit: a test that passed leaves nothing under /tmp; a failed one keeps its outputs to look at.
+void removeTempDirs() {
+  if (tempDirs().empty()) return;
+  if (::testing::UnitTest::GetInstance()->Failed() || std::getenv("SKYSWARM_KEEP_TEST_OUTPUT") != nullptr) {
+    std::fprintf(stderr, "test outputs kept in:");
+    for (const std::string& d : tempDirs()) std::fprintf(stderr, " %s", d.c_str());
+    std::fprintf(stderr, "\n");
+    return;
+  }
+  std::error_code ec;
+  for (const std::string& d : tempDirs()) std::filesystem::remove_all(d, ec);
+}
+
+}  // namespace
+
 std::string makeTempDir(const std::string& prefix) {
   std::string pattern = "/tmp/" + prefix + "-XXXXXX";
   if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+  // The list outlives the handler: it was constructed before the handler was registered.
+  static const bool registered = (tempDirs(), std::atexit(removeTempDirs) == 0);
+  (void)registered;
+  tempDirs().push_back(pattern);
   return pattern;
 }
 

@@ -61,7 +61,13 @@ Launch runLaunch(const std::string& scenario, const std::vector<std::string>& ex
 // The whole file ("" when it can not be read).
 std::string slurp(const std::string& path);
 
-// A fresh empty directory under /tmp.
+// Runs a command to its end (stopped after `timeout_s`) with `env` added; returns its exit status and, in
+// `output`, what it printed (stdout and stderr).
+int runCommand(const std::vector<std::string>& cmd, std::string* output = nullptr, double timeout_s = 30.0,
+               const std::map<std::string, std::string>& env = {});
+
+// A fresh empty directory under /tmp, removed when the test process exits unless a test failed (or
+// SKYSWARM_KEEP_TEST_OUTPUT is set).
 std::string makeTempDir(const std::string& prefix);
 
 // ground_truth.csv parsed: rows of (t, id, x, y, z).
