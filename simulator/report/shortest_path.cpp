@@ -148,17 +148,18 @@ class Planner {
     Graph g;
     const int s = g.add(start, -1), t = g.add(goal, -1);
     std::vector<std::vector<int>> on(circles_.size());  // tangent points per circle
+    // A new node (na or nb < 0) is a tangent point on circle ca or cb; start and goal come as nodes (circle -1).
     auto tryEdge = [&](const Vec2& a, int ca, const Vec2& b, int cb, int na = -1, int nb = -1) {
       if (!segmentFree(a, b)) return;
       if (na < 0) {
         if (!pointFree(a)) return;
         na = g.add(a, ca);
-        on[static_cast<std::size_t>(ca)].push_back(na);
+        if (ca >= 0) on[static_cast<std::size_t>(ca)].push_back(na);
       }
       if (nb < 0) {
         if (!pointFree(b)) return;
         nb = g.add(b, cb);
-        on[static_cast<std::size_t>(cb)].push_back(nb);
+        if (cb >= 0) on[static_cast<std::size_t>(cb)].push_back(nb);
       }
       g.link(na, nb, (a - b).norm());
     };
