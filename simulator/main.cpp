@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdio>
 
 #include "common/core/paths.hpp"
 #include "common/core/process.hpp"
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
   double realtime_factor = 1.0, timeout = 0.0;
   int serve_discovery = 0;
+  bool list_agents = false;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
       ->required();
@@ -35,6 +37,9 @@ int main(int argc, char** argv) {
                  "be the swarm's discovery server on this UDP port (with --interface: on that address), for "
                  "networks without multicast; agents then take --discovery-server THIS_HOST:PORT")
       ->check(CLI::Range(1, 65535));
+  app.add_flag("--list-agents", list_agents,
+               "check the scenario, print 'scenario NAME' and one 'agent ID' line per vehicle, and exit (for "
+               "scripts/swarm compose)");
   dds_flags.addTo(app);
   try {
     app.parse(argc, argv);
@@ -45,6 +50,11 @@ int main(int argc, char** argv) {
     swarm::log::init("swarm-world", log_level);
     scenario_file = swarm::resolveScenario(scenario_file);
     const swarm::Scenario scenario = swarm::loadScenarioFile(scenario_file);
+    if (list_agents) {
+      std::printf("scenario %s\n", scenario.name.c_str());
+      for (const swarm::AgentSpec& a : scenario.agents) std::printf("agent %d\n", a.id);
+      return 0;
+    }
     swarm::dds::DdsOptions dds = dds_flags.finish();
     dds.serve_discovery_port = serve_discovery;
     swarm::sim::WorldOptions options;

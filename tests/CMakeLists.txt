@@ -4,23 +4,30 @@ include(GoogleTest)
 # Test helpers: a private DDS domain per test process, paths of test data.
 skyswarm_library(swarm_test_support
   SOURCES support/test_domain.cpp support/mission_runner.cpp
-  DEPS swarm_common swarm_dds nlohmann_json::nlohmann_json)
+  DEPS swarm_common swarm_dds nlohmann_json::nlohmann_json GTest::gtest)
 target_compile_definitions(swarm_test_support PUBLIC
   SKYSWARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SKYSWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   SKYSWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# skyswarm_test(name SOURCES ... DEPS ...): one GoogleTest executable, each TEST its own ctest entry.
+# skyswarm_test(name SOURCES ... DEPS ... LABELS ... [TIMEOUT s]): one GoogleTest executable, each TEST its own
+# ctest entry (default timeout 300 s).
 function(skyswarm_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   skyswarm_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} swarm_test_support GTest::gtest_main)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
   # Whole missions run one at a time: on two cores, two realtime missions side by side starve each other
-  # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware).
+  # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware). An image build
+  # takes both cores: nothing runs beside it.
   set(lock)
-  if("process" IN_LIST ARG_LABELS OR "netns" IN_LIST ARG_LABELS)
+  if("docker" IN_LIST ARG_LABELS)
+    set(lock RUN_SERIAL TRUE)
+  elseif("process" IN_LIST ARG_LABELS OR "netns" IN_LIST ARG_LABELS)
     set(lock RESOURCE_LOCK mission)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}" ${lock})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" ${lock})
 endfunction()
 
 skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common LABELS unit)
@@ -70,3 +77,11 @@ add_dependencies(test_install swarm-world swarm-agent swarm-launch swarm-spy sky
 # Separate hosts as network namespaces (root, iproute2): label netns, run by CI with everything but the soak.
 skyswarm_test(test_hosts SOURCES agent/test_hosts.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS netns)
 add_dependencies(test_hosts swarm-world swarm-agent skyswarm_share)
+
+# Containers (deploy/): the compose generator, and the image built and a mission flown with docker compose
+# (label docker: root; installs and starts the engine when none answers; about 15 minutes, alone).
+skyswarm_test(test_compose SOURCES deploy/test_compose.cpp DEPS swarm_common LABELS process)
+add_dependencies(test_compose swarm-world skyswarm_share)
+skyswarm_test(test_docker SOURCES deploy/test_docker.cpp DEPS swarm_common nlohmann_json::nlohmann_json
+  LABELS docker TIMEOUT 3000)
+add_dependencies(test_docker swarm-world skyswarm_share)
