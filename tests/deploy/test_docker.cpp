@@ -5,6 +5,7 @@
 // end. Without a registry the base image comes from deploy/make-base-image. Every container, network and image
 // the test makes is removed.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -71,6 +72,10 @@ class Engine {
         error_ = "could not install the engine: " + out;
         return;
       }
+      if (docker({"info"}) == 0) {  // the package's init script started the system's daemon: use that one
+        ok_ = true;
+        return;
+      }
     }
     root_ = test::makeTempDir("skyswarm-dockerd");
     ChildProcess::Options o;
@@ -102,7 +107,12 @@ class Engine {
     std::vector<std::string> cmd = {"docker"};
     cmd.insert(cmd.end(), args.begin(), args.end());
     std::string ignored;
-    return test::runCommand(cmd, out != nullptr ? out : &ignored, timeout_s);
+    try {
+      return test::runCommand(cmd, out != nullptr ? out : &ignored, timeout_s);
+    } catch (const std::exception& e) {  // no docker CLI on this machine (yet)
+      if (out != nullptr) *out = e.what();
+      return -1;
+    }
   }
   std::set<std::string> images() const {
     std::string out;
@@ -117,8 +127,21 @@ class Engine {
   std::unique_ptr<ChildProcess> daemon_;
 };
 
+// True inside a chroot: the root directory is not init's.
+bool inChroot() {
+  struct stat own {
+  }, init{};
+  return stat("/", &own) == 0 && stat("/proc/1/root/", &init) == 0 &&
+         (own.st_dev != init.st_dev || own.st_ino != init.st_ino);
+}
+
 TEST(Docker, ComposeFliesTheDefaultMissionInContainersOnAnInternalNetwork) {
   ASSERT_EQ(geteuid(), 0u) << "the docker label needs root (CI runs as root): it installs and starts the engine";
+  if (inChroot()) {
+    // dockerd refuses to start without the cgroup hierarchies ("Devices cgroup isn't mounted"), which a chroot's
+    // fresh /sys does not have, and runc needs a root it can pivot_root from. A machine or a VM runs it.
+    GTEST_SKIP() << "inside a chroot: a Docker engine can not run here";
+  }
   Engine engine;
   ASSERT_TRUE(engine.ok()) << engine.error();
   const std::set<std::string> images_before = engine.images();
