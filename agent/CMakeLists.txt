@@ -1,6 +1,6 @@
 # agent/: swarm-agent. Algorithms are plain libraries; only agent/node/ touches DDS.
 skyswarm_library(swarm_control
-  SOURCES control/controller.cpp
+  SOURCES control/controller.cpp control/latency_predictor.cpp
   DEPS swarm_common Eigen3::Eigen)
 
 

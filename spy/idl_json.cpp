@@ -126,6 +126,7 @@ json toJson(const GroundTruth& s) {
   j["angular_velocity"] = vec(s.angular_velocity());
   j["rotor_speed"] = s.rotor_speed();
   j["state"] = name(s.state());
+  j["command_stamp"] = s.command_stamp();
   return j;
 }
 

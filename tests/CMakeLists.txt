@@ -53,6 +53,7 @@ skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS s
 add_dependencies(test_world_process swarm-world swarm_scripted_agent)
 add_subdirectory(bench)
 skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_control swarm_sim LABELS unit)
+skyswarm_test(test_latency_predictor SOURCES agent/test_latency_predictor.cpp DEPS swarm_control swarm_sim LABELS unit)
 skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
 skyswarm_test(test_mapping SOURCES agent/test_mapping.cpp DEPS swarm_mapping swarm_sim LABELS unit)
 skyswarm_test(test_front_end SOURCES agent/test_front_end.cpp DEPS swarm_front_end LABELS unit)
@@ -76,7 +77,11 @@ target_compile_definitions(test_install PRIVATE SKYSWARM_BUILD_DIR="${CMAKE_BINA
 add_dependencies(test_install swarm-world swarm-agent swarm-launch swarm-spy skyswarm_share)
 # Separate hosts as network namespaces (root, iproute2): label netns, run by CI with everything but the soak.
 skyswarm_test(test_hosts SOURCES agent/test_hosts.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS netns)
-add_dependencies(test_hosts swarm-world swarm-agent skyswarm_share)
+# netem's delay and loss in user space (this kernel has no netem): NFQUEUE, libnetfilter_queue.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NETFILTER_QUEUE REQUIRED IMPORTED_TARGET libnetfilter_queue)
+skyswarm_executable(swarm_link_shaper SOURCES support/link_shaper.cpp DEPS PkgConfig::NETFILTER_QUEUE CLI11::CLI11)
+add_dependencies(test_hosts swarm-world swarm-agent skyswarm_share swarm_link_shaper)
 
 # Containers (deploy/): the compose generator, and the image built and a mission flown with docker compose
 # (label docker: root; installs and starts the engine when none answers; about 15 minutes, alone).

@@ -64,7 +64,8 @@ AgentCore::AgentCore(const Scenario& scenario, std::uint32_t id, std::optional<U
                   scenario_.vehicle.radius),
       mission_config_(missionConfig(scenario_, me_)),
       fsm_(mission_config_),
-      controller_(scenario_.planner.controller, scenario_.vehicle) {}
+      controller_(scenario_.planner.controller, scenario_.vehicle),
+      predictor_(scenario_.vehicle) {}
 
 TickOutput AgentCore::step(const TickInput& in) {
   TickOutput out;
@@ -147,6 +148,10 @@ TickOutput AgentCore::step(const TickInput& in) {
     }
   }
   mi.trajectory = trajectory_ ? &*trajectory_ : nullptr;
+  // Realtime over a network: the command of this tick takes effect `lead` ticks late (0 in lockstep).
+  const int lead =
+      in.lockstep || mi.on_ground ? 0 : control::LatencyPredictor::steps(in.own.stamp, in.own.command_stamp, in.dt);
+  mi.reference_lead = lead * in.dt;
   mi.trajectory_safe = trajectory_safe_;
   const MissionOutput mo = fsm_.step(mi);
   if (mo.changed) {
@@ -154,11 +159,14 @@ TickOutput AgentCore::step(const TickInput& in) {
     if (mo.state == MissionState::kTakingOff) controller_.reset();
   }
   if (mo.fly) {
-    out.rotor_speed =
-        controller_.update({est.position, est.velocity, est.orientation, est.angular_velocity}, mo.reference, in.dt)
-            .rotor_speed;
+    control::ControlState state{est.position, est.velocity, est.orientation, est.angular_velocity};
+    // Realtime over a network: close the loop on the state the vehicle will be in when this command arrives.
+    // In lockstep the loop has no delay beyond its one tick, and the state is used as it is.
+    if (lead > 0) state = predictor_.predict(state, in.own.rotor_speed, in.own.stamp, in.own.command_stamp, in.dt);
+    out.rotor_speed = controller_.update(state, mo.reference, in.dt).rotor_speed;
   }
   out.armed = mo.armed;
+  predictor_.sent(in.time, mo.armed ? out.rotor_speed : std::array<double, 4>{});
   if (in.running) control_ms_.add(threadCpuMs() - t0 - scan_ms - plan_ms);
 
   out.path = std::move(plan.path);

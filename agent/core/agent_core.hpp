@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "agent/control/controller.hpp"
+#include "agent/control/latency_predictor.hpp"
 #include "agent/mapping/grid2d.hpp"
 #include "agent/mapping/perception.hpp"
 #include "agent/mission/mission_fsm.hpp"
@@ -45,6 +46,8 @@ struct OwnState {
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();           // world [m/s^2]
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // body -> world
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();       // body [rad/s]
+  std::array<double, 4> rotor_speed{};                              // actual, after motor lag [rad/s]
+  double command_stamp = -1.0;  // stamp of the command in effect for this state (-1: none yet)
   VehicleCondition condition = VehicleCondition::kLanded;
 };
 
@@ -112,6 +115,7 @@ class AgentCore {
   MissionConfig mission_config_;
   MissionFsm fsm_;
   control::CascadedController controller_;
+  control::LatencyPredictor predictor_;  // realtime: the state when the command will apply
   std::unique_ptr<planning::AgentPlanner> planner_;
   std::optional<UniformBSpline> trajectory_;  // what the state machine hands the controller
   bool trajectory_safe_ = true;

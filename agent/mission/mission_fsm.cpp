@@ -12,14 +12,22 @@ constexpr double kGoalSpeed = 0.3;  // slower than this at the goal counts as ar
 
 const char* stateName(MissionState s) {
   switch (s) {
-    case MissionState::kStarting: return "starting";
-    case MissionState::kTakingOff: return "taking_off";
-    case MissionState::kFlying: return "flying";
-    case MissionState::kGoalReached: return "goal_reached";
-    case MissionState::kLanding: return "landing";
-    case MissionState::kLanded: return "landed";
-    case MissionState::kEmergency: return "emergency";
-    case MissionState::kFailed: return "failed";
+    case MissionState::kStarting:
+      return "starting";
+    case MissionState::kTakingOff:
+      return "taking_off";
+    case MissionState::kFlying:
+      return "flying";
+    case MissionState::kGoalReached:
+      return "goal_reached";
+    case MissionState::kLanding:
+      return "landing";
+    case MissionState::kLanded:
+      return "landed";
+    case MissionState::kEmergency:
+      return "emergency";
+    case MissionState::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -105,7 +113,7 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
       }
       [[fallthrough]];
     case MissionState::kTakingOff:
-      out.reference = climb(in.time);
+      out.reference = climb(in.time + in.reference_lead);
       if (in.time - entered_at_ >= climb_duration_ && (in.position - cfg_.start).norm() < 0.15) {
         flying_since_ = flying_since_ < 0 ? in.time : flying_since_;
         enter(MissionState::kFlying, in.time, "following the trajectory", out);
@@ -118,10 +126,11 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
   switch (state_) {
     case MissionState::kFlying:
       if (in.trajectory != nullptr) {
-        out.reference.position = in.trajectory->evaluate(in.time, 0);
-        out.reference.velocity = in.trajectory->evaluate(in.time, 1);
-        out.reference.acceleration = in.trajectory->evaluate(in.time, 2);
-        out.reference.jerk = in.trajectory->evaluate(in.time, 3);
+        const double at = in.time + in.reference_lead;
+        out.reference.position = in.trajectory->evaluate(at, 0);
+        out.reference.velocity = in.trajectory->evaluate(at, 1);
+        out.reference.acceleration = in.trajectory->evaluate(at, 2);
+        out.reference.jerk = in.trajectory->evaluate(at, 3);
         out.reference.yaw = hold_yaw_;
       } else {
         out.reference = hold(cfg_.start, hold_yaw_);  // waiting for the first trajectory
@@ -144,9 +153,9 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
       break;
     case MissionState::kLanding: {
       const double descent = 0.5 * cfg_.v_max * (in.time - entered_at_);
-      out.reference = hold(Eigen::Vector3d(cfg_.goal.x(), cfg_.goal.y(),
-                                           std::max(cfg_.ground_z - 0.1, cfg_.goal.z() - descent)),
-                           hold_yaw_);
+      out.reference =
+          hold(Eigen::Vector3d(cfg_.goal.x(), cfg_.goal.y(), std::max(cfg_.ground_z - 0.1, cfg_.goal.z() - descent)),
+               hold_yaw_);
       out.reference.velocity.z() = out.reference.position.z() > cfg_.ground_z ? -0.5 * cfg_.v_max : 0.0;
       if (in.on_ground && in.time - entered_at_ > 1.0) enter(MissionState::kLanded, in.time, "landed", out);
       break;

@@ -24,19 +24,19 @@ const char* stateName(MissionState s);
 struct MissionConfig {
   Eigen::Vector3d start = Eigen::Vector3d::Zero();  // the take-off climbs to here [m]
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();   // [m]
-  double ground_z = 0.0;           // the vehicle's centre height when landed [m]
-  double goal_tolerance = 0.5;     // [m]
-  double v_max = 1.5;              // [m/s]
-  double a_max = 3.0;              // [m/s^2]
-  double emergency_distance = 0.6; // a peer closer than this (centre to centre) is an emergency [m]
-  double emergency_clear_s = 1.0;  // the emergency's cause must be gone this long before flying on [s]
-  double localization_timeout_s = 0.2;  // own state older than this is lost localisation [s]
-  double trajectory_timeout_s = 1.0;    // FLYING without any trajectory this long is an emergency [s]
+  double ground_z = 0.0;                            // the vehicle's centre height when landed [m]
+  double goal_tolerance = 0.5;                      // [m]
+  double v_max = 1.5;                               // [m/s]
+  double a_max = 3.0;                               // [m/s^2]
+  double emergency_distance = 0.6;                  // a peer closer than this (centre to centre) is an emergency [m]
+  double emergency_clear_s = 1.0;                   // the emergency's cause must be gone this long before flying on [s]
+  double localization_timeout_s = 0.2;              // own state older than this is lost localisation [s]
+  double trajectory_timeout_s = 1.0;                // FLYING without any trajectory this long is an emergency [s]
   bool land_at_goal = false;
 };
 
 struct MissionInputs {
-  double time = 0.0;                                   // sim time [s]
+  double time = 0.0;  // sim time [s]
   bool world_running = false;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // own estimate [m]
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
@@ -44,18 +44,21 @@ struct MissionInputs {
   double state_age = 0.0;                              // sim time since the own state was measured [s]
   bool vehicle_out = false;                            // the world says crashed, lost or failsafe
   bool on_ground = false;
-  const UniformBSpline* trajectory = nullptr;          // what the planner wants flown (absolute times)
-  bool trajectory_safe = true;                         // the planner found it collision-free
-  double nearest_peer = 1e9;                           // centre distance to the closest peer [m]
+  const UniformBSpline* trajectory = nullptr;  // what the planner wants flown (absolute times)
+  bool trajectory_safe = true;                 // the planner found it collision-free
+  double nearest_peer = 1e9;                   // centre distance to the closest peer [m]
+  // How much later than `time` the command of this tick takes effect (realtime over a network: the loop delay
+  // beyond its own tick, agent/control/latency_predictor.hpp); the reference is taken at that moment [s].
+  double reference_lead = 0.0;
 };
 
 struct MissionOutput {
   MissionState state = MissionState::kStarting;
   control::Reference reference;
   bool armed = false;
-  bool fly = false;            // run the controller (false: rotors off)
-  bool changed = false;        // the state changed at this tick
-  std::string detail;          // why the state is what it is
+  bool fly = false;      // run the controller (false: rotors off)
+  bool changed = false;  // the state changed at this tick
+  std::string detail;    // why the state is what it is
 };
 
 class MissionFsm {

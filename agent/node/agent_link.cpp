@@ -122,12 +122,24 @@ bool AgentLink::convertGroundTruth(const GroundTruth& g, OwnState& out) {
     reject("swarm/ground_truth with an unknown vehicle state");
     return false;
   }
+  for (double w : g.rotor_speed()) {
+    if (!std::isfinite(w) || w < 0.0 || w > 1.5 * rotor_speed_max_) {
+      reject("swarm/ground_truth with an impossible rotor speed");
+      return false;
+    }
+  }
+  if (!std::isfinite(g.command_stamp()) || g.command_stamp() > g.header().stamp()) {
+    reject("swarm/ground_truth with a command stamp that is not finite or after the state's");
+    return false;
+  }
   out.stamp = g.header().stamp();
   out.position = toEigen(g.position());
   out.velocity = toEigen(g.velocity());
   out.acceleration = toEigen(g.acceleration());
   out.orientation = q.normalized();
   out.angular_velocity = toEigen(g.angular_velocity());
+  for (std::size_t i = 0; i < 4; ++i) out.rotor_speed[i] = g.rotor_speed()[i];
+  out.command_stamp = g.command_stamp();
   out.condition = static_cast<VehicleCondition>(g.state());
   return true;
 }

@@ -87,6 +87,8 @@ struct Slot {
   bool lost = false;
   bool has_command = false;  // a valid command for the tick being waited on
   std::uint64_t command_tick = 0;
+  double command_stamp = -1.0;  // of the command waiting to be applied
+  double applied_stamp = -1.0;  // of the command in effect (GroundTruth.command_stamp)
   VehicleCommand command;
   std::uint64_t last_seq = 0;
   std::uint32_t path_version = 0, trajectory_version = 0, priority_version = 0, status_version = 0;
@@ -138,7 +140,10 @@ class WorldNode {
     while (true) {
       // Each command is applied once; the world holds the vehicle's last rotor command until the next one.
       for (std::size_t i = 0; i < slots_.size(); ++i) {
-        if (slots_[i].has_command) sim_.command(i, slots_[i].command);
+        if (slots_[i].has_command) {
+          sim_.command(i, slots_[i].command);
+          slots_[i].applied_stamp = slots_[i].command_stamp;
+        }
         slots_[i].has_command = false;
       }
       for (const ContactEpisode& e : sim_.advance()) onCollision(e);
@@ -300,6 +305,7 @@ class WorldNode {
       if (options_.lockstep && c.tick() != sim_.tick()) continue;  // a stale answer to an earlier tick
       s.has_command = true;
       s.command_tick = c.tick();
+      s.command_stamp = c.header().stamp();
       s.command.rotor_speed = c.rotor_speed();
       s.command.armed = c.armed();
     }
@@ -454,6 +460,7 @@ class WorldNode {
       g.angular_velocity(toIdl(s.angular_velocity));
       g.rotor_speed(s.rotor_speed);
       g.state(toIdl(s.mode));
+      g.command_stamp(slots_[i].applied_stamp);
       own_[i]->ground_truth.write(g);
     }
     // Scans go out once when cast; while waiting for agents they are repeated for late joiners.

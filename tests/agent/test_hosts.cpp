@@ -2,13 +2,15 @@
 // namespace of its own (nothing is added to this machine's own namespace, and nothing can leave). Every
 // process runs on the `network` profile bound to its namespace's one interface, and a whole mission flies:
 // with multicast discovery, through a discovery server (the world's --serve-discovery), and in realtime mode
-// with a netem delay on every link where the kernel has netem. Each time: the report (success, no
+// with a delay of 20 +- 5 ms on every packet every host sends (netem's job, done in user space through NFQUEUE by
+// swarm_link_shaper, because this kernel has no netem). Each time: the report (success, no
 // collision, min separation >= d_uav), every socket of every process on its namespace's address (or a
 // multicast listener), and each agent host received about its own scans only.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -57,6 +59,7 @@ class PrivateNetwork {
     }
   }
   ~PrivateNetwork() {
+    stopShaping();
     for (auto& h : hosts_) h->stop(std::chrono::milliseconds(500));
     if (sw_ != nullptr) sw_->stop(std::chrono::milliseconds(500));
   }
@@ -66,12 +69,53 @@ class PrivateNetwork {
   // `cmd` as it runs inside host i.
   std::vector<std::string> on(int i, const std::vector<std::string>& cmd) const { return entering(*hosts_[i], cmd); }
 
-  // Delay (and jitter) on every host's interface; false when the kernel has no netem.
-  bool delay(const std::string& mean, const std::string& jitter) {
-    for (auto& h : hosts_) {
-      if (!in(*h, {"tc", "qdisc", "add", "dev", "eth0", "root", "netem", "delay", mean, jitter})) return false;
+  // Delay (uniform in mean +- jitter) on every packet every host sends, as `tc qdisc add dev eth0 root netem
+  // delay MEAN JITTER` would (this kernel has no netem): an iptables rule in each host hands its outgoing
+  // packets to NFQUEUE, where a swarm_link_shaper in that namespace holds them.
+  bool delay(double mean_ms, double jitter_ms) {
+    for (std::size_t i = 0; i < hosts_.size(); ++i) {
+      ChildProcess::Options o;
+      o.capture_stdout = true;
+      auto shaper = std::make_unique<ChildProcess>(
+          entering(*hosts_[i],
+                   {test::binPath("swarm_link_shaper"), "--queue", "0", "--delay-ms", std::to_string(mean_ms),
+                    "--jitter-ms", std::to_string(jitter_ms), "--seed", std::to_string(i + 1)}),
+          o);
+      const auto line = shaper->readLine(std::chrono::seconds(10));
+      if (!line || line->find("ready") == std::string::npos) {
+        error_ = "swarm_link_shaper did not start: " + line.value_or("(nothing)");
+        return false;
+      }
+      shapers_.push_back(std::move(shaper));
+      if (!in(*hosts_[i], {"iptables", "-A", "OUTPUT", "-o", "eth0", "-j", "NFQUEUE", "--queue-num", "0"})) {
+        return false;
+      }
     }
     return true;
+  }
+  // Stops the shapers; the packets each one delayed.
+  std::vector<long long> stopShaping() {
+    std::vector<long long> delayed;
+    for (auto& s : shapers_) {
+      s->signal(SIGTERM);
+      long long n = -1;
+      while (const auto line = s->readLine(std::chrono::seconds(5))) {
+        std::sscanf(line->c_str(), "delayed %lld", &n);
+      }
+      s->stop();
+      delayed.push_back(n);
+    }
+    shapers_.clear();
+    return delayed;
+  }
+  // The smallest round trip of a few pings from host `from` to host `to` [ms], -1 if none came back.
+  double minRoundTripMs(int from, int to) const {
+    std::string out;
+    test::runCommand(on(from, {"ping", "-c", "5", "-i", "0.2", "-q", address(to)}), &out);
+    double min = -1, avg, max;
+    const auto at = out.find("rtt min/avg/max");
+    if (at != std::string::npos) std::sscanf(out.c_str() + out.find('=', at) + 1, "%lf/%lf/%lf", &min, &avg, &max);
+    return min;
   }
   // Bytes the bridge sent to host i (what host i received), and what it sent.
   long long receivedBy(int i) const { return counter(i, 9); }
@@ -126,6 +170,7 @@ class PrivateNetwork {
   std::string error_;
   std::unique_ptr<ChildProcess> sw_;
   std::vector<std::unique_ptr<ChildProcess>> hosts_;
+  std::vector<std::unique_ptr<ChildProcess>> shapers_;  // one per host while delay() is on
 };
 
 // The local IPv4 addresses of a process's UDP and TCP sockets (its namespace's /proc tables, its own fds).
@@ -230,6 +275,10 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
 
 void expectSafeSuccess(const HostsRun& r) {
   ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
+  auto num = [&](const char* key) { return r.report[key].is_number() ? r.report[key].get<double>() : -1.0; };
+  std::printf("%s: %s, %.1f s sim in %.1f s wall, min separation %.2f m, SPL %.2f\n",
+              r.report.value("scenario", "?").c_str(), r.report.value("success", false) ? "success" : "FAILED",
+              num("sim_time_s"), num("wall_time_s"), num("min_separation_m"), num("spl"));
   test::expectSafeSuccess(r.report);
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
@@ -261,10 +310,19 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
 }
 
 TEST_F(Hosts, RealtimeWithDelayOnEveryLink) {
-  if (!net_->delay("20ms", "5ms")) {
-    std::printf("this kernel has no netem qdisc: realtime across the namespaces without added delay\n");
-  }
+  ASSERT_TRUE(net_->delay(20.0, 5.0)) << net_->error();
+  // Each way at least 15 ms: the round trip between two hosts is at least 30 ms.
+  const double rtt = net_->minRoundTripMs(1, 0);
+  std::printf("round trip host 1 -> world: %.1f ms (min of 5 pings)\n", rtt);
+  EXPECT_GE(rtt, 29.5);
   const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {});
+  const std::vector<long long> delayed = net_->stopShaping();
+  for (std::size_t h = 0; h < delayed.size(); ++h) {
+    std::printf("host %zu: %lld packets delayed\n", h, delayed[h]);
+    if (h <= 2) {
+      EXPECT_GT(delayed[h], 1000) << "host " << h << " sent its traffic around the shaper";
+    }
+  }
   expectSafeSuccess(r);
 }
 

@@ -102,6 +102,7 @@ TEST(IdlRoundTrip, GroundTruth) {
   g.angular_velocity(vec(0.01, -0.02, 0.03));
   g.rotor_speed({600.5, 610.25, 620.125, 630.0625});
   g.state(VEHICLE_FAILSAFE);
+  g.command_stamp(1.44);
   EXPECT_EQ(roundTrip(g), g);
   expectKeyed(g);
 }

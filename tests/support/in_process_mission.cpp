@@ -70,8 +70,15 @@ InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObs
       in.lockstep = true;
       in.running = running;
       const sim::VehicleState s = world.state(i);
-      in.own = {world.time(),  s.position,         s.velocity,         s.acceleration,
-                s.orientation, s.angular_velocity, conditionOf(s.mode)};
+      in.own = {world.time(),
+                s.position,
+                s.velocity,
+                s.acceleration,
+                s.orientation,
+                s.angular_velocity,
+                s.rotor_speed,
+                running ? world.time() - world.dt() : -1.0,  // lockstep: the command of the previous tick
+                conditionOf(s.mode)};
       if (running && scan_fresh[i]) {
         in.scan = scans[i];
         scan_fresh[i] = false;

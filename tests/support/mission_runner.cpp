@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -53,15 +54,19 @@ std::vector<std::string>& tempDirs() {
 
 // At exit: a test that passed leaves nothing under /tmp; a failed one keeps its outputs to look at.
 void removeTempDirs() {
-  if (tempDirs().empty()) return;
+  std::error_code ec;
+  auto& dirs = tempDirs();
+  dirs.erase(
+      std::remove_if(dirs.begin(), dirs.end(), [&](const std::string& d) { return !std::filesystem::exists(d, ec); }),
+      dirs.end());
+  if (dirs.empty()) return;
   if (::testing::UnitTest::GetInstance()->Failed() || std::getenv("SKYSWARM_KEEP_TEST_OUTPUT") != nullptr) {
     std::fprintf(stderr, "test outputs kept in:");
     for (const std::string& d : tempDirs()) std::fprintf(stderr, " %s", d.c_str());
     std::fprintf(stderr, "\n");
     return;
   }
-  std::error_code ec;
-  for (const std::string& d : tempDirs()) std::filesystem::remove_all(d, ec);
+  for (const std::string& d : dirs) std::filesystem::remove_all(d, ec);
 }
 
 }  // namespace
