@@ -9,6 +9,7 @@
 #include "agent/control/controller.hpp"
 #include "common/math/bspline.hpp"
 #include "simulator/physics/physics_world.hpp"
+#include "tests/agent/flight_fixtures.hpp"
 
 namespace swarm::control {
 namespace {
@@ -21,15 +22,7 @@ struct TrackingResult {
   Eigen::Vector3d final_position = Eigen::Vector3d::Zero();
 };
 
-Scenario oneVehicle() {
-  Scenario sc;
-  sc.bounds.min = Eigen::Vector3d(-50, -50, 0);
-  sc.bounds.max = Eigen::Vector3d(50, 50, 20);
-  AgentSpec a;
-  a.id = 1;
-  sc.agents.push_back(a);
-  return sc;
-}
+using test::oneVehicle;
 
 // Flies `ref` for `duration` s with the controller at 100 Hz and physics at 400 Hz, starting on the reference
 // at rest-consistent velocity; errors are taken from `settle` s on.
@@ -85,15 +78,9 @@ TEST(Controller, HoldsHoverWithinTwoCentimetresWithAnUnmodelledPayload) {
 }
 
 TEST(Controller, TracksACircleAtOnePointFiveMetresPerSecond) {
-  const double radius = 2.0, speed = 1.5, w = speed / radius;
-  auto circle = [&](double t) {
-    Reference r;
-    r.position = Eigen::Vector3d(radius * std::cos(w * t), radius * std::sin(w * t), 2.0);
-    r.velocity = Eigen::Vector3d(-radius * w * std::sin(w * t), radius * w * std::cos(w * t), 0.0);
-    r.acceleration = Eigen::Vector3d(-radius * w * w * std::cos(w * t), -radius * w * w * std::sin(w * t), 0.0);
-    r.jerk = Eigen::Vector3d(radius * w * w * w * std::sin(w * t), -radius * w * w * w * std::cos(w * t), 0.0);
-    return r;
-  };
+  const double w = test::kCircleRate;
+  auto circle = test::circle;
+
   const TrackingResult r = track(circle, 2.0 + 2 * 2 * M_PI / w, 2.0);
   EXPECT_LE(r.rms, 0.10) << "max " << r.max_error;
   EXPECT_TRUE(r.finite);

@@ -11,31 +11,15 @@
 #include "agent/control/controller.hpp"
 #include "agent/control/latency_predictor.hpp"
 #include "simulator/physics/physics_world.hpp"
+#include "tests/agent/flight_fixtures.hpp"
 
 namespace swarm::control {
 namespace {
 
 constexpr double kDt = 0.01;
 
-Scenario oneVehicle() {
-  Scenario sc;
-  sc.bounds.min = Eigen::Vector3d(-50, -50, 0);
-  sc.bounds.max = Eigen::Vector3d(50, 50, 20);
-  AgentSpec a;
-  a.id = 1;
-  sc.agents.push_back(a);
-  return sc;
-}
-
-Reference circle(double t) {
-  const double radius = 2.0, w = 1.5 / radius;
-  Reference r;
-  r.position = Eigen::Vector3d(radius * std::cos(w * t), radius * std::sin(w * t), 2.0);
-  r.velocity = Eigen::Vector3d(-radius * w * std::sin(w * t), radius * w * std::cos(w * t), 0.0);
-  r.acceleration = Eigen::Vector3d(-radius * w * w * std::cos(w * t), -radius * w * w * std::sin(w * t), 0.0);
-  r.jerk = Eigen::Vector3d(radius * w * w * w * std::sin(w * t), -radius * w * w * w * std::cos(w * t), 0.0);
-  return r;
-}
+using test::circle;
+using test::oneVehicle;
 
 struct Flight {
   double rms = 0.0;  // position error after the first 2 s [m]
