@@ -66,13 +66,18 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
     if (m.id != agent_id) peers_.emplace_back(m.id, m.priority);
   }
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
+  // The world's topics are the first world's alone (dds::WriterPin). Peers' topics are not pinned: a process
+  // that wrote first under a peer's id (before the peer had started) would lock the peer out; their samples
+  // are validated one by one instead.
   dds::ReaderOptions clock_options;
   clock_options.queue_capacity = 1024;
   clock_options.wakeup = &wakeup_;
+  clock_options.pin = dds::WriterPin::kOneWriter;
   clock_ = std::make_unique<dds::Reader<Clock>>(*participant_, clock_options);
   dds::ReaderOptions own;
   own.only_key = agent_id;
   own.wakeup = &wakeup_;
+  own.pin = dds::WriterPin::kOneWriter;
   ground_truth_ = std::make_unique<dds::Reader<GroundTruth>>(*participant_, own);
   lidar_ = std::make_unique<dds::Reader<LidarScan>>(*participant_, own);
   dds::ReaderOptions peers;
@@ -104,6 +109,26 @@ void AgentLink::reject(const std::string& what) {
   ++rejected_;
   // The first few in full, then a reminder every thousand (a flood must not drown the log).
   if (rejected_ <= 10 || rejected_ % 1000 == 0) spdlog::warn("rejected sample #{}: {}", rejected_, what);
+}
+
+template <class R>
+void AgentLink::countIntruders(const R& reader, const char* topic) {
+  for (const auto& [key, n] : reader.intruders()) {
+    std::uint64_t& seen = intruders_seen_[std::string(topic) + " " + std::to_string(key)];
+    if (n <= seen) continue;
+    if (seen == 0) {
+      spdlog::warn("{} samples for agent {} from a second process (the first one to write them owns them): dropped",
+                   topic, key);
+    }
+    rejected_ += n - seen;
+    seen = n;
+  }
+}
+
+void AgentLink::countIntruders() {
+  countIntruders(*clock_, "swarm/clock");
+  countIntruders(*ground_truth_, "swarm/ground_truth");
+  countIntruders(*lidar_, "swarm/lidar");
 }
 
 bool AgentLink::convertGroundTruth(const GroundTruth& g, OwnState& out) {
@@ -496,6 +521,7 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   fillTiming(s.frontend(), r.frontend);
   fillTiming(s.backend(), r.backend);
   fillTiming(s.control(), r.control);
+  countIntruders();
   s.rejected_samples(static_cast<std::uint32_t>(rejected_));
   s.replans(static_cast<std::uint32_t>(r.replans));
   status_->write(s);

@@ -81,9 +81,15 @@ class AgentLink {
   std::uint32_t publishTrajectory(double stamp, const planning::SharedTrajectory& trajectory);
 
   std::uint64_t rejectedSamples() const { return rejected_; }
+  // The agent's participant (tests add writers of their own to it).
+  dds::Participant& participant() { return *participant_; }
   std::uint32_t id() const { return id_; }
 
  private:
+  // Samples the readers dropped as another process's (dds::WriterPin) count as rejected; logged once per key.
+  void countIntruders();
+  template <class R>
+  void countIntruders(const R& reader, const char* topic);
   bool convertGroundTruth(const GroundTruth& g, OwnState& out);
   bool convertScan(const LidarScan& s, LidarScanData& out);
   void takePeerSamples();
@@ -132,6 +138,7 @@ class AgentLink {
   std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
   std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
   std::uint64_t rejected_ = 0;
+  std::map<std::string, std::uint64_t> intruders_seen_;  // by "topic key"
 };
 
 }  // namespace swarm::agent

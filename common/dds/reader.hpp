@@ -25,6 +25,16 @@
 
 namespace swarm::dds {
 
+// Whose samples a reader accepts. Without DDS Security anyone on the domain can write any topic; pinning keeps
+// a second process (participant) from speaking for an agent, or for the world, that already speaks. The pin is
+// the first writer's participant; it holds while that participant has a writer matched, so a restarted process
+// is accepted once its old writer is gone (it left, or its lease expired).
+enum class WriterPin {
+  kAny,        // every writer (watchers: the spy, the launcher)
+  kPerKey,     // the first writer of each key owns that key (agents' topics: one process per agent id)
+  kOneWriter,  // the first writer on the topic owns all of it (the world's topics: clock, ground truth, lidar)
+};
+
 struct ReaderOptions {
   std::size_t queue_capacity = 0;         // samples kept in arrival order; 0 = latest-per-key only
   std::optional<std::uint32_t> only_key;  // this agent's own data: read in agentPartition(only_key), where the
@@ -34,6 +44,7 @@ struct ReaderOptions {
   Wakeup* wakeup = nullptr;               // rung after every received sample
   std::string topic_name;                 // default: the type's topic
   std::string profile;                    // data_reader profile; default: the one named after the topic
+  WriterPin pin = WriterPin::kAny;        // samples of any other writer are dropped and counted (intruders())
 };
 
 template <class T>
@@ -102,6 +113,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return foreign_;
   }
+  // Samples dropped because another writer owns their key (or the topic), by key.
+  std::map<std::uint32_t, std::uint64_t> intruders() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return intruders_;
+  }
   // Samples pushed out of a full queue before the loop took them.
   std::uint64_t overflowed() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -136,6 +152,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
         ++foreign_;
         continue;
       }
+      if (!owns(Traits::key(sample), info.publication_handle)) {
+        ++intruders_[Traits::key(sample)];
+        continue;
+      }
       ++received_;
       if (options_.queue_capacity > 0) {
         if (queue_.size() >= options_.queue_capacity) {
@@ -150,6 +170,30 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
       any = true;
     }
     if (any && options_.wakeup != nullptr) options_.wakeup->notify();
+  }
+
+  // Whether `writer` may speak for `key`; the first writer to do so is pinned (caller holds mutex_).
+  bool owns(std::uint32_t key, const eprosima::fastrtps::rtps::InstanceHandle_t& writer) {
+    if (options_.pin == WriterPin::kAny) return true;
+    const std::uint32_t slot = options_.pin == WriterPin::kOneWriter ? 0u : key;
+    const auto process = eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix;
+    const auto it = owners_.find(slot);
+    if (it == owners_.end()) {
+      owners_.emplace(slot, process);
+      return true;
+    }
+    return it->second == process;
+  }
+
+  // A writer that is gone (unmatched: it left, or its lease expired) gives up what it owned.
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change >= 0) return;
+    const auto gone = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle).guidPrefix;
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = owners_.begin(); it != owners_.end();) {
+      it = it->second == gone ? owners_.erase(it) : std::next(it);
+    }
   }
 
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
@@ -171,6 +215,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
   std::uint64_t foreign_ = 0;
+  std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
+  std::map<std::uint32_t, std::uint64_t> intruders_;
   int alive_writers_ = 0;
 };
 

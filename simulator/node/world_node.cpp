@@ -110,8 +110,9 @@ class WorldNode {
         participant_(dds_options, "swarm-world"),
         clock_w_(participant_),
         collision_w_(participant_),
-        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", ""}),
-        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
+        // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
+        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kPerKey}),
+        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kPerKey}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
@@ -269,6 +270,11 @@ class WorldNode {
   }
 
   void collectCommands() {
+    for (const auto& [id, n] : command_r_.intruders()) {
+      for (std::uint64_t& seen = command_intruders_[id]; seen < n; ++seen) {
+        reject(id, "a second process speaking for the agent id");
+      }
+    }
     for (const ControlCommand& c : command_r_.take()) {
       const int index = sim_.indexOf(c.agent_id());
       if (index < 0) {
@@ -520,6 +526,7 @@ class WorldNode {
   dds::Writer<CollisionEvent> collision_w_;
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;
+  std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id
   dds::Reader<Status> status_r_;
   std::vector<Slot> slots_;
   std::vector<LidarScan> scans_;

@@ -20,6 +20,7 @@
 
 #include "agent/mission/reference_file.hpp"
 #include "common/core/process.hpp"
+#include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
@@ -171,6 +172,74 @@ TEST(Launch, InvalidPeerSamplesAreRejectedCountedAndChangeNothing) {
   sb << b.rdbuf();
   ASSERT_FALSE(sa.str().empty());
   EXPECT_TRUE(sa.str() == sb.str()) << "a rejected sample changed the flight";
+}
+
+// Another process that speaks as the world (an end-of-mission clock, the ground truth of agent 2 in agent 2's
+// partition) and as agent 1 (well-formed full-throttle commands), once the mission is running, in a planned
+// lockstep mission: every such sample is dropped and counted, and the flight is the clean one, bit for bit.
+// (Any accepted forgery would show: an ended clock stops the agents, full throttle moves vehicle 1.)
+TEST(Launch, ASecondProcessSpeakingForTheWorldOrAnAgentIsIgnored) {
+  const Launch clean = launch({"--no-plot"});
+  ASSERT_EQ(clean.exit, 0) << clean.output;
+  std::atomic<bool> done{false};
+  std::atomic<int> forged{0};
+  std::thread impostor([&] {
+    dds::DdsOptions o;
+    o.resolve(test::claimDomain(), "localhost", "");
+    dds::Participant p(o, "impostor");
+    dds::Reader<Clock> clock(p);
+    dds::Writer<Clock> clock_w(p);
+    dds::Writer<GroundTruth> truth_w(p, dds::TopicTraits<GroundTruth>::kTopic, dds::agentPartition(2));
+    dds::Writer<ControlCommand> command_w(p);
+    const Scenario sc = loadScenarioFile(kScenario);
+    for (unsigned long long seq = 1u << 30; !done; ++seq) {
+      const auto c = clock.latest(0);
+      if (!c || c->phase() != PHASE_RUNNING || c->tick() < 50) {
+        std::this_thread::sleep_for(5ms);
+        continue;
+      }
+      Clock end = *c;
+      end.tick(c->tick() + 1);
+      end.header().seq(seq);
+      end.phase(PHASE_ENDED);
+      clock_w.write(end);
+      GroundTruth g;
+      g.agent_id(2);
+      g.header().stamp(c->header().stamp());
+      g.header().seq(seq);
+      g.position().z(5.0);
+      g.orientation().w(1.0);
+      g.state(VEHICLE_FLYING);
+      g.command_stamp(-1.0);
+      truth_w.write(g);
+      ControlCommand cmd;
+      cmd.agent_id(1);
+      cmd.header().stamp(c->header().stamp());
+      cmd.header().seq(seq);
+      cmd.tick(c->tick());
+      const double w = sc.vehicle.rotor_speed_max;
+      cmd.rotor_speed({w, w, w, w});
+      cmd.armed(true);
+      command_w.write(cmd);
+      ++forged;
+      std::this_thread::sleep_for(2ms);
+    }
+  });
+  const Launch attacked = launch({"--no-plot"});
+  done = true;
+  impostor.join();
+  ASSERT_EQ(attacked.exit, 0) << attacked.output;
+  ASSERT_GT(forged.load(), 100) << "the impostor never saw the mission running";
+  EXPECT_GT(attacked.report["rejected_commands"]["by_reason"].value("a second process speaking for the agent id", 0),
+            50)
+      << attacked.report["rejected_commands"].dump();
+  for (const auto& a : attacked.report["agents"]) {
+    EXPECT_GT(a.value("agent_rejected_samples", 0), 50) << a.dump();  // the forged clocks, at least
+  }
+  const std::string a = test::slurp(clean.out + "/ground_truth.csv"),
+                    b = test::slurp(attacked.out + "/ground_truth.csv");
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "a forged sample changed the flight";
 }
 
 TEST(Launch, RealtimeModeFliesTheReferences) {

@@ -2,6 +2,8 @@
 // altitude, then a minimum-jerk straight line to the goal, then hold) with the cascaded controller, over
 // the real DDS boundary (agent/node). Modes for the world's tests:
 //   --bad-commands        before each good command, send bad ones (NaN, negative, huge, unknown id, future tick)
+//                         from a second writer of its own process
+//   --impostor            another process sends well-formed full-throttle commands under this agent's id
 //   --silent-after S      stop answering after S seconds of sim time (the process stays up)
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -20,13 +22,14 @@ int main(int argc, char** argv) {
   CLI::App app("scripted agent (test fixture)");
   std::string scenario_file;
   std::uint32_t id = 0;
-  bool bad_commands = false;
+  bool bad_commands = false, impostor = false;
   double silent_after = std::numeric_limits<double>::infinity();
   double speed = 1.0;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file)->required();
   app.add_option("--id", id)->required();
   app.add_flag("--bad-commands", bad_commands);
+  app.add_flag("--impostor", impostor);
   app.add_option("--silent-after", silent_after);
   app.add_option("--speed", speed, "cruise speed of the straight line [m/s]");
   dds_flags.addTo(app);
@@ -41,11 +44,15 @@ int main(int argc, char** argv) {
   const swarm::dds::DdsOptions dds = dds_flags.finish();
   swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, swarm::agent::AgentLink::membersOf(sc));
   swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
-  std::unique_ptr<swarm::dds::Participant> rogue;
+  // Bad commands come from a second writer of this process (they pass as this agent's and must fail the
+  // world's checks); an impostor is another process that sends well-formed commands under this agent's id.
   std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> rogue_writer;
-  if (bad_commands) {
-    rogue = std::make_unique<swarm::dds::Participant>(dds, "rogue");
-    rogue_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(*rogue);
+  if (bad_commands) rogue_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(link.participant());
+  std::unique_ptr<swarm::dds::Participant> impostor_participant;
+  std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> impostor_writer;
+  if (impostor) {
+    impostor_participant = std::make_unique<swarm::dds::Participant>(dds, "impostor");
+    impostor_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(*impostor_participant);
   }
   std::uint64_t rogue_seq = 1u << 30;
 
@@ -94,6 +101,17 @@ int main(int argc, char** argv) {
       bad(std::numeric_limits<double>::infinity(), id, in.tick);
       bad(500.0, 999, in.tick);     // unknown agent id
       bad(500.0, id, in.tick + 5);  // answers a future tick
+    }
+    if (impostor_writer && in.running && in.tick > 10) {  // after this agent's own commands went out
+      swarm::ControlCommand c;
+      c.agent_id(id);
+      c.header().stamp(in.time);
+      c.header().seq(++rogue_seq);
+      c.tick(in.tick);
+      const double w = sc.vehicle.rotor_speed_max;  // valid, and full throttle: it would change the flight
+      c.rotor_speed({w, w, w, w});
+      c.armed(true);
+      impostor_writer->write(c);
     }
     // Status first: the command announces the status version it follows (the lockstep barrier).
     if (in.tick % 50 == 0 || !in.running) {

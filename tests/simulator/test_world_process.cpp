@@ -100,14 +100,15 @@ TEST(WorldProcess, LockstepRunsAreIdenticalBitForBit) {
 TEST(WorldProcess, BadCommandsAreRejectedCountedAndNeverApplied) {
   const MissionRun clean = test::runMission(threeAgents());
   MissionSetup setup = threeAgents();
-  setup.agent_args = {{"--bad-commands"}, {"--bad-commands"}, {"--bad-commands"}};
+  setup.agent_args = {{"--bad-commands", "--impostor"}, {"--bad-commands", "--impostor"}, {"--bad-commands"}};
   const MissionRun bad = test::runMission(setup);
   ASSERT_EQ(clean.world_exit, 0) << clean.world_log;
   ASSERT_EQ(bad.world_exit, 0) << bad.world_log;
   const nlohmann::json& rej = bad.report["rejected_commands"];
   EXPECT_GT(rej["total"].get<int>(), 3 * 5 * 1000);
-  for (const char* reason : {"non-finite rotor speed", "negative rotor speed", "rotor speed above the maximum",
-                             "unknown agent id", "answers a tick that has not happened"}) {
+  for (const char* reason :
+       {"non-finite rotor speed", "negative rotor speed", "rotor speed above the maximum", "unknown agent id",
+        "answers a tick that has not happened", "a second process speaking for the agent id"}) {
     EXPECT_GT(rej["by_reason"].value(reason, 0), 1000) << reason;
   }
   EXPECT_GT(rej["unknown_agent"].get<int>(), 1000);
