@@ -5,7 +5,6 @@
 // end. Without a registry the base image comes from deploy/make-base-image. Every container, network and image
 // the test makes is removed.
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -127,20 +126,25 @@ class Engine {
   std::unique_ptr<ChildProcess> daemon_;
 };
 
-// True inside a chroot: the root directory is not init's.
-bool inChroot() {
-  struct stat own {
-  }, init{};
-  return stat("/", &own) == 0 && stat("/proc/1/root/", &init) == 0 &&
-         (own.st_dev != init.st_dev || own.st_ino != init.st_ino);
+// False inside a chroot into a plain folder: no mount of this process's mount table sits at "/" (the mount
+// that holds the folder is mounted outside it, so it is not listed).
+bool rootIsAMountPoint() {
+  std::istringstream in(test::slurp("/proc/self/mountinfo"));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string id, parent, device, root, mount_point;
+    if (fields >> id >> parent >> device >> root >> mount_point && mount_point == "/") return true;
+  }
+  return false;
 }
 
 TEST(Docker, ComposeFliesTheDefaultMissionInContainersOnAnInternalNetwork) {
   ASSERT_EQ(geteuid(), 0u) << "the docker label needs root (CI runs as root): it installs and starts the engine";
-  if (inChroot()) {
-    // dockerd refuses to start without the cgroup hierarchies ("Devices cgroup isn't mounted"), which a chroot's
-    // fresh /sys does not have, and runc needs a root it can pivot_root from. A machine or a VM runs it.
-    GTEST_SKIP() << "inside a chroot: a Docker engine can not run here";
+  if (!rootIsAMountPoint()) {
+    // A chroot: dockerd refuses to start without the cgroup hierarchies ("Devices cgroup isn't mounted"), which
+    // a chroot's fresh /sys does not have, and runc needs a root it can pivot_root from. A machine or a VM runs it.
+    GTEST_SKIP() << "inside a chroot (/ is not a mount point): a Docker engine can not run here";
   }
   Engine engine;
   ASSERT_TRUE(engine.ok()) << engine.error();
