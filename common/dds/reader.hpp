@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -113,6 +114,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return foreign_;
   }
+  // With a pin: only a sample that passes `check` pins its key (or the topic) to its writer, so that a process
+  // sending garbage before the real one starts does not lock it out; other samples of an unpinned key pass on
+  // (to be refused by the caller's own validation). Set before samples arrive.
+  void pinOnlyWhen(std::function<bool(const T&)> check) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pin_check_ = std::move(check);
+  }
   // Samples dropped because another writer owns their key (or the topic), by key.
   std::map<std::uint32_t, std::uint64_t> intruders() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -152,7 +160,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
         ++foreign_;
         continue;
       }
-      if (!owns(Traits::key(sample), info.publication_handle)) {
+      if (!owns(sample, info.publication_handle)) {
         ++intruders_[Traits::key(sample)];
         continue;
       }
@@ -173,13 +181,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
 
   // Whether `writer` may speak for `key`; the first writer to do so is pinned (caller holds mutex_).
-  bool owns(std::uint32_t key, const eprosima::fastrtps::rtps::InstanceHandle_t& writer) {
+  bool owns(const T& sample, const eprosima::fastrtps::rtps::InstanceHandle_t& writer) {
     if (options_.pin == WriterPin::kAny) return true;
-    const std::uint32_t slot = options_.pin == WriterPin::kOneWriter ? 0u : key;
+    const std::uint32_t slot = options_.pin == WriterPin::kOneWriter ? 0u : Traits::key(sample);
     const auto process = eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix;
     const auto it = owners_.find(slot);
     if (it == owners_.end()) {
-      owners_.emplace(slot, process);
+      if (!pin_check_ || pin_check_(sample)) owners_.emplace(slot, process);
       return true;
     }
     return it->second == process;
@@ -217,6 +225,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t foreign_ = 0;
   std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
   std::map<std::uint32_t, std::uint64_t> intruders_;
+  std::function<bool(const T&)> pin_check_;
   int alive_writers_ = 0;
 };
 

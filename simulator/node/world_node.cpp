@@ -112,9 +112,13 @@ class WorldNode {
         collision_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
         command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kPerKey}),
-        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kPerKey}),
+        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
+    // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
+    // must not lock the agent out).
+    command_r_.pinOnlyWhen(
+        [this](const ControlCommand& c) { return sim_.indexOf(c.agent_id()) >= 0 && contentProblem(c).empty(); });
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
     // Each vehicle's ground truth and scans go to its own partition: over the wire, agent K receives only its
     // own (a scan is ~50-100 kB, 10 Hz; every agent receiving every scan cost N times the lidar bandwidth).
@@ -269,6 +273,18 @@ class WorldNode {
     if (n <= 10 || n % 1000 == 0) spdlog::warn("rejected swarm/control sample #{} from agent {}: {}", n, id, reason);
   }
 
+  // What is wrong with a command in itself ("" if nothing), whoever sent it.
+  std::string contentProblem(const ControlCommand& c) const {
+    const double max = sc_.vehicle.rotor_speed_max;
+    for (double w : c.rotor_speed()) {
+      if (!std::isfinite(w)) return "non-finite rotor speed";
+      if (w < 0.0) return "negative rotor speed";
+      if (w > max + 1e-6) return "rotor speed above the maximum";
+    }
+    if (!std::isfinite(c.header().stamp())) return "non-finite stamp";
+    return "";
+  }
+
   void collectCommands() {
     for (const auto& [id, n] : command_r_.intruders()) {
       for (std::uint64_t& seen = command_intruders_[id]; seen < n; ++seen) {
@@ -282,18 +298,7 @@ class WorldNode {
         continue;
       }
       Slot& s = slots_[static_cast<std::size_t>(index)];
-      std::string why;
-      const double max = sc_.vehicle.rotor_speed_max;
-      for (double w : c.rotor_speed()) {
-        if (!std::isfinite(w))
-          why = "non-finite rotor speed";
-        else if (w < 0.0)
-          why = "negative rotor speed";
-        else if (w > max + 1e-6)
-          why = "rotor speed above the maximum";
-        if (!why.empty()) break;
-      }
-      if (why.empty() && !std::isfinite(c.header().stamp())) why = "non-finite stamp";
+      std::string why = contentProblem(c);
       if (why.empty() && c.header().seq() <= s.last_seq) why = "sequence number not newer than the last one";
       if (why.empty() && c.tick() > sim_.tick()) why = "answers a tick that has not happened";
       if (!why.empty()) {

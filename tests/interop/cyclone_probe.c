@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
       c.agent_id = 999;  /* not in the scenario */
       for (int i = 0; i < 4; ++i) c.rotor_speed[i] = 500.0;
       if (dds_write(control, &c) == DDS_RETCODE_OK) ++written;
-      c.agent_id = 1;    /* a real agent, but a non-finite rotor speed */
+      c.agent_id = 1;    /* a real agent's id, taken by that agent's own process (and a non-finite rotor speed) */
       c.rotor_speed[2] = NAN;
       if (dds_write(control, &c) == DDS_RETCODE_OK) ++written;
     }

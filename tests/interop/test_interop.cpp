@@ -106,10 +106,11 @@ TEST(Interop, CycloneDdsExchangesSamplesWithARunningMission) {
     EXPECT_GT(goal_status[a.id], 0) << "agent " << a.id;
   }
   EXPECT_GT(pose_checked, 300);
-  // Cyclone's commands reached the world, were decoded and refused for what they said.
+  // Cyclone's commands reached the world, were decoded and refused for what they said: an id not in the
+  // scenario, and an id that another process (the real agent 1) already speaks for.
   const auto& reasons = l.report["rejected_commands"]["by_reason"];
   EXPECT_GT(reasons.value("unknown agent id", 0), 0) << reasons.dump();
-  EXPECT_GT(reasons.value("non-finite rotor speed", 0), 0) << reasons.dump();
+  EXPECT_GT(reasons.value("a second process speaking for the agent id", 0), 0) << reasons.dump();
 }
 
 }  // namespace
