@@ -465,7 +465,9 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
 }
 
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
-  publishPose(tick.time, o.estimate, o.position_sigma);
+  // A pose is stamped with the time of the state it describes: in realtime the own ground truth can be newer
+  // than the tick being answered (in lockstep the two are the same).
+  publishPose(o.estimate.stamp, o.estimate, o.position_sigma);
   if (o.path) publishPath(tick.time, *o.path);
   for (const planning::PriorityMessage& m : o.messages) publishPriority(tick.time, m);
   if (o.trajectory) publishTrajectory(tick.time, *o.trajectory);
