@@ -26,7 +26,7 @@ skyswarm_library(swarm_agent_core
 
 # The DDS boundary of the agent process (peer_samples is its DDS-free selection logic).
 skyswarm_library(swarm_agent_node
-  SOURCES node/agent_link.cpp node/peer_samples.cpp
+  SOURCES node/agent_link.cpp node/peer_samples.cpp node/sample_checks.cpp
   DEPS swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
 
 skyswarm_executable(swarm-agent SOURCES main.cpp

@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
     std::optional<swarm::UniformBSpline> reference;
     if (!reference_file.empty()) reference = swarm::agent::loadReferenceFile(reference_file);
     const swarm::dds::DdsOptions dds = dds_flags.finish();
-    swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, swarm::agent::AgentLink::membersOf(sc));
+    swarm::agent::AgentLink link(dds, id, sc);
     swarm::agent::AgentCore core(sc, id, std::move(reference));
     spdlog::info("agent {} up: start [{:.1f}, {:.1f}, {:.1f}] goal [{:.1f}, {:.1f}, {:.1f}], DDS domain {}", id,
                  me->start.x(), me->start.y(), me->start.z(), me->goal.x(), me->goal.y(), me->goal.z(), dds.domain);

@@ -10,6 +10,7 @@
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
+#include "agent/node/sample_checks.hpp"
 #include "common/scenario/scenario.hpp"
 
 namespace swarm::agent {
@@ -18,26 +19,6 @@ namespace {
 using dds::finite;
 using dds::toEigen;
 using dds::toIdl;
-
-constexpr std::size_t kMaxRays = 4'000'000;
-constexpr std::size_t kMaxAgentsInClock = 4096;
-constexpr std::size_t kMaxWaypoints = 10'000;
-constexpr std::size_t kMaxControlPoints = 10'000;
-constexpr double kMaxCoordinate = 1e6;  // [m]: anything farther is not a place in a mission
-
-bool sanePoints(const std::vector<Vec3>& points) {
-  return std::all_of(points.begin(), points.end(), [](const Vec3& p) {
-    return finite(p) && std::abs(p.x()) < kMaxCoordinate && std::abs(p.y()) < kMaxCoordinate &&
-           std::abs(p.z()) < kMaxCoordinate;
-  });
-}
-
-std::vector<Eigen::Vector3d> toEigen(const std::vector<Vec3>& points) {
-  std::vector<Eigen::Vector3d> out;
-  out.reserve(points.size());
-  for (const Vec3& p : points) out.push_back(dds::toEigen(p));
-  return out;
-}
 
 std::vector<Vec3> toIdl(const std::vector<Eigen::Vector3d>& points) {
   std::vector<Vec3> out;
@@ -59,12 +40,14 @@ void fillTiming(StageTiming& out, const TimingStats& s) {
 
 }  // namespace
 
-AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
-                     const std::vector<Member>& members)
-    : id_(agent_id), rotor_speed_max_(rotor_speed_max) {
-  for (const Member& m : members) {
-    if (m.id != agent_id) peers_.emplace_back(m.id, m.priority);
+AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario) : id_(agent_id) {
+  for (const AgentSpec& a : scenario.agents) {
+    if (a.id != agent_id) peers_.emplace_back(a.id, a.priority);
   }
+  limits_.rotor_speed_max = scenario.vehicle.rotor_speed_max;
+  limits_.lidar_channels = scenario.world.lidar.channels;
+  limits_.lidar_azimuth_count = scenario.world.lidar.azimuthCount();
+  limits_.max_agents = scenario.agents.size();
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
   // The world's topics are the first world's alone (dds::WriterPin). Peers' topics are not pinned: a process
   // that wrote first under a peer's id (before the peer had started) would lock the peer out; their samples
@@ -99,12 +82,6 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, dou
 
 AgentLink::~AgentLink() = default;
 
-std::vector<AgentLink::Member> AgentLink::membersOf(const Scenario& scenario) {
-  std::vector<Member> out;
-  for (const AgentSpec& a : scenario.agents) out.push_back({a.id, a.priority});
-  return out;
-}
-
 void AgentLink::reject(const std::string& what) {
   ++rejected_;
   // The first few in full, then a reminder every thousand (a flood must not drown the log).
@@ -112,9 +89,9 @@ void AgentLink::reject(const std::string& what) {
 }
 
 template <class R>
-void AgentLink::countIntruders(const R& reader, const char* topic) {
+void AgentLink::countDropped(const R& reader, const char* topic) {
   for (const auto& [key, n] : reader.intruders()) {
-    std::uint64_t& seen = intruders_seen_[std::string(topic) + " " + std::to_string(key)];
+    std::uint64_t& seen = dropped_seen_[std::string(topic) + " " + std::to_string(key)];
     if (n <= seen) continue;
     if (seen == 0) {
       spdlog::warn("{} samples for agent {} from a second process (the first one to write them owns them): dropped",
@@ -123,94 +100,22 @@ void AgentLink::countIntruders(const R& reader, const char* topic) {
     rejected_ += n - seen;
     seen = n;
   }
+  std::uint64_t& seen = dropped_seen_[std::string(topic) + " malformed"];
+  if (const std::uint64_t n = reader.malformed(); n > seen) {
+    if (seen == 0) spdlog::warn("{} samples that do not decode: dropped", topic);
+    rejected_ += n - seen;
+    seen = n;
+  }
 }
 
-void AgentLink::countIntruders() {
-  countIntruders(*clock_, "swarm/clock");
-  countIntruders(*ground_truth_, "swarm/ground_truth");
-  countIntruders(*lidar_, "swarm/lidar");
-}
-
-bool AgentLink::convertGroundTruth(const GroundTruth& g, OwnState& out) {
-  if (g.agent_id() != id_) return false;
-  if (!std::isfinite(g.header().stamp()) || !finite(g.position()) || !finite(g.velocity()) ||
-      !finite(g.acceleration()) || !finite(g.orientation()) || !finite(g.angular_velocity())) {
-    reject("swarm/ground_truth with a non-finite field");
-    return false;
-  }
-  const Eigen::Quaterniond q = toEigen(g.orientation());
-  if (std::abs(q.norm() - 1.0) > 1e-3) {
-    reject("swarm/ground_truth with a non-unit quaternion");
-    return false;
-  }
-  if (g.state() > VEHICLE_LOST) {
-    reject("swarm/ground_truth with an unknown vehicle state");
-    return false;
-  }
-  for (double w : g.rotor_speed()) {
-    if (!std::isfinite(w) || w < 0.0 || w > 1.5 * rotor_speed_max_) {
-      reject("swarm/ground_truth with an impossible rotor speed");
-      return false;
-    }
-  }
-  if (!std::isfinite(g.command_stamp()) || g.command_stamp() > g.header().stamp()) {
-    reject("swarm/ground_truth with a command stamp that is not finite or after the state's");
-    return false;
-  }
-  out.stamp = g.header().stamp();
-  out.position = toEigen(g.position());
-  out.velocity = toEigen(g.velocity());
-  out.acceleration = toEigen(g.acceleration());
-  out.orientation = q.normalized();
-  out.angular_velocity = toEigen(g.angular_velocity());
-  for (std::size_t i = 0; i < 4; ++i) out.rotor_speed[i] = g.rotor_speed()[i];
-  out.command_stamp = g.command_stamp();
-  out.condition = static_cast<VehicleCondition>(g.state());
-  return true;
-}
-
-bool AgentLink::convertScan(const LidarScan& s, LidarScanData& out) {
-  const std::size_t rays = static_cast<std::size_t>(s.channels()) * s.azimuth_count();
-  if (s.agent_id() != id_ || s.channels() == 0 || s.azimuth_count() == 0 || rays > kMaxRays ||
-      s.ranges().size() != rays || s.points().size() > rays) {
-    reject("swarm/lidar with inconsistent sizes");
-    return false;
-  }
-  if (!std::isfinite(s.header().stamp()) || !finite(s.sensor_position()) || !finite(s.sensor_orientation()) ||
-      !std::isfinite(s.elevation_min()) || !std::isfinite(s.elevation_max()) || !std::isfinite(s.azimuth_step()) ||
-      !(s.range_max() > 0.0) || !std::isfinite(s.range_max()) || !(s.range_min() >= 0.0)) {
-    reject("swarm/lidar with a non-finite or impossible geometry field");
-    return false;
-  }
-  for (float r : s.ranges()) {
-    if (!std::isfinite(r) || r < 0.0f || r > static_cast<float>(s.range_max()) * 1.01f + 1.0f) {
-      reject("swarm/lidar with an impossible range");
-      return false;
-    }
-  }
-  out.agent_id = s.agent_id();
-  out.seq = s.header().seq();
-  out.stamp = s.header().stamp();
-  out.sensor_position = toEigen(s.sensor_position());
-  out.sensor_orientation = toEigen(s.sensor_orientation()).normalized();
-  out.channels = static_cast<int>(s.channels());
-  out.azimuth_count = static_cast<int>(s.azimuth_count());
-  out.elevation_min = s.elevation_min();
-  out.elevation_max = s.elevation_max();
-  out.azimuth_step = s.azimuth_step();
-  out.range_min = s.range_min();
-  out.range_max = s.range_max();
-  out.ranges = s.ranges();
-  out.points.clear();
-  out.points.reserve(s.points().size());
-  for (const Point3f& p : s.points()) {
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
-      reject("swarm/lidar with a non-finite point");
-      return false;
-    }
-    out.points.emplace_back(p.x(), p.y(), p.z());
-  }
-  return true;
+void AgentLink::countDropped() {
+  countDropped(*clock_, "swarm/clock");
+  countDropped(*ground_truth_, "swarm/ground_truth");
+  countDropped(*lidar_, "swarm/lidar");
+  countDropped(*peer_poses_, "swarm/pose");
+  countDropped(*peer_paths_, "swarm/path");
+  countDropped(*peer_trajectories_, "swarm/trajectory");
+  countDropped(*peer_priorities_, "swarm/priority");
 }
 
 PeerSamples* AgentLink::peer(std::uint32_t id) {
@@ -229,93 +134,40 @@ PeerSamples* AgentLink::sender(std::uint32_t id, const char* topic) {
 // Every sample is validated once, in arrival order, and filed by version (peer_samples.hpp): a rejected one
 // is counted and filed as rejected, so a tick listing it falls back to the peer's previous valid sample.
 void AgentLink::takePeerSamples() {
+  // Files one sample of `peer` under `version`: accepted when `check` finds nothing wrong, else counted and
+  // filed as rejected.
+  auto file = [this](auto& history, std::uint64_t version, const std::string& problem, auto&& value) {
+    if (!problem.empty()) {
+      reject(problem);
+      history.add(version, std::nullopt);
+    } else {
+      history.add(version, std::move(value));
+    }
+  };
   for (const Pose& p : peer_poses_->take()) {
     PeerSamples* ps = sender(p.agent_id(), "swarm/pose");
     if (ps == nullptr || p.header().seq() <= ps->poses.received()) continue;
-    std::optional<PoseSample> sample;
-    if (!std::isfinite(p.header().stamp()) || !sanePoints({p.position()}) || !finite(p.velocity()) ||
-        !std::isfinite(p.position_sigma()) || p.position_sigma() < 0.0) {
-      reject("swarm/pose of agent " + std::to_string(p.agent_id()) + " with a non-finite field");
-    } else {
-      sample = PoseSample{p.header().stamp(), toEigen(p.position()), toEigen(p.velocity()), p.position_sigma()};
-    }
-    ps->poses.add(p.header().seq(), std::move(sample));
+    PoseSample sample;
+    file(ps->poses, p.header().seq(), checkPose(p, sample), sample);
   }
   for (const Path& p : peer_paths_->take()) {
     PeerSamples* ps = sender(p.agent_id(), "swarm/path");
     if (ps == nullptr || p.version() <= ps->paths.received()) continue;
-    const std::string who = "swarm/path of agent " + std::to_string(ps->id());
-    std::optional<planning::SharedPath> sample;
-    if (!std::isfinite(p.header().stamp()) || !(std::abs(p.altitude()) < kMaxCoordinate) || !sanePoints({p.goal()})) {
-      reject(who + " with a non-finite or impossible field");
-    } else if (p.waypoints().empty() || p.waypoints().size() > kMaxWaypoints) {
-      reject(who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." + std::to_string(kMaxWaypoints) +
-             ")");
-    } else if (!sanePoints(p.waypoints())) {
-      reject(who + " with a non-finite or impossible waypoint");
-    } else {
-      planning::SharedPath path;
-      path.version = p.version();
-      path.priority = p.priority();
-      path.altitude = p.altitude();
-      path.waypoints = toEigen(p.waypoints());
-      path.goal = dds::toEigen(p.goal());
-      path.reaches_goal = p.reaches_goal();
-      path.stamp = p.header().stamp();
-      sample = std::move(path);
-    }
-    ps->paths.add(p.version(), std::move(sample));
+    planning::SharedPath sample;
+    file(ps->paths, p.version(), checkPath(p, sample), sample);
   }
   for (const Trajectory& t : peer_trajectories_->take()) {
     PeerSamples* ps = sender(t.agent_id(), "swarm/trajectory");
     if (ps == nullptr || t.version() <= ps->trajectories.received()) continue;
-    const std::string who = "swarm/trajectory of agent " + std::to_string(ps->id());
-    const std::size_t n = t.control_points().size();
-    std::optional<planning::SharedTrajectory> sample;
-    if (!std::isfinite(t.header().stamp()) || !std::isfinite(t.start_time()) || !std::isfinite(t.knot_interval()) ||
-        !(t.knot_interval() > 1e-3) || t.knot_interval() > 10.0) {
-      reject(who + " with a non-finite or impossible time field");
-    } else if (t.order() < 2 || t.order() > 10 || n < t.order() || n > kMaxControlPoints) {
-      reject(who + " of order " + std::to_string(t.order()) + " with " + std::to_string(n) +
-             " control points (order 2..10, order.." + std::to_string(kMaxControlPoints) + " points)");
-    } else if (!sanePoints(t.control_points())) {
-      reject(who + " with a non-finite or impossible control point");
-    } else {
-      planning::SharedTrajectory traj;
-      traj.version = t.version();
-      traj.path_version = t.path_version();
-      traj.spline =
-          UniformBSpline(toEigen(t.control_points()), static_cast<int>(t.order()), t.start_time(), t.knot_interval());
-      traj.emergency = t.emergency();
-      traj.stamp = t.header().stamp();
-      sample = std::move(traj);
-    }
-    ps->trajectories.add(t.version(), std::move(sample));
+    planning::SharedTrajectory sample;
+    file(ps->trajectories, t.version(), checkTrajectory(t, sample), sample);
   }
+  const auto known = [this](std::uint32_t id) { return id == id_ || peer(id) != nullptr; };
   for (const Priority& m : peer_priorities_->take()) {
     PeerSamples* ps = sender(m.agent_id(), "swarm/priority");
     if (ps == nullptr || m.version() <= ps->priorities.received()) continue;
-    const bool targeted = m.kind() != PRIORITY_HEARTBEAT;
-    std::optional<planning::PriorityMessage> sample;
-    if (!std::isfinite(m.header().stamp()) || m.kind() > PRIORITY_YIELD) {
-      reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " with an impossible field");
-    } else if (targeted && m.target_agent_id() != id_ && peer(m.target_agent_id()) == nullptr) {
-      reject("swarm/priority of agent " + std::to_string(m.agent_id()) + " about agent " +
-             std::to_string(m.target_agent_id()) + ", which is not in the scenario");
-    } else {
-      planning::PriorityMessage out;
-      out.from = m.agent_id();
-      out.version = m.version();
-      out.level = m.level();
-      out.kind = static_cast<planning::PriorityKind>(m.kind());
-      out.target = m.target_agent_id();
-      out.conflict_path_version = m.conflict_path_version();
-      out.escalation = m.escalation();
-      out.reason = m.reason();
-      out.stamp = m.header().stamp();
-      sample = std::move(out);
-    }
-    ps->priorities.add(m.version(), std::move(sample));
+    planning::PriorityMessage sample;
+    file(ps->priorities, m.version(), checkPriority(m, known, sample), sample);
   }
 }
 
@@ -325,11 +177,8 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
   auto ready = [&]() {
     waiting_for.clear();
     for (const Clock& c : clock_->take()) {
-      const bool sane = std::isfinite(c.header().stamp()) && c.header().stamp() >= 0.0 && std::isfinite(c.dt()) &&
-                        c.dt() > 0.0 && c.dt() <= 1.0 && c.agents().size() <= kMaxAgentsInClock &&
-                        c.phase() <= PHASE_ENDED && c.mode() <= CLOCK_MODE_REALTIME;
-      if (!sane) {
-        reject("swarm/clock with an impossible field");
+      if (const std::string why = checkClock(c, limits_); !why.empty()) {
+        reject(why);
         continue;
       }
       std::uint64_t scan_seq = 0;
@@ -382,7 +231,8 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     }
     OwnState own;
     if (g->header().seq() == bad_ground_truth_seq_) return false;  // rejected (and counted) already
-    if (!convertGroundTruth(*g, own)) {
+    if (const std::string why = checkGroundTruth(*g, limits_, own); !why.empty()) {
+      reject(why);
       bad_ground_truth_seq_ = g->header().seq();
       return false;
     }
@@ -417,7 +267,11 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       }
       if (running) {
         LidarScanData data;
-        if (convertScan(*s, data)) scan = std::move(data);
+        if (const std::string why = checkScan(*s, limits_, data); why.empty()) {
+          scan = std::move(data);
+        } else {
+          reject(why);
+        }
         last_scan_seq_ = s->header().seq();
       }
     }
@@ -481,11 +335,17 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.header().stamp(tick.time);
   c.header().seq(++command_seq_);
   c.tick(tick.tick);
+  // Rotor speeds are clamped to what the motors can do. A non-finite one is a fault of this agent: it goes out
+  // as it is, and the world flies the vehicle's failsafe (never a silent "motors off").
   std::array<double, 4> w;
-  for (int i = 0; i < 4; ++i) {
-    w[static_cast<std::size_t>(i)] = std::isfinite(rotor_speed[static_cast<std::size_t>(i)])
-                                         ? std::clamp(rotor_speed[static_cast<std::size_t>(i)], 0.0, rotor_speed_max_)
-                                         : 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    w[i] = std::isfinite(rotor_speed[i]) ? std::clamp(rotor_speed[i], 0.0, limits_.rotor_speed_max) : rotor_speed[i];
+    if (!std::isfinite(w[i]) && !faulted_) {
+      faulted_ = true;
+      spdlog::error("tick {}: the controller produced a non-finite rotor speed; the world takes the vehicle over "
+                    "(failsafe)",
+                    tick.tick);
+    }
   }
   c.rotor_speed(w);
   c.armed(armed);
@@ -523,7 +383,7 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   fillTiming(s.frontend(), r.frontend);
   fillTiming(s.backend(), r.backend);
   fillTiming(s.control(), r.control);
-  countIntruders();
+  countDropped();
   s.rejected_samples(static_cast<std::uint32_t>(rejected_));
   s.replans(static_cast<std::uint32_t>(r.replans));
   status_->write(s);

@@ -18,6 +18,7 @@
 
 #include "agent/core/agent_core.hpp"
 #include "agent/node/peer_samples.hpp"
+#include "agent/node/sample_checks.hpp"
 #include "common/core/wakeup.hpp"
 #include "common/dds/options.hpp"
 
@@ -48,14 +49,8 @@ enum class TickStatus { kTick, kEnded, kTimeout };
 
 class AgentLink {
  public:
-  // Every agent of the scenario with its initial priority (samples from other ids are rejected).
-  struct Member {
-    std::uint32_t id;
-    int priority;
-  };
-  AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, double rotor_speed_max,
-            const std::vector<Member>& members);
-  static std::vector<Member> membersOf(const Scenario& scenario);
+  // Samples from ids that are not the scenario's are rejected, and sizes are checked against its sensors.
+  AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario);
   ~AgentLink();
   AgentLink(const AgentLink&) = delete;
   AgentLink& operator=(const AgentLink&) = delete;
@@ -68,7 +63,8 @@ class AgentLink {
   // then the command, which announces their versions (the lockstep barrier).
   void answer(const TickInput& tick, const TickOutput& output);
 
-  // The command answering `tick`; rotor speeds are clamped to [0, rotor_speed_max] before they leave.
+  // The command answering `tick`; rotor speeds are clamped to [0, rotor_speed_max] before they leave, and a
+  // non-finite one is sent as it is (a fault: the world flies the failsafe).
   void sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed);
   // The own pose estimate for peers.
   void publishPose(double stamp, const OwnState& estimate, double position_sigma);
@@ -86,12 +82,11 @@ class AgentLink {
   std::uint32_t id() const { return id_; }
 
  private:
-  // Samples the readers dropped as another process's (dds::WriterPin) count as rejected; logged once per key.
-  void countIntruders();
+  // Samples the readers dropped (another process's under a pinned id, dds::WriterPin; bytes that do not decode)
+  // count as rejected; logged once per topic and key.
+  void countDropped();
   template <class R>
-  void countIntruders(const R& reader, const char* topic);
-  bool convertGroundTruth(const GroundTruth& g, OwnState& out);
-  bool convertScan(const LidarScan& s, LidarScanData& out);
+  void countDropped(const R& reader, const char* topic);
   void takePeerSamples();
   // The peer a sample is from; null for our own and (rejected, counted) for a stranger.
   PeerSamples* sender(std::uint32_t id, const char* topic);
@@ -100,7 +95,7 @@ class AgentLink {
   std::uint32_t unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous);
 
   std::uint32_t id_;
-  double rotor_speed_max_;
+  SampleLimits limits_;
   Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<Clock>> clock_;
@@ -138,7 +133,8 @@ class AgentLink {
   std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
   std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
   std::uint64_t rejected_ = 0;
-  std::map<std::string, std::uint64_t> intruders_seen_;  // by "topic key"
+  bool faulted_ = false;  // a non-finite command went out
+  std::map<std::string, std::uint64_t> dropped_seen_;  // by "topic key" and "topic malformed"
 };
 
 }  // namespace swarm::agent

@@ -14,6 +14,7 @@
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
+#include "simulator/node/command_check.hpp"
 #include "simulator/report/mission_recorder.hpp"
 #include "simulator/sim/world_sim.hpp"
 
@@ -118,7 +119,9 @@ class WorldNode {
     // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
     // must not lock the agent out).
     command_r_.pinOnlyWhen(
-        [this](const ControlCommand& c) { return sim_.indexOf(c.agent_id()) >= 0 && contentProblem(c).empty(); });
+        [this](const ControlCommand& c) {
+          return sim_.indexOf(c.agent_id()) >= 0 && commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
+        });
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
     // Each vehicle's ground truth and scans go to its own partition: over the wire, agent K receives only its
     // own (a scan is ~50-100 kB, 10 Hz; every agent receiving every scan cost N times the lidar bandwidth).
@@ -273,19 +276,10 @@ class WorldNode {
     if (n <= 10 || n % 1000 == 0) spdlog::warn("rejected swarm/control sample #{} from agent {}: {}", n, id, reason);
   }
 
-  // What is wrong with a command in itself ("" if nothing), whoever sent it.
-  std::string contentProblem(const ControlCommand& c) const {
-    const double max = sc_.vehicle.rotor_speed_max;
-    for (double w : c.rotor_speed()) {
-      if (!std::isfinite(w)) return "non-finite rotor speed";
-      if (w < 0.0) return "negative rotor speed";
-      if (w > max + 1e-6) return "rotor speed above the maximum";
-    }
-    if (!std::isfinite(c.header().stamp())) return "non-finite stamp";
-    return "";
-  }
-
   void collectCommands() {
+    for (std::uint64_t n = command_r_.malformed(); command_malformed_ < n; ++command_malformed_) {
+      reject(0, "a sample that does not decode");
+    }
     for (const auto& [id, n] : command_r_.intruders()) {
       for (std::uint64_t& seen = command_intruders_[id]; seen < n; ++seen) {
         reject(id, "a second process speaking for the agent id");
@@ -298,7 +292,17 @@ class WorldNode {
         continue;
       }
       Slot& s = slots_[static_cast<std::size_t>(index)];
-      std::string why = contentProblem(c);
+      // A non-finite rotor speed from the agent that owns the id (it joined, so its writer holds the id) is
+      // the agent's fault, not a sample to skip: its vehicle flies the failsafe at once and leaves the mission.
+      if (s.joined && !s.lost && c.header().seq() > s.last_seq && !finiteRotorSpeeds(c)) {
+        spdlog::error("agent {} commanded a non-finite rotor speed at tick {}: a fault, its vehicle goes to failsafe",
+                      c.agent_id(), sim_.tick());
+        reject(c.agent_id(), "non-finite rotor speed (a fault: the vehicle went to failsafe)");
+        s.lost = true;
+        sim_.declareLost(static_cast<std::size_t>(index));
+        continue;
+      }
+      std::string why = commandProblem(c, sc_.vehicle.rotor_speed_max);
       if (why.empty() && c.header().seq() <= s.last_seq) why = "sequence number not newer than the last one";
       if (why.empty() && c.tick() > sim_.tick()) why = "answers a tick that has not happened";
       if (!why.empty()) {
@@ -532,6 +536,7 @@ class WorldNode {
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id
+  std::uint64_t command_malformed_ = 0;                       // counted so far
   dds::Reader<Status> status_r_;
   std::vector<Slot> slots_;
   std::vector<LidarScan> scans_;

@@ -1,8 +1,9 @@
 // Test fixture standing in for swarm-agent: it flies a scripted reference (vertical take-off to the start
 // altitude, then a minimum-jerk straight line to the goal, then hold) with the cascaded controller, over
 // the real DDS boundary (agent/node). Modes for the world's tests:
-//   --bad-commands        before each good command, send bad ones (NaN, negative, huge, unknown id, future tick)
+//   --bad-commands        before each good command, send bad ones (negative, huge, unknown id, future tick)
 //                         from a second writer of its own process
+//   --nan-after S         its own commands carry a NaN rotor speed after S seconds of sim time (a fault)
 //   --impostor            another process sends well-formed full-throttle commands under this agent's id
 //   --silent-after S      stop answering after S seconds of sim time (the process stays up)
 #include <spdlog/spdlog.h>
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   std::uint32_t id = 0;
   bool bad_commands = false, impostor = false;
   double silent_after = std::numeric_limits<double>::infinity();
+  double nan_after = std::numeric_limits<double>::infinity();
   double speed = 1.0;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file)->required();
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
   app.add_flag("--bad-commands", bad_commands);
   app.add_flag("--impostor", impostor);
   app.add_option("--silent-after", silent_after);
+  app.add_option("--nan-after", nan_after);
   app.add_option("--speed", speed, "cruise speed of the straight line [m/s]");
   dds_flags.addTo(app);
   CLI11_PARSE(app, argc, argv);
@@ -42,7 +45,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const swarm::dds::DdsOptions dds = dds_flags.finish();
-  swarm::agent::AgentLink link(dds, id, sc.vehicle.rotor_speed_max, swarm::agent::AgentLink::membersOf(sc));
+  swarm::agent::AgentLink link(dds, id, sc);
   swarm::control::CascadedController controller(swarm::control::ControllerParams(), sc.vehicle);
   // Bad commands come from a second writer of this process (they pass as this agent's and must fail the
   // world's checks); an impostor is another process that sends well-formed commands under this agent's id.
@@ -95,10 +98,8 @@ int main(int argc, char** argv) {
         c.armed(true);
         rogue_writer->write(c);
       };
-      bad(std::numeric_limits<double>::quiet_NaN(), id, in.tick);
       bad(-100.0, id, in.tick);
       bad(1e9, id, in.tick);
-      bad(std::numeric_limits<double>::infinity(), id, in.tick);
       bad(500.0, 999, in.tick);     // unknown agent id
       bad(500.0, id, in.tick + 5);  // answers a future tick
     }
@@ -121,6 +122,7 @@ int main(int argc, char** argv) {
       r.distance_to_goal = (in.own.position - me->goal).norm();
       link.publishStatus(in.time, r);
     }
+    if (in.time > nan_after) rotors[0] = std::numeric_limits<double>::quiet_NaN();
     link.sendCommand(in, rotors, armed);
   }
   return 0;

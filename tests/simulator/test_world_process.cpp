@@ -107,7 +107,7 @@ TEST(WorldProcess, BadCommandsAreRejectedCountedAndNeverApplied) {
   const nlohmann::json& rej = bad.report["rejected_commands"];
   EXPECT_GT(rej["total"].get<int>(), 3 * 5 * 1000);
   for (const char* reason :
-       {"non-finite rotor speed", "negative rotor speed", "rotor speed above the maximum", "unknown agent id",
+       {"negative rotor speed", "rotor speed above the maximum", "unknown agent id",
         "answers a tick that has not happened", "a second process speaking for the agent id"}) {
     EXPECT_GT(rej["by_reason"].value(reason, 0), 1000) << reason;
   }
@@ -150,6 +150,37 @@ TEST(WorldProcess, SilentAgentIsDeclaredLostAndTheMissionGoesOn) {
   }
   ASSERT_NE(last2, nullptr);
   EXPECT_LT(last2->z, 0.3);
+}
+
+// A non-finite rotor speed from the agent itself is its fault: the world flies that vehicle's failsafe at once
+// (it never turns the motors off), and the others finish.
+TEST(WorldProcess, NonFiniteCommandIsAFaultAndTheVehicleFailsSafe) {
+  MissionSetup setup = threeAgents();
+  setup.agent_args = {{}, {"--nan-after", "3"}, {}};
+  const MissionRun run = test::runMission(setup);
+  EXPECT_EQ(run.world_exit, 1) << run.world_log;
+  const nlohmann::json& r = run.report;
+  EXPECT_EQ(r["lost_agents"], nlohmann::json::array({2}));
+  EXPECT_EQ(r["collisions"]["obstacle"], 0);
+  EXPECT_EQ(r["collisions"]["inter_agent"], 0);
+  EXPECT_EQ(r["agents"][0]["reached_goal"], true);
+  EXPECT_EQ(r["agents"][1]["final_state"], "lost");
+  EXPECT_EQ(r["agents"][2]["reached_goal"], true);
+  EXPECT_EQ(r["rejected_commands"]["by_reason"].value("non-finite rotor speed (a fault: the vehicle went to failsafe)", 0), 1);
+  EXPECT_NE(run.world_log.find("agent 2 commanded a non-finite rotor speed"), std::string::npos) << run.world_log;
+  // It hovered where it was at 3 s, then came down there under the world's autopilot.
+  const auto rows = test::parseGroundTruth(run.ground_truth_csv);
+  const test::GtRow* at_fault = nullptr;
+  const test::GtRow* last2 = nullptr;
+  for (const auto& row : rows) {
+    if (row.id != 2) continue;
+    if (at_fault == nullptr && row.t >= 3.0) at_fault = &row;
+    last2 = &row;
+  }
+  ASSERT_NE(at_fault, nullptr);
+  EXPECT_GT(at_fault->z, 0.5);
+  EXPECT_LT(last2->z, 0.3);
+  EXPECT_LT(std::hypot(last2->x - at_fault->x, last2->y - at_fault->y), 1.0);
 }
 
 TEST(WorldProcess, RealtimeSilentVehicleGoesToFailsafeAfterHalfASecond) {
