@@ -14,6 +14,14 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(SKYSWARM_WERROR "Treat warnings in the project's own code as errors" ON)
 option(SKYSWARM_BUILD_TESTS "Build the tests and benchmarks" ON)
+# The sanitizer build (scripts/swarm test makes one in build-sanitize/ with clang): everything compiled with
+# AddressSanitizer and UndefinedBehaviorSanitizer, any finding fatal; SKYSWARM_FUZZ adds the libFuzzer targets.
+option(SKYSWARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SKYSWARM_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(SKYSWARM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(SkyswarmTargets)

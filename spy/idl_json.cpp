@@ -18,6 +18,11 @@ json timing(const StageTiming& t) {
           {"max_ms", t.max_ms()}, {"total_ms", t.total_ms()},   {"histogram", t.histogram()}};
 }
 // The first members of every topic type.
+// A string off the wire as JSON text: bytes that are not UTF-8 become U+FFFD (an agent's detail can hold any
+// bytes, and JSON output of them would throw).
+json text(const std::string& s) {
+  return json::parse(json(s).dump(-1, ' ', false, json::error_handler_t::replace));
+}
 json base(std::uint32_t agent_id, const Header& h) { return {{"agent_id", agent_id}, {"header", header(h)}}; }
 
 const char* name(ClockMode m) { return m == CLOCK_MODE_LOCKSTEP ? "CLOCK_MODE_LOCKSTEP" : "CLOCK_MODE_REALTIME"; }
@@ -199,7 +204,7 @@ json toJson(const Priority& s) {
   j["target_agent_id"] = s.target_agent_id();
   j["conflict_path_version"] = s.conflict_path_version();
   j["escalation"] = s.escalation();
-  j["reason"] = std::string(s.reason().c_str());
+  j["reason"] = text(s.reason().c_str());
   return j;
 }
 
@@ -221,7 +226,7 @@ json toJson(const Status& s) {
   j["state"] = name(s.state());
   j["goal_reached"] = s.goal_reached();
   j["distance_to_goal"] = s.distance_to_goal();
-  j["detail"] = std::string(s.detail().c_str());
+  j["detail"] = text(s.detail().c_str());
   j["mapping"] = timing(s.mapping());
   j["frontend"] = timing(s.frontend());
   j["backend"] = timing(s.backend());

@@ -12,9 +12,14 @@ target_compile_definitions(swarm_test_support PUBLIC
 
 # skyswarm_test(name SOURCES ... DEPS ... LABELS ... [TIMEOUT s]): one GoogleTest executable, each TEST its own
 # ctest entry (default timeout 300 s).
+# Every unit test executable is also a dependency of skyswarm_unit_tests (the sanitizer build builds only those).
+add_custom_target(skyswarm_unit_tests)
 function(skyswarm_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   skyswarm_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} swarm_test_support GTest::gtest_main)
+  if("unit" IN_LIST ARG_LABELS)
+    add_dependencies(skyswarm_unit_tests ${name})
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
@@ -69,6 +74,8 @@ add_dependencies(test_missions swarm-launch swarm-world swarm-agent)
 skyswarm_library(swarm_test_in_process SOURCES support/in_process_mission.cpp DEPS swarm_agent_core swarm_sim)
 skyswarm_test(test_agent_core SOURCES agent/test_agent_core.cpp DEPS swarm_test_in_process LABELS unit)
 skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_agent_node LABELS unit)
+skyswarm_test(test_sample_checks SOURCES agent/test_sample_checks.cpp DEPS swarm_agent_node LABELS unit)
+add_subdirectory(fuzz)
 skyswarm_test(test_determinism SOURCES agent/test_determinism.cpp DEPS swarm_common LABELS process)
 add_dependencies(test_determinism swarm-world swarm-agent)
 add_subdirectory(spy)

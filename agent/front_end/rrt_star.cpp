@@ -4,7 +4,9 @@
 
 // nanoflann 1.4's dynamic index copies a sub-index whose bounding box is not yet set; GCC 12 flags it where
 // it is inlined here.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include <algorithm>
 #include <cmath>

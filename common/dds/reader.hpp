@@ -126,6 +126,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return intruders_;
   }
+  // Samples whose bytes did not decode as T: dropped.
+  std::uint64_t malformed() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return malformed_;
+  }
   // Samples pushed out of a full queue before the loop took them.
   std::uint64_t overflowed() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -147,15 +152,22 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
  private:
-  static eprosima::fastdds::dds::TopicDataType* makeType() { return new typename Traits::PubSubType(); }
+  static eprosima::fastdds::dds::TopicDataType* makeType() { return new CheckedType<T>(); }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     T sample;
     eprosima::fastdds::dds::SampleInfo info;
     bool any = false;
+    CheckedType<T>::failed() = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
       std::lock_guard<std::mutex> lock(mutex_);
+      if (CheckedType<T>::failed()) {  // bytes that do not decode as T (CheckedType)
+        CheckedType<T>::failed() = false;
+        sample = T();
+        ++malformed_;
+        continue;
+      }
       if (options_.only_key && Traits::key(sample) != *options_.only_key) {
         ++foreign_;
         continue;
@@ -223,6 +235,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
   std::uint64_t foreign_ = 0;
+  std::uint64_t malformed_ = 0;
   std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
   std::map<std::uint32_t, std::uint64_t> intruders_;
   std::function<bool(const T&)> pin_check_;

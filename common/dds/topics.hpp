@@ -2,6 +2,8 @@
 // The DDS contract of docs/design.md in one place: which IDL type travels on which topic. Writers and readers take
 // their QoS from the profile of the same name in deploy/qos/skyswarm_qos.xml.
 
+#include <fastcdr/exceptions/Exception.h>
+
 #include <cstdint>
 
 #include "idl/agent.h"
@@ -35,5 +37,30 @@ SKYSWARM_TOPIC(Trajectory, "swarm/trajectory")
 SKYSWARM_TOPIC(Status, "swarm/status")
 
 #undef SKYSWARM_TOPIC
+
+// The type support every reader and writer registers: the generated one, made safe for samples off the wire.
+// The generated deserialize() lets Fast CDR's BadParamException (a malformed encapsulation) escape, which
+// would end the process from inside the middleware's receive path, and Fast DDS 2.9 ignores a failed
+// deserialization, handing over a half-filled sample as valid. Here both end as a failure that the reader on
+// this thread sees (failed()) and drops, counted (Reader::malformed()).
+template <class T>
+class CheckedType : public TopicTraits<T>::PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = TopicTraits<T>::PubSubType::deserialize(payload, data);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      ok = false;
+    }
+    failed() = !ok;
+    return ok;
+  }
+  // Whether the last deserialize() on this thread failed.
+  static bool& failed() {
+    thread_local bool f = false;
+    return f;
+  }
+};
 
 }  // namespace swarm::dds

@@ -55,7 +55,7 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
 
  private:
-  static eprosima::fastdds::dds::TopicDataType* makeType() { return new typename Traits::PubSubType(); }
+  static eprosima::fastdds::dds::TopicDataType* makeType() { return new CheckedType<T>(); }
   static std::string profileFor(const std::string& topic_name) { return topic_name; }
 
   Participant& participant_;

@@ -109,6 +109,7 @@ TEST(FrontEnd, ReportsBlockedStartGoalAndTimeout) {
   req.goal = {10, 10.5};
   EXPECT_EQ(rrt.plan(m.clearance, req).status, PlanStatus::kGoalBlocked);
   req.goal = {19, 10};  // behind a wall across the whole map
+  req.budget_ms = 1e6;  // the iteration budget runs out, not the clock (a sanitizer build is slow)
   const PlanResult r = rrt.plan(m.clearance, req);
   EXPECT_EQ(r.status, PlanStatus::kTimedOut);
   EXPECT_EQ(r.iterations, p.max_iterations);

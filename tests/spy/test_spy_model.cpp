@@ -189,5 +189,13 @@ TEST(SpyModel, EveryTopicTypeBecomesJsonWithItsIdlNames) {
   EXPECT_EQ(toJson(t)["order"], 6);
 }
 
+// An agent's free text can hold any bytes; the spy shows them (invalid UTF-8 replaced) instead of throwing.
+TEST(SpyModel, TextThatIsNotUtf8IsShownReplaced) {
+  Status s;
+  s.detail("waiting for \xf7 agent 2");
+  const std::string shown = toJson(s).dump();
+  EXPECT_NE(shown.find("waiting for \xef\xbf\xbd agent 2"), std::string::npos) << shown;
+}
+
 }  // namespace
 }  // namespace swarm::spy
