@@ -69,11 +69,14 @@ int main(int argc, char** argv) {
                  scenario_file, scenario.agents.size(), scenario.obstacles.size(), dds.domain, dds.profile,
                  dds.qos_file);
     return static_cast<int>(swarm::sim::runWorld(scenario, dds, options, g_stop));
-  } catch (const swarm::ScenarioError& e) {
+  } catch (const swarm::ScenarioError& e) {  // bad input: exit 2
     spdlog::error("{}", e.what());
     return 2;
-  } catch (const std::exception& e) {
+  } catch (const std::invalid_argument& e) {  // a bad flag or file (DDS options, a reference file)
     spdlog::error("{}", e.what());
     return 2;
+  } catch (const std::exception& e) {  // anything else failed: not the input's fault
+    spdlog::error("{}", e.what());
+    return 1;
   }
 }

@@ -215,8 +215,8 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "swarm-spy: %s\n", e.what());
     return 2;
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // not the input's fault (exit 2 is bad input only)
     std::fprintf(stderr, "swarm-spy: %s\n", e.what());
-    return 2;
+    return 1;
   }
 }

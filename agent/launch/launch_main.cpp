@@ -156,9 +156,12 @@ int main(int argc, char** argv) {
     dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), qos_profile, qos_file);
     dds.resolveNetwork(net_interface, discovery_server);
     swarm::dds::checkParticipantProfile(dds);
-  } catch (const std::exception& e) {
+  } catch (const std::invalid_argument& e) {  // a bad flag: exit 2 is bad input only
     spdlog::error("{}", e.what());
     return 2;
+  } catch (const std::exception& e) {  // e.g. no free domain
+    spdlog::error("{}", e.what());
+    return 1;
   }
 
   std::signal(SIGINT, onSignal);
@@ -202,9 +205,9 @@ int main(int argc, char** argv) {
       ao.stdout_file = out_dir + "/logs/agent-" + std::to_string(a.id) + ".log";
       agents.push_back(std::make_unique<swarm::ChildProcess>(cmd, ao));
     }
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // a process could not be started: not the input's fault
     spdlog::error("{}", e.what());
-    return 2;
+    return 1;
   }
   spdlog::info("mission '{}': world pid {} and {} agents on DDS domain {}; logs in {}/logs", sc.name, world->pid(),
                agents.size(), dds.domain, out_dir);
@@ -304,14 +307,14 @@ int main(int argc, char** argv) {
   std::ifstream in(out_dir + "/report.json");
   if (!in) {
     spdlog::error("the world wrote no report (exit status {}); see {}/logs/world.log", exit_code, out_dir);
-    return exit_code == 0 ? 2 : exit_code;
+    return exit_code == 0 ? 1 : exit_code;
   }
   nlohmann::json report;
   try {
     report = nlohmann::json::parse(in);
   } catch (const std::exception& e) {
     spdlog::error("{}/report.json: {}", out_dir, e.what());
-    return 2;
+    return 1;
   }
   if (!no_plot) {
     const std::string script = swarm::shareDir() + "/plot_mission.py";

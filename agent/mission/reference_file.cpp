@@ -10,15 +10,15 @@ namespace swarm::agent {
 
 UniformBSpline loadReferenceFile(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
+  if (!in) throw std::invalid_argument(path + ": cannot be read");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(path + ": not valid JSON: " + e.what());
+    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
   }
   auto fail = [&](const std::string& key, const std::string& why) -> void {
-    throw std::runtime_error(path + ": " + key + ": " + why);
+    throw std::invalid_argument(path + ": " + key + ": " + why);
   };
   if (!j.is_object()) fail("(file)", "must be a JSON object");
   for (const auto& [key, value] : j.items()) {

@@ -54,8 +54,8 @@ void checkParticipantProfile(const DdsOptions& options) {
   fdds::DomainParticipantQos qos;
   if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(options.profile, qos) !=
       ReturnCode_t::RETCODE_OK) {
-    throw DdsError("--qos-profile " + options.profile + ": no participant profile of that name in QoS file '" +
-                   options.qos_file + "'");
+    throw std::invalid_argument("--qos-profile " + options.profile +
+                                ": no participant profile of that name in QoS file '" + options.qos_file + "'");
   }
 }
 

@@ -19,7 +19,8 @@ struct WorldOptions {
   double timeout_s = 0.0;        // > 0 overrides the scenario's mission timeout [s of sim time]
 };
 
-enum class WorldExit { kSuccess = 0, kMissionFailed = 1, kCouldNotStart = 2 };
+// Exit status 2 is kept for bad input (main.cpp): a mission whose agents never joined failed (1).
+enum class WorldExit { kSuccess = 0, kMissionFailed = 1, kCouldNotStart = 1 };
 
 // Runs one mission to its end. `stop` (set from a signal handler) ends it early as a failure.
 WorldExit runWorld(const Scenario& scenario, const dds::DdsOptions& dds, const WorldOptions& options,
