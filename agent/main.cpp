@@ -7,7 +7,10 @@
 #include <sys/resource.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
+#include <cstdlib>
+#include <limits>
 #include <optional>
 
 #include "agent/core/agent_core.hpp"
@@ -45,6 +48,10 @@ int main(int argc, char** argv) {
                  "front end still plans and shares paths");
   app.add_option("--out", out_dir, "write this agent's maps here at the end (map3d-agent-K.bt, grid2d-agent-K.png)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  std::string fault;
+  app.add_option("--inject-fault", fault,
+                 "fault injection for tests: silent-trajectories@T stops sharing trajectories from sim time T "
+                 "(poses, paths and the flight go on)");
   dds_flags.addTo(app);
   try {
     app.parse(argc, argv);
@@ -62,6 +69,18 @@ int main(int argc, char** argv) {
     if (me == nullptr) {
       spdlog::error("{}: agents: no agent with id {}", scenario_file, id);
       return 2;
+    }
+    double silent_trajectories_from = std::numeric_limits<double>::infinity();
+    if (!fault.empty()) {
+      const std::string kind = "silent-trajectories@";
+      char* end = nullptr;
+      const double t = fault.rfind(kind, 0) == 0 ? std::strtod(fault.c_str() + kind.size(), &end) : NAN;
+      if (!std::isfinite(t) || end == nullptr || *end != '\0') {
+        spdlog::error("--inject-fault {}: expected silent-trajectories@T with T a sim time in seconds", fault);
+        return 2;
+      }
+      silent_trajectories_from = t;
+      spdlog::warn("fault injection: no swarm/trajectory from t = {} s", t);
     }
     std::optional<swarm::UniformBSpline> reference;
     if (!reference_file.empty()) reference = swarm::agent::loadReferenceFile(reference_file);
@@ -84,7 +103,9 @@ int main(int argc, char** argv) {
         spdlog::error("no clock from the world for 30 s; giving up");
         return 1;
       }
-      link.answer(in, core.step(in));
+      swarm::agent::TickOutput out = core.step(in);
+      if (in.time >= silent_trajectories_from) out.trajectory.reset();
+      link.answer(in, out);
       ++ticks;
     }
     if (!out_dir.empty()) {
@@ -98,11 +119,14 @@ int main(int argc, char** argv) {
     spdlog::info("whole process {:.3f} ms of CPU per tick (DDS threads included); {} samples rejected",
                  ticks > 0 ? 1e3 * processCpuSeconds() / static_cast<double>(ticks) : 0.0, link.rejectedSamples());
     return 0;
-  } catch (const swarm::ScenarioError& e) {
+  } catch (const swarm::ScenarioError& e) {  // bad input: exit 2
     spdlog::error("{}", e.what());
     return 2;
-  } catch (const std::exception& e) {
+  } catch (const std::invalid_argument& e) {  // a bad flag or file (DDS options, a reference file)
     spdlog::error("{}", e.what());
     return 2;
+  } catch (const std::exception& e) {  // anything else failed: not the input's fault
+    spdlog::error("{}", e.what());
+    return 1;
   }
 }

@@ -97,3 +97,6 @@ add_dependencies(test_compose swarm-world skyswarm_share)
 skyswarm_test(test_docker SOURCES deploy/test_docker.cpp DEPS swarm_common nlohmann_json::nlohmann_json
   LABELS docker TIMEOUT 3000)
 add_dependencies(test_docker swarm-world skyswarm_share)
+# Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
+skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process)
+add_dependencies(test_faults swarm-world swarm-agent)

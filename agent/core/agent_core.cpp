@@ -121,7 +121,8 @@ TickOutput AgentCore::step(const TickInput& in) {
                            scenario_.planner.replan_rate_hz;
       planner_ = std::make_unique<planning::AgentPlanner>(planningParams(scenario_.planner, in.lockstep),
                                                           planning::AgentGoal{id_, me_.priority, me_.goal, phase},
-                                                          Rng::seedOf(scenario_.seed, kPlannerStream + id_));
+                                                          Rng::seedOf(scenario_.seed, kPlannerStream + id_),
+                                                          planning::PeerFailsafe{scenario_.world.failsafe_timeout_s});
     }
     const double p0 = threadCpuMs();
     planning::PlanningInput pin;

@@ -10,16 +10,21 @@
 namespace swarm::planning {
 namespace {
 
-constexpr double kProgressStep = 0.5;     // getting this much closer to the goal counts as progress [m]
-constexpr double kHeartbeatPeriod = 5.0;  // swarm/priority heartbeat [s]
-constexpr double kPeerRangeMargin = 3.0;  // peers farther than the horizon's reach plus this are ignored [m]
+constexpr double kProgressStep = 0.5;         // getting this much closer to the goal counts as progress [m]
+constexpr double kHeartbeatPeriod = 5.0;      // swarm/priority heartbeat [s]
+constexpr double kPeerRangeMargin = 3.0;      // peers farther than the horizon's reach plus this are ignored [m]
+constexpr double kTrajectoryTolerance = 0.5;  // a peer this far (beyond its sigma) off its trajectory is not on it [m]
+constexpr double kSameTick = 1e-6;            // two commits closer than this in sim time are simultaneous [s]
+constexpr double kTickAllowance = 0.1;        // a down peer's last pose may be this much older than its last command [s]
+constexpr double kMaxDownReach = 3.0;         // a down peer's keep-out is at most this [m]
 
 Eigen::Vector2d xy(const Eigen::Vector3d& p) { return p.head<2>(); }
 
 }  // namespace
 
-AgentPlanner::AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed)
-    : params_(params), me_(me), front_end_(params, seed), horizon_(params) {}
+AgentPlanner::AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed,
+                           const PeerFailsafe& failsafe)
+    : params_(params), me_(me), failsafe_(failsafe), front_end_(params, seed), horizon_(params) {}
 
 // The first replan slot of this agent at least half a period after `time` (a triggered run in between moves
 // the periodic ones no closer than that).
@@ -31,10 +36,14 @@ double AgentPlanner::nextSlot(double time) const {
 
 // Every peer within reach, as the back end sees it: its last trajectory (after its end it rests there: a
 // peer holding at its goal publishes no more), or with none yet, where it is. The keep-out grows once the
-// peer itself has gone silent.
-std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const PlanningInput& in) const {
+// peer itself has gone silent. A trajectory that no longer explains the peer (older than the timeout, with the
+// peer's pose off it: its newer ones are late or lost, or it stopped sharing them) is uncertain: the peer is
+// kept clear of where it is, with the keep-out of silence counted from the timeout, plus the distance it can
+// cover before our next replan.
+std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const PlanningInput& in, std::string& log) {
   std::vector<back_end::PeerTrajectory> out;
-  const double horizon_s = params_.optimizer.horizon_segments * params_.knot_interval;
+  const config::BackEndParams& o = params_.optimizer;
+  const double horizon_s = o.horizon_segments * params_.knot_interval;
   const double reach = 2.0 * params_.v_max * horizon_s + params_.d_uav + kPeerRangeMargin;
   for (const PeerState& p : *in.peers) {
     const bool has_trajectory = p.trajectory.version > 0 && !p.trajectory.spline.empty();
@@ -44,16 +53,52 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
     if ((where - in.position).norm() > reach) continue;
     back_end::PeerTrajectory t;
     t.id = p.id;
+    if (!p.live) {
+      // Counted out by the world: no longer flying its trajectory. It kept its last command for the failsafe
+      // timeout after its last pose, then hovers there and lands: kept clear of that whole reach.
+      const double ts = failsafe_.timeout_s + kTickAllowance;
+      t.extra_keep_out = std::min(o.peer_margin + p.position_sigma + p.velocity.norm() * ts + 0.5 * params_.a_max * ts * ts,
+                                  kMaxDownReach);
+      t.spline = back_end::hoverSpline(where, in.time, params_.knot_interval);
+      out.push_back(std::move(t));
+      continue;
+    }
     const double heard = p.stamp >= 0 ? p.stamp : p.trajectory.stamp;
-    const double silent = p.live ? in.time - heard : 1e3;
-    t.extra_keep_out = back_end::peerKeepOut(params_.optimizer, p.position_sigma, silent);
-    t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
+    const double silent = in.time - heard;
+    t.extra_keep_out = back_end::peerKeepOut(o, p.position_sigma, silent);
+    const double age = in.time - p.trajectory.stamp;
+    bool uncertain = false;
+    if (has_trajectory && p.stamp >= 0 && age > o.trajectory_timeout) {
+      const UniformBSpline& s = p.trajectory.spline;
+      const double off = (s.evaluate(std::clamp(p.stamp, s.startTime(), s.endTime())) - p.position).norm();
+      uncertain = off > kTrajectoryTolerance + p.position_sigma;
+      const bool known = std::find(uncertain_.begin(), uncertain_.end(), p.id) != uncertain_.end();
+      if (uncertain && !known) {
+        uncertain_.push_back(p.id);
+        std::ostringstream why;
+        why.precision(2);
+        why << "agent " << p.id << "'s trajectory is " << age << " s old and its pose " << off
+            << " m off it: keeping clear of where it is";
+        log += (log.empty() ? "" : "; ") + why.str();
+      } else if (!uncertain && known) {
+        uncertain_.erase(std::find(uncertain_.begin(), uncertain_.end(), p.id));
+      }
+    }
+    if (uncertain) {
+      t.extra_keep_out = std::max(t.extra_keep_out, back_end::peerKeepOut(o, p.position_sigma,
+                                                                          age - o.trajectory_timeout + o.peer_timeout)) +
+                         p.velocity.norm() / params_.replan_rate_hz;
+      t.spline = back_end::hoverSpline(where, in.time, params_.knot_interval);
+    } else {
+      t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
+    }
     out.push_back(std::move(t));
   }
   return out;
 }
 
-std::string AgentPlanner::newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers) {
+std::string AgentPlanner::newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers,
+                                          std::string& log) {
   std::string conflict;
   for (const PeerState& p : *in.peers) {
     auto seen = std::find_if(trajectories_seen_.begin(), trajectories_seen_.end(),
@@ -66,11 +111,21 @@ std::string AgentPlanner::newPeerConflict(const PlanningInput& in, const std::ve
     if (t == peers.end() || !horizon_.hasTrajectory() || !conflict.empty()) continue;
     const UniformBSpline& own = horizon_.trajectory();
     const double closest = back_end::closestApproach(own, *t, in.time, own.endTime());
-    if (closest < back_end::requiredSeparation(params_, *t)) {
-      std::ostringstream why;
-      why.precision(2);
-      why << "agent " << p.id << "'s new trajectory comes within " << closest << " m of ours";
+    if (closest >= back_end::requiredSeparation(params_, *t)) continue;
+    // Check-recheck: who moves. A trajectory committed before ours reached us late (ours never saw it), and a
+    // braking peer cannot move: we re-plan. One committed after ours is the peer's to fix (it re-plans when
+    // ours reaches it, by this same rule). Committed at the same tick: the lower-priority agent re-plans.
+    std::ostringstream why;
+    why.precision(2);
+    why << "agent " << p.id << "'s new trajectory comes within " << closest << " m of ours";
+    const double dt = p.trajectory.stamp - committed_at_;
+    const bool ours_to_fix = dt < -kSameTick || p.trajectory.emergency ||
+                             (dt <= kSameTick && front_end::higherPriority(p.priority, p.id, me_.priority, me_.id));
+    if (ours_to_fix) {
       conflict = why.str();
+    } else {
+      log += (log.empty() ? "" : "; ") + why.str() + " (committed after ours: agent " + std::to_string(p.id) +
+             " re-plans)";
     }
   }
   return conflict;
@@ -250,6 +305,7 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, const std::vector<back_en
   t.version = ++trajectory_version_;
   t.path_version = path_.version;
   t.stamp = in.time;
+  committed_at_ = in.time;
   if (r.safe && in.following) {
     t.spline = horizon_.trajectory();
   } else {
@@ -270,6 +326,16 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
     throw std::invalid_argument("AgentPlanner::step needs the map, the peers and the messages");
   }
   PlanningOutput out;
+  for (const PeerState& p : *in.peers) {
+    const auto known = std::find(down_.begin(), down_.end(), p.id);
+    if (!p.live && known == down_.end()) {
+      down_.push_back(p.id);
+      out.log += "agent " + std::to_string(p.id) +
+                 " is down (the world counts it out): keeping clear of its last position and where it can drift; ";
+    } else if (p.live && known != down_.end()) {
+      down_.erase(known);
+    }
+  }
   if (in.time - last_heartbeat_ >= kHeartbeatPeriod) {
     out.messages.push_back(message(PriorityKind::kHeartbeat, 0, in.time));
     last_heartbeat_ = in.time;
@@ -299,7 +365,9 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   }
   std::vector<front_end::PeerPath> peers;
   for (const PeerState& p : *in.peers) {
-    if (p.path.version == 0) continue;
+    // A peer the world counts out goes nowhere: its path binds no one (where it is, the lidar maps and the
+    // back end keeps clear of).
+    if (p.path.version == 0 || !p.live) continue;
     front_end::PeerPath pp;
     pp.id = p.id;
     pp.priority = p.priority;  // its latest announcement (path or heartbeat)
@@ -314,9 +382,9 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   const std::string trigger = frontEndTrigger(in, peers);
   if (!trigger.empty()) runFrontEnd(in, peers, trigger, out);
   if (in.plan_trajectory) {
-    const std::vector<back_end::PeerTrajectory> near = peerTrajectories(in);
+    const std::vector<back_end::PeerTrajectory> near = peerTrajectories(in, out.log);
     // Checked only while following (braking, the next run starts over against every peer anyway).
-    const std::string conflict = in.following ? newPeerConflict(in, near) : std::string();
+    const std::string conflict = in.following ? newPeerConflict(in, near, out.log) : std::string();
     if (!conflict.empty()) {
       out.log += (out.log.empty() ? "" : "; ") + conflict + ": re-planning now";
       need_backend_ = true;

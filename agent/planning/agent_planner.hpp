@@ -54,6 +54,13 @@ struct PlanningOutput {
   std::string log;                             // what happened, for the log (empty: nothing worth saying)
 };
 
+// What the world does with a vehicle whose agent stopped answering (world.failsafe_timeout_s): it keeps the
+// last command this long, then hovers where it is and lands. A peer the world counts out is kept clear of
+// where its last pose says it was, by as far as it can drift before that hover.
+struct PeerFailsafe {
+  double timeout_s = 0.5;
+};
+
 struct AgentGoal {
   std::uint32_t id = 0;
   int priority = 0;
@@ -63,7 +70,8 @@ struct AgentGoal {
 
 class AgentPlanner {
  public:
-  AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed);
+  AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed,
+               const PeerFailsafe& failsafe = {});
 
   PlanningOutput step(const PlanningInput& in);
 
@@ -79,15 +87,19 @@ class AgentPlanner {
   void runFrontEnd(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers,
                    const std::string& trigger, PlanningOutput& out);
   void runBackEnd(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers, PlanningOutput& out);
-  std::vector<back_end::PeerTrajectory> peerTrajectories(const PlanningInput& in) const;
-  // A peer's trajectory that changed since the last call and comes closer to ours than the check allows.
-  std::string newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers);
+  // The peers the back end plans against; a peer whose trajectory became uncertain is said once in `log`.
+  std::vector<back_end::PeerTrajectory> peerTrajectories(const PlanningInput& in, std::string& log);
+  // A peer's trajectory that changed since the last call, comes closer to ours than the check allows, and is
+  // ours to fix (check-recheck, see the .cpp); one that is the peer's to fix is only said in `log`.
+  std::string newPeerConflict(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers,
+                              std::string& log);
   double nextSlot(double time) const;
   bool blockedAhead(const mapping::Clearance& map, const Eigen::Vector2d& position) const;
   PriorityMessage message(PriorityKind kind, std::uint32_t target, double time) const;
 
   config::PlannerParams params_;
   AgentGoal me_;
+  PeerFailsafe failsafe_;
   front_end::PriorityPlanner front_end_;
   back_end::RecedingHorizon horizon_;
 
@@ -108,6 +120,9 @@ class AgentPlanner {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> checked_against_;
   // The peers' trajectory versions our current trajectory was checked against (or seen since).
   std::vector<std::pair<std::uint32_t, std::uint32_t>> trajectories_seen_;
+  double committed_at_ = -1e9;           // sim time of our newest trajectory [s]
+  std::vector<std::uint32_t> uncertain_;  // peers whose trajectory no longer explains them
+  std::vector<std::uint32_t> down_;       // peers the world counts out (crashed, lost, failsafe)
 };
 
 }  // namespace swarm::planning

@@ -30,6 +30,9 @@ struct BackEndParams {
                                        // check; the controller's tracking error) [m]
   double peer_timeout = 1.0;           // a peer silent (no pose) for longer than this is stale: its keep-out grows [s]
   double stale_growth = 0.5;           // keep-out growth per second of silence beyond peer_timeout, up to 3 m [m/s]
+  double trajectory_timeout = 1.5;     // a peer's trajectory older than this, with the peer's pose off it (0.5 m
+                                       // beyond its sigma), no longer tells where the peer goes: it is kept clear
+                                       // of where it is instead, the keep-out growing as for silence [s]
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -53,6 +56,7 @@ struct BackEndParams {
     v.number("separation_margin_m", s.separation_margin, "m", 0.0, 10.0);
     v.number("peer_timeout_s", s.peer_timeout, "s", 0.0, 100.0);
     v.number("stale_growth_mps", s.stale_growth, "m/s", 0.0, 100.0);
+    v.number("peer_trajectory_timeout_s", s.trajectory_timeout, "s", 0.0, 100.0);
   }
   void validate() const;
 };

@@ -203,30 +203,89 @@ TEST(AgentPlanner, TheBackEndRunsAtTheAgentsOwnPhase) {
   for (std::size_t k = 1; k < stamps.size(); ++k) EXPECT_NEAR(stamps[k], 0.23 + 0.5 * static_cast<double>(k), 1e-9);
 }
 
-TEST(AgentPlanner, APeersNewTrajectoryThatComesTooCloseIsAnsweredAtOnce) {
-  // Our trajectory runs along +x; the peer (higher priority) publishes one that sits on our line 2 m ahead:
-  // at the next tick we re-plan instead of waiting for our slot.
+// Our trajectory (committed at the 0.5 s slot) runs along +x; a peer's new one sits on our line 2 m ahead and
+// arrives at 0.61 s. Check-recheck decides who moves: the agent that committed later, or at the same tick the
+// lower-priority one, or whoever is not braking.
+struct Recheck {
+  bool replanned;
+  std::string log;
+};
+Recheck recheck(double peer_commit, int peer_priority, bool peer_braking) {
   KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
   const config::PlannerParams params = deterministic();
   Flyer f(params, {2, 2, {12, 0, 1.5}}, {0, 0, 1.5}, 11);
   f.peers.push_back({});
   f.peers[0].id = 1;
-  f.peers[0].priority = 1;
+  f.peers[0].priority = peer_priority;
   f.peers[0].position = Eigen::Vector3d(0, 6, 1.5);
   for (int i = 0; i <= 60; ++i) f.step(0.01 * i, m.clearance, i == 0);  // first run at 0, slot at 0.5
   SharedTrajectory t;
   t.version = 1;
   t.spline =
       UniformBSpline(std::vector<Eigen::Vector3d>(6, Eigen::Vector3d(2.5, 0, 1.5)), 6, 0.0, params.knot_interval);
-  t.stamp = 0.6;
+  t.stamp = peer_commit;
+  t.emergency = peer_braking;
   f.peers[0].trajectory = t;
   f.peers[0].position = Eigen::Vector3d(2.5, 0, 1.5);
   const PlanningOutput out = f.step(0.61, m.clearance, false);
-  ASSERT_TRUE(out.trajectory.has_value()) << "no re-plan before the slot at 1.0 s";
   EXPECT_NE(out.log.find("agent 1's new trajectory comes within"), std::string::npos) << out.log;
   // The same version again is no news.
   const PlanningOutput next = f.step(0.62, m.clearance, false);
   EXPECT_EQ(next.log.find("new trajectory"), std::string::npos) << next.log;
+  return {out.trajectory.has_value(), out.log};
+}
+
+TEST(AgentPlanner, ANewPeerTrajectoryThatComesTooCloseIsRecheckedAndTheRightAgentReplansAtOnce) {
+  // Committed before ours but late to arrive (ours never saw it): ours to fix, before the slot at 1.0 s.
+  EXPECT_TRUE(recheck(0.45, 1, false).replanned);
+  EXPECT_TRUE(recheck(0.45, 3, false).replanned);
+  // Committed after ours: the peer re-plans when ours reaches it; we keep ours and say so.
+  const Recheck after = recheck(0.6, 1, false);
+  EXPECT_FALSE(after.replanned);
+  EXPECT_NE(after.log.find("committed after ours: agent 1 re-plans"), std::string::npos) << after.log;
+  // Committed at the same tick: the lower-priority agent of the two (we are priority 2).
+  EXPECT_TRUE(recheck(0.5, 1, false).replanned);
+  EXPECT_FALSE(recheck(0.5, 3, false).replanned);
+  // A braking peer cannot move out of the way.
+  EXPECT_TRUE(recheck(0.6, 3, true).replanned);
+}
+
+// A peer that stopped sharing trajectories (or whose newer ones are late) but whose poses go on: once its
+// last trajectory is older than the timeout and the pose is off it, the peer is kept clear of where it is.
+TEST(AgentPlanner, APeerWhosePoseLeftItsOldTrajectoryIsKeptClearOfWhereItIs) {
+  KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
+  const config::PlannerParams params = deterministic();
+  Flyer f(params, {2, 2, {12, 0, 1.5}}, {0, 0, 1.5}, 11);
+  f.peers.push_back({});
+  f.peers[0].id = 1;
+  f.peers[0].priority = 1;
+  SharedTrajectory t;  // it said it would hover 6 m off our line
+  t.version = 1;
+  t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, Eigen::Vector3d(8, 6, 1.5)), 6, 0.0, params.knot_interval);
+  t.stamp = 0.0;
+  f.peers[0].trajectory = t;
+  f.peers[0].position = Eigen::Vector3d(8, 6, 1.5);
+  f.peers[0].stamp = 0.0;
+  std::string log;
+  const UniformBSpline* ours = nullptr;
+  for (int i = 0; i <= 400; ++i) {
+    const double time = 0.01 * i;
+    // From 1 s on it flies onto our line and parks 8 m ahead of our start, saying nothing new.
+    if (time >= 1.0) f.peers[0].position = Eigen::Vector3d(8, std::max(0.0, 6.0 - 3.0 * (time - 1.0)), 1.5);
+    f.peers[0].stamp = time;
+    const PlanningOutput out = f.step(time, m.clearance, i == 0);
+    log += out.log + "\n";
+    ours = f.planner.trajectory();
+  }
+  EXPECT_NE(log.find("agent 1's trajectory is"), std::string::npos) << log;
+  EXPECT_NE(log.find("keeping clear of where it is"), std::string::npos) << log;
+  ASSERT_NE(ours, nullptr);
+  // Our trajectory from now on keeps d_uav from where the peer is (not from where its old trajectory said).
+  double closest = 1e9;
+  for (double time = 4.0; time <= ours->endTime(); time += 0.05) {
+    closest = std::min(closest, (ours->evaluate(time) - Eigen::Vector3d(8, 0, 1.5)).norm());
+  }
+  EXPECT_GE(closest, params.d_uav) << log;
 }
 
 TEST(AgentPlanner, AReplanRequestForThisAgentIsAnsweredWithTheNewPathVersion) {

@@ -1,10 +1,14 @@
 #pragma once
 // What every whole-mission test asks of the world's report: success, no collision of any kind, and every pair
-// of vehicles at least d_uav apart at all times (a single vehicle has no separation).
+// of vehicles at least d_uav apart at all times (a single vehicle has no separation); and what a mission with a
+// fault in it must still give.
 
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <vector>
 
 #include "common/config/planner_params.hpp"
 
@@ -18,6 +22,21 @@ inline void expectSafeSuccess(const nlohmann::json& report) {
   if (report["agents"].size() < 2 && report["min_separation_m"].is_null()) return;
   ASSERT_TRUE(report["min_separation_m"].is_number()) << report.dump(1);
   EXPECT_GE(report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << report.dump(1);
+}
+
+// A mission with a fault in it: no collision of any kind, every pair of vehicles (the faulty ones too) at least
+// d_uav apart, and every vehicle but the faulty ones at its goal.
+inline void expectSafeDespite(const nlohmann::json& report, const std::vector<unsigned>& faulty) {
+  ASSERT_TRUE(report.is_object()) << "no report";
+  EXPECT_EQ(report["collisions"]["obstacle"], 0) << report.dump(1);
+  EXPECT_EQ(report["collisions"]["inter_agent"], 0) << report.dump(1);
+  ASSERT_TRUE(report["min_separation_m"].is_number()) << report.dump(1);
+  EXPECT_GE(report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << report.dump(1);
+  for (const auto& a : report["agents"]) {
+    const unsigned id = a["id"];
+    if (std::find(faulty.begin(), faulty.end(), id) != faulty.end()) continue;
+    EXPECT_TRUE(a.value("reached_goal", false)) << "agent " << id << "\n" << report.dump(1);
+  }
 }
 
 }  // namespace swarm::test

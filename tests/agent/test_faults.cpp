@@ -1,0 +1,157 @@
+// Fault tests: whole missions (swarm-world and one swarm-agent process per vehicle over DDS) in which a part
+// fails, and the rest of the swarm must stay safe. Each checks the world's report: no collision, every pair of
+// vehicles at least d_uav apart, the other vehicles at their goals; and, from the agents' logs, that the peers
+// noticed in time.
+//   - an agent SIGKILLed mid-flight (realtime): its vehicle fails safe; its peers notice within 1 s (the
+//     world counts it out of the clock once its failsafe starts) and keep clear of where it was;
+//   - an agent frozen with SIGSTOP for 2 s, then SIGCONT (realtime): the same, and the process lives on;
+//   - an agent whose trajectories stop while its poses go on (lockstep, fault injection in swarm-agent):
+//     its peers notice that its last trajectory no longer explains it and keep clear of where it is.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <thread>
+
+#include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
+
+namespace swarm {
+namespace {
+
+using namespace std::chrono_literals;
+using test::MissionSetup;
+
+constexpr double kFailsafeTimeout = 0.5;  // world.failsafe_timeout_s (the default, transition-4 keeps it)
+
+MissionSetup transition(const std::vector<std::string>& world_args) {
+  MissionSetup s;
+  s.scenario = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/transition-4.yaml";
+  s.agent_binary = "swarm-agent";
+  s.agents = 4;
+  s.world_args = world_args;
+  s.wall_timeout_s = 200;
+  return s;
+}
+
+// The sim time of the newest complete row the world has written to ground_truth.csv (0 before any).
+double simTime(const test::RunningMission& m) {
+  const std::string csv = test::slurp(m.out_dir + "/ground_truth.csv");
+  const std::size_t end = csv.rfind('\n');
+  if (end == std::string::npos || end == 0) return 0.0;
+  const std::size_t begin = csv.rfind('\n', end - 1);
+  const std::string row = csv.substr(begin == std::string::npos ? 0 : begin + 1, end);
+  return std::isdigit(static_cast<unsigned char>(row[0])) ? std::stod(row) : 0.0;
+}
+
+void waitForSimTime(const test::RunningMission& m, double t) {
+  const auto give_up = std::chrono::steady_clock::now() + 120s;
+  while (simTime(m) < t) {
+    ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "the mission never reached t = " << t << " s";
+    std::this_thread::sleep_for(20ms);
+  }
+}
+
+// The first sim time at which vehicle `id` is in `mode` in ground_truth.csv (< 0: never).
+double firstInMode(const std::string& csv, unsigned id, const std::string& mode) {
+  std::istringstream in(csv);
+  std::string line;
+  while (std::getline(in, line)) {
+    double t = 0;
+    unsigned row_id = 0;
+    if (std::sscanf(line.c_str(), "%lf,%u", &t, &row_id) == 2 && row_id == id &&
+        line.find("," + mode) != std::string::npos) {
+      return t;
+    }
+  }
+  return -1.0;
+}
+
+// The first sim time at which agent `peer`'s log says `what` ("t=7.12 s: ... what ..."; < 0: never).
+double firstSaid(const test::MissionRun& run, int peer, const std::string& what) {
+  std::istringstream in(test::slurp(run.out_dir + "/agent" + std::to_string(peer) + ".log"));
+  std::string line;
+  static const std::regex stamp("t=([0-9.]+) s: ");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (line.find(what) != std::string::npos && std::regex_search(line, m, stamp)) return std::stod(m[1]);
+  }
+  return -1.0;
+}
+
+// Every other agent noticed that `down` was counted out within 1 s of its last command (its failsafe starts
+// failsafe_timeout after that).
+void expectPeersNoticed(const test::MissionRun& run, unsigned down) {
+  const double failsafe = firstInMode(run.ground_truth_csv, down, "failsafe");
+  ASSERT_GT(failsafe, 0.0) << "vehicle " << down << " never went to failsafe";
+  const double last_command = failsafe - kFailsafeTimeout;
+  for (int peer = 1; peer <= 4; ++peer) {
+    if (static_cast<unsigned>(peer) == down) continue;
+    const double noticed = firstSaid(run, peer, "agent " + std::to_string(down) + " is down");
+    EXPECT_GT(noticed, last_command) << "agent " << peer;
+    EXPECT_LE(noticed - last_command, 1.0) << "agent " << peer << " noticed agent " << down << " late";
+  }
+}
+
+// Vehicle `id` ended on the ground.
+void expectLanded(const test::MissionRun& run, unsigned id) {
+  const test::GtRow* last = nullptr;
+  const auto rows = test::parseGroundTruth(run.ground_truth_csv);
+  for (const auto& r : rows) {
+    if (r.id == id) last = &r;
+  }
+  ASSERT_NE(last, nullptr);
+  EXPECT_LT(last->z, 0.3) << "vehicle " << id << " did not land";
+}
+
+TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
+  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
+  waitForSimTime(m, 6.5);  // agent 1 is flying towards the middle, the others are on their way there
+  m.agents[1]->signal(SIGKILL);
+  const test::MissionRun run = test::finishMission(m);
+  EXPECT_EQ(run.report["agents"][0]["final_state"], "failsafe") << run.report.dump(1);
+  test::expectSafeDespite(run.report, {1});
+  expectPeersNoticed(run, 1);
+  expectLanded(run, 1);
+}
+
+TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {
+  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
+  waitForSimTime(m, 6.5);
+  m.agents[3]->signal(SIGSTOP);
+  std::this_thread::sleep_for(2s);
+  m.agents[3]->signal(SIGCONT);
+  const test::MissionRun run = test::finishMission(m);
+  EXPECT_EQ(run.report["agents"][2]["final_state"], "failsafe") << run.report.dump(1);
+  test::expectSafeDespite(run.report, {3});
+  expectPeersNoticed(run, 3);
+  expectLanded(run, 3);
+  EXPECT_EQ(run.agent_exits[2], 0) << "the frozen agent lived on and exited with the mission";
+}
+
+TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {
+  MissionSetup s = transition({});
+  s.agent_args = {{"--inject-fault", "silent-trajectories@4"}};  // agent 1, the highest priority
+  const test::MissionRun run = test::runMission(s);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectSafeSuccess(run.report);
+  int noticed = 0;
+  for (int peer = 2; peer <= 4; ++peer) noticed += firstSaid(run, peer, "agent 1's trajectory is") > 4.0 ? 1 : 0;
+  EXPECT_GE(noticed, 1) << "no peer found agent 1 off its last trajectory";
+}
+
+TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
+  std::string out;
+  EXPECT_EQ(test::runCommand({std::string(SKYSWARM_BIN_DIR) + "/swarm-agent", "--scenario", "transition-4", "--id",
+                              "1", "--inject-fault", "motors-off@3"},
+                             &out),
+            2);
+  EXPECT_NE(out.find("--inject-fault motors-off@3"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace swarm
