@@ -69,17 +69,18 @@ class PrivateNetwork {
   // `cmd` as it runs inside host i.
   std::vector<std::string> on(int i, const std::vector<std::string>& cmd) const { return entering(*hosts_[i], cmd); }
 
-  // Delay (uniform in mean +- jitter) on every packet every host sends, as `tc qdisc add dev eth0 root netem
-  // delay MEAN JITTER` would (this kernel has no netem): an iptables rule in each host hands its outgoing
-  // packets to NFQUEUE, where a swarm_link_shaper in that namespace holds them.
-  bool delay(double mean_ms, double jitter_ms) {
+  // Delay (uniform in mean +- jitter) and loss on every packet every host sends, as `tc qdisc add dev eth0 root
+  // netem delay MEAN JITTER loss LOSS%` would (this kernel has no netem): an iptables rule in each host hands
+  // its outgoing packets to NFQUEUE, where a swarm_link_shaper in that namespace holds or drops them.
+  bool shape(double mean_ms, double jitter_ms, double loss = 0.0) {
     for (std::size_t i = 0; i < hosts_.size(); ++i) {
       ChildProcess::Options o;
       o.capture_stdout = true;
       auto shaper = std::make_unique<ChildProcess>(
           entering(*hosts_[i],
                    {test::binPath("swarm_link_shaper"), "--queue", "0", "--delay-ms", std::to_string(mean_ms),
-                    "--jitter-ms", std::to_string(jitter_ms), "--seed", std::to_string(i + 1)}),
+                    "--jitter-ms", std::to_string(jitter_ms), "--loss", std::to_string(loss), "--seed",
+                    std::to_string(i + 1)}),
           o);
       const auto line = shaper->readLine(std::chrono::seconds(10));
       if (!line || line->find("ready") == std::string::npos) {
@@ -93,25 +94,28 @@ class PrivateNetwork {
     }
     return true;
   }
-  // Stops the shapers; the packets each one delayed.
-  std::vector<long long> stopShaping() {
-    std::vector<long long> delayed;
+  // Stops the shapers; the packets each one delayed and dropped.
+  struct Shaped {
+    long long delayed = -1, dropped = -1;
+  };
+  std::vector<Shaped> stopShaping() {
+    std::vector<Shaped> out;
     for (auto& s : shapers_) {
       s->signal(SIGTERM);
-      long long n = -1;
+      Shaped n;
       while (const auto line = s->readLine(std::chrono::seconds(5))) {
-        std::sscanf(line->c_str(), "delayed %lld", &n);
+        std::sscanf(line->c_str(), "delayed %lld packets, dropped %lld", &n.delayed, &n.dropped);
       }
       s->stop();
-      delayed.push_back(n);
+      out.push_back(n);
     }
     shapers_.clear();
-    return delayed;
+    return out;
   }
-  // The smallest round trip of a few pings from host `from` to host `to` [ms], -1 if none came back.
+  // The smallest round trip of 20 pings from host `from` to host `to` [ms], -1 if none came back.
   double minRoundTripMs(int from, int to) const {
     std::string out;
-    test::runCommand(on(from, {"ping", "-c", "5", "-i", "0.2", "-q", address(to)}), &out);
+    test::runCommand(on(from, {"ping", "-c", "20", "-i", "0.1", "-q", address(to)}), &out);
     double min = -1, avg, max;
     const auto at = out.find("rtt min/avg/max");
     if (at != std::string::npos) std::sscanf(out.c_str() + out.find('=', at) + 1, "%lf/%lf/%lf", &min, &avg, &max);
@@ -309,22 +313,52 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
   expectSafeSuccess(r);
 }
 
-TEST_F(Hosts, RealtimeWithDelayOnEveryLink) {
-  ASSERT_TRUE(net_->delay(20.0, 5.0)) << net_->error();
-  // Each way at least 15 ms: the round trip between two hosts is at least 30 ms.
+// Realtime across hosts with every packet every host sends delayed, and some lost (the fault tests' link
+// faults): the loop delay is predicted (agent/control/latency_predictor), lost samples are repaired by
+// reliable DDS or superseded by the next one.
+struct LinkFault {
+  const char* name;
+  double delay_ms, jitter_ms, loss;
+};
+
+class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {};
+
+TEST_P(HostsLink, RealtimeFlies) {
+  const LinkFault f = GetParam();
+  ASSERT_TRUE(net_->shape(f.delay_ms, f.jitter_ms, f.loss)) << net_->error();
+  // Each way at least delay - jitter: the round trip between two hosts is at least twice that.
   const double rtt = net_->minRoundTripMs(1, 0);
-  std::printf("round trip host 1 -> world: %.1f ms (min of 5 pings)\n", rtt);
-  EXPECT_GE(rtt, 29.5);
+  std::printf("round trip host 1 -> world: %.1f ms (min of 20 pings)\n", rtt);
+  EXPECT_GE(rtt, 2 * (f.delay_ms - f.jitter_ms) - 0.5);
   const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {});
-  const std::vector<long long> delayed = net_->stopShaping();
-  for (std::size_t h = 0; h < delayed.size(); ++h) {
-    std::printf("host %zu: %lld packets delayed\n", h, delayed[h]);
-    if (h <= 2) {
-      EXPECT_GT(delayed[h], 1000) << "host " << h << " sent its traffic around the shaper";
+  const std::vector<PrivateNetwork::Shaped> shaped = net_->stopShaping();
+  for (std::size_t h = 0; h < shaped.size(); ++h) {
+    std::printf("host %zu: %lld packets delayed, %lld dropped\n", h, shaped[h].delayed, shaped[h].dropped);
+    if (h > 2) continue;
+    EXPECT_GT(shaped[h].delayed, 1000) << "host " << h << " sent its traffic around the shaper";
+    if (f.loss > 0) {  // the share dropped is the loss asked for, within a few per cent
+      const double share = static_cast<double>(shaped[h].dropped) / static_cast<double>(shaped[h].delayed + shaped[h].dropped);
+      EXPECT_NEAR(share, f.loss, 0.05) << "host " << h;
     }
   }
   expectSafeSuccess(r);
 }
+
+std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.param.name; }
+
+INSTANTIATE_TEST_SUITE_P(Links, HostsLink, ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0}), linkName);
+
+// Not flown yet (issue 15): the agent closes the vehicle's attitude loop over DDS (rotor speeds at 100 Hz),
+// and the loop-delay predictor holds it only while the delay is steady. With 100 ms each way one vehicle
+// crashes and the other never reaches its goal; with 10 % or 30 % loss the repairs of reliable DDS make the
+// delay jitter and both crash during the climb. The cure is the split PX4 makes (the inner loops next to the
+// vehicle, setpoints over the link), a change of the command contract. Run them with
+// --gtest_also_run_disabled_tests.
+INSTANTIATE_TEST_SUITE_P(DISABLED_LinksNotFlownYet, HostsLink,
+                         ::testing::Values(LinkFault{"Delay100ms", 100, 10, 0.0},
+                                           LinkFault{"Loss10PercentDelay20ms", 20, 5, 0.10},
+                                           LinkFault{"Loss30PercentDelay20ms", 20, 5, 0.30}),
+                         linkName);
 
 }  // namespace
 }  // namespace swarm
