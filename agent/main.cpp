@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
       const std::string kind = "silent-trajectories@";
       char* end = nullptr;
       const double t = fault.rfind(kind, 0) == 0 ? std::strtod(fault.c_str() + kind.size(), &end) : NAN;
-      if (!std::isfinite(t) || end == nullptr || *end != '\0') {
+      if (!std::isfinite(t) || end == nullptr || end == fault.c_str() + kind.size() || *end != '\0') {
         spdlog::error("--inject-fault {}: expected silent-trajectories@T with T a sim time in seconds", fault);
         return 2;
       }

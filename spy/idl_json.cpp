@@ -232,6 +232,8 @@ json toJson(const Status& s) {
   j["backend"] = timing(s.backend());
   j["control"] = timing(s.control());
   j["rejected_samples"] = s.rejected_samples();
+  j["overflowed_samples"] = s.overflowed_samples();
+  j["refused_writes"] = s.refused_writes();
   j["replans"] = s.replans();
   return j;
 }

@@ -14,6 +14,7 @@ constexpr double kTrackingLimit = 1.0;   // farther than this from the reference
 constexpr double kSamePoint = 0.3;       // guidance points this close to the start are dropped [m]
 constexpr double kSpeedTolerance = 1.3;  // a trajectory faster than this times v_max is refused
 constexpr double kMaxStaleGrowth = 3.0;  // a silent peer's keep-out grows at most this much [m]
+constexpr double kKeepOutSlack = 0.05;   // inside a peer's keep-out, a trajectory may come this much closer [m]
 constexpr double kBrakeFraction = 0.5;   // braking without guidance uses this fraction of a_max
 constexpr double kMinLead = 1.0;         // the guidance is re-joined at least this far ahead [m]
 constexpr double kLeadTime = 1.0;        // ... or this many seconds ahead at the current speed [s]
@@ -263,10 +264,15 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
                " m of an obstacle" + where;
     return r;
   }
-  // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation.
+  // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation. Already inside a
+  // keep-out (it grew, or a peer went down next to us), a trajectory may stay but not get closer: otherwise
+  // every trajectory, the ones leaving too, would be refused. Never closer than d_uav + separation_margin.
   for (const PeerTrajectory& peer : in.peers) {
     const double closest = closestApproach(o.spline, peer, in.time, o.spline.endTime());
-    if (closest < requiredSeparation(params_, peer)) {
+    const double now = (o.spline.evaluate(in.time) - peer.spline.evaluate(in.time)).norm();
+    const double floor = params_.d_uav + params_.optimizer.separation_margin;
+    const double required = std::max(floor, std::min(requiredSeparation(params_, peer), now - kKeepOutSlack));
+    if (closest < required) {
       r.detail = "the trajectory comes within " + std::to_string(closest).substr(0, 4) + " m of peer agent " +
                  std::to_string(peer.id) + "'s";
       return r;

@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
   for (const char* exe : {"swarm-world", "swarm-agent"}) {
     if (access((bin + "/" + exe).c_str(), X_OK) != 0) {
       spdlog::error("{}/{} is missing: build the project first", bin, exe);
-      return 2;
+      return 1;
     }
   }
   std::error_code ec;

@@ -109,6 +109,12 @@ void AgentLink::countDropped(const R& reader, const char* topic) {
 }
 
 void AgentLink::countDropped() {
+  const std::uint64_t overflowed = clock_->overflowed() + peer_poses_->overflowed() + peer_paths_->overflowed() +
+                                   peer_trajectories_->overflowed() + peer_priorities_->overflowed();
+  if (overflowed > overflowed_) {
+    spdlog::warn("{} received samples pushed out of a full reader queue so far", overflowed);
+    overflowed_ = overflowed;
+  }
   countDropped(*clock_, "swarm/clock");
   countDropped(*ground_truth_, "swarm/ground_truth");
   countDropped(*lidar_, "swarm/lidar");
@@ -329,6 +335,16 @@ void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
   sendCommand(tick, o.rotor_speed, o.armed);
 }
 
+// A sample the middleware refused is not announced in the next command (peers would wait for it forever in
+// lockstep): the topic's announced version goes back to the last one sent. Returns 0.
+template <class V>
+std::uint32_t AgentLink::unsent(const char* topic, V& announced, V previous) {
+  ++refused_;
+  spdlog::warn("{}: the middleware refused a sample; it is not announced", topic);
+  announced = previous;
+  return 0;
+}
+
 void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed) {
   ControlCommand c;
   c.agent_id(id_);
@@ -354,7 +370,10 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.trajectory_version(trajectory_version_);
   c.priority_version(priority_version_);
   c.pose_seq(pose_seq_);
-  control_->write(c);
+  if (!control_->write(c)) {
+    ++refused_;
+    spdlog::warn("swarm/control: the middleware refused the command for tick {}", tick.tick);
+  }
 }
 
 void AgentLink::publishPose(double stamp, const OwnState& e, double position_sigma) {
@@ -366,7 +385,7 @@ void AgentLink::publishPose(double stamp, const OwnState& e, double position_sig
   p.velocity(toIdl(e.velocity));
   p.orientation(toIdl(e.orientation));
   p.position_sigma(position_sigma);
-  pose_->write(p);
+  if (!pose_->write(p)) unsent("swarm/pose", pose_seq_, pose_seq_ - 1);
 }
 
 void AgentLink::publishStatus(double stamp, const StatusReport& r) {
@@ -385,16 +404,13 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   fillTiming(s.control(), r.control);
   countDropped();
   s.rejected_samples(static_cast<std::uint32_t>(rejected_));
+  s.overflowed_samples(static_cast<std::uint32_t>(overflowed_));
+  s.refused_writes(static_cast<std::uint32_t>(refused_));
   s.replans(static_cast<std::uint32_t>(r.replans));
-  status_->write(s);
-}
-
-// A sample the middleware refused is not announced in the next command (peers would wait for it forever in
-// lockstep): the topic's announced version goes back to the last one sent. Returns 0.
-std::uint32_t AgentLink::unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous) {
-  spdlog::warn("{}: the middleware refused a sample; it is not announced", topic);
-  announced = previous;
-  return 0;
+  if (!status_->write(s)) {
+    unsent("swarm/status", status_version_, status_version_ - 1);
+    --status_seq_;
+  }
 }
 
 std::uint32_t AgentLink::publishPath(double stamp, const planning::SharedPath& path) {

@@ -77,6 +77,8 @@ class AgentLink {
   std::uint32_t publishTrajectory(double stamp, const planning::SharedTrajectory& trajectory);
 
   std::uint64_t rejectedSamples() const { return rejected_; }
+  std::uint64_t overflowedSamples() const { return overflowed_; }
+  std::uint64_t refusedWrites() const { return refused_; }
   // The agent's participant (tests add writers of their own to it).
   dds::Participant& participant() { return *participant_; }
   std::uint32_t id() const { return id_; }
@@ -92,7 +94,8 @@ class AgentLink {
   PeerSamples* sender(std::uint32_t id, const char* topic);
   PeerSamples* peer(std::uint32_t id);
   void reject(const std::string& what);
-  std::uint32_t unsent(const char* topic, std::uint32_t& announced, std::uint32_t previous);
+  template <class V>
+  std::uint32_t unsent(const char* topic, V& announced, V previous);
 
   std::uint32_t id_;
   SampleLimits limits_;
@@ -133,6 +136,8 @@ class AgentLink {
   std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
   std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
   std::uint64_t rejected_ = 0;
+  std::uint64_t overflowed_ = 0;  // in the readers' queues (their sum at the last countDropped())
+  std::uint64_t refused_ = 0;     // writes the middleware refused
   bool faulted_ = false;  // a non-finite command went out
   std::map<std::string, std::uint64_t> dropped_seen_;  // by "topic key" and "topic malformed"
 };

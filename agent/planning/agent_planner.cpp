@@ -38,8 +38,8 @@ double AgentPlanner::nextSlot(double time) const {
 // peer holding at its goal publishes no more), or with none yet, where it is. The keep-out grows once the
 // peer itself has gone silent. A trajectory that no longer explains the peer (older than the timeout, with the
 // peer's pose off it: its newer ones are late or lost, or it stopped sharing them) is uncertain: the peer is
-// kept clear of where it is, with the keep-out of silence counted from the timeout, plus the distance it can
-// cover before our next replan.
+// kept clear of where it is, by as far as it can get before our next replan. A peer going down or uncertain
+// makes the back end re-plan at once.
 std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const PlanningInput& in, std::string& log) {
   std::vector<back_end::PeerTrajectory> out;
   const config::BackEndParams& o = params_.optimizer;
@@ -75,6 +75,7 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
       const bool known = std::find(uncertain_.begin(), uncertain_.end(), p.id) != uncertain_.end();
       if (uncertain && !known) {
         uncertain_.push_back(p.id);
+        need_backend_ = true;  // what we planned against no longer holds: re-plan now
         std::ostringstream why;
         why.precision(2);
         why << "agent " << p.id << "'s trajectory is " << age << " s old and its pose " << off
@@ -85,9 +86,9 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
       }
     }
     if (uncertain) {
-      t.extra_keep_out = std::max(t.extra_keep_out, back_end::peerKeepOut(o, p.position_sigma,
-                                                                          age - o.trajectory_timeout + o.peer_timeout)) +
-                         p.velocity.norm() / params_.replan_rate_hz;
+      // Its pose is fresh, only where it goes is unknown: as far as it can get before our next replan.
+      const double ts = 1.0 / params_.replan_rate_hz;
+      t.extra_keep_out += std::min(p.velocity.norm() * ts + 0.5 * params_.a_max * ts * ts, kMaxDownReach);
       t.spline = back_end::hoverSpline(where, in.time, params_.knot_interval);
     } else {
       t.spline = has_trajectory ? p.trajectory.spline : back_end::hoverSpline(where, in.time, params_.knot_interval);
@@ -119,6 +120,8 @@ std::string AgentPlanner::newPeerConflict(const PlanningInput& in, const std::ve
     why.precision(2);
     why << "agent " << p.id << "'s new trajectory comes within " << closest << " m of ours";
     const double dt = p.trajectory.stamp - committed_at_;
+    // (Each side sizes the peer's keep-out from its own view of it: when those differ, the agent that keeps
+    // its trajectory may not see the conflict; its next periodic replan, half a period later at most, does.)
     const bool ours_to_fix = dt < -kSameTick || p.trajectory.emergency ||
                              (dt <= kSameTick && front_end::higherPriority(p.priority, p.id, me_.priority, me_.id));
     if (ours_to_fix) {
@@ -330,6 +333,10 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
     const auto known = std::find(down_.begin(), down_.end(), p.id);
     if (!p.live && known == down_.end()) {
       down_.push_back(p.id);
+      need_backend_ = true;  // it no longer flies the trajectory we planned against
+      if (waiting_on_ == p.id) waiting_on_.reset();
+      if (yielding_to_ == p.id) yielding_to_.reset();
+      requests_.erase(std::remove(requests_.begin(), requests_.end(), p.id), requests_.end());
       out.log += "agent " + std::to_string(p.id) +
                  " is down (the world counts it out): keeping clear of its last position and where it can drift; ";
     } else if (p.live && known != down_.end()) {

@@ -44,7 +44,8 @@ void loadQosFile(const std::string& path) {
   const bool is_env_file = env != nullptr && path == env;
   const auto rc = is_env_file ? factory->load_profiles() : factory->load_XML_profiles_file(path);
   if (rc != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("QoS profile file '" + path + "' could not be loaded (not a valid Fast DDS XML profile file)");
+    throw std::invalid_argument("QoS profile file '" + path +
+                                "' could not be loaded (not a valid Fast DDS XML profile file)");
   }
   loaded.insert(path);
 }
@@ -72,7 +73,8 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(options_.profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("no participant profile '" + options_.profile + "' in QoS file '" + options_.qos_file + "'");
+    throw std::invalid_argument("no participant profile '" + options_.profile + "' in QoS file '" +
+                                options_.qos_file + "'");
   }
   qos.name(name);
   // Who we are, for tools (the spy): sent with the participant's discovery data.

@@ -121,6 +121,12 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     pin_check_ = std::move(check);
   }
+  // Whether a writer holds `key` (kPerKey; the topic with kOneWriter): then every sample of it that take()
+  // hands over came from that writer's process.
+  bool pinned(std::uint32_t key) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return owners_.count(options_.pin == WriterPin::kOneWriter ? 0u : key) > 0;
+  }
   // Samples dropped because another writer owns their key (or the topic), by key.
   std::map<std::uint32_t, std::uint64_t> intruders() const {
     std::lock_guard<std::mutex> lock(mutex_);

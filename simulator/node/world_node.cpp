@@ -192,6 +192,7 @@ class WorldNode {
     for (std::size_t i = 0; i < slots_.size(); ++i) {
       if (slots_[i].lost) ctx.lost_agents.push_back(sc_.agents[i].id);
     }
+    recorder_.worldDrops({0, command_r_.overflowed() + status_r_.overflowed(), refused_writes_});
     nlohmann::json report = recorder_.report(ctx);
     report["events"] = events_;
     writeJson(options_.out_dir + "/report.json", report);
@@ -292,9 +293,11 @@ class WorldNode {
         continue;
       }
       Slot& s = slots_[static_cast<std::size_t>(index)];
-      // A non-finite rotor speed from the agent that owns the id (it joined, so its writer holds the id) is
-      // the agent's fault, not a sample to skip: its vehicle flies the failsafe at once and leaves the mission.
-      if (s.joined && !s.lost && c.header().seq() > s.last_seq && !finiteRotorSpeeds(c)) {
+      // A non-finite rotor speed from the agent that owns the id (it joined and its writer holds the id, so no
+      // other process's sample gets here) is the agent's fault, not a sample to skip: its vehicle flies the
+      // failsafe at once and leaves the mission.
+      if (s.joined && !s.lost && command_r_.pinned(c.agent_id()) && c.header().seq() > s.last_seq &&
+          !finiteRotorSpeeds(c)) {
         spdlog::error("agent {} commanded a non-finite rotor speed at tick {}: a fault, its vehicle goes to failsafe",
                       c.agent_id(), sim_.tick());
         reject(c.agent_id(), "non-finite rotor speed (a fault: the vehicle went to failsafe)");
@@ -354,7 +357,7 @@ class WorldNode {
         }
         slot.status_seen = st.version();
         recorder_.planning(st.agent_id(), p);
-        recorder_.agentRejected(st.agent_id(), st.rejected_samples());
+        recorder_.agentDrops(st.agent_id(), {st.rejected_samples(), st.overflowed_samples(), st.refused_writes()});
         slot.done = st.goal_reached() && (st.state() == AGENT_GOAL_REACHED || st.state() == AGENT_LANDED);
       }
       pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(used));
@@ -400,7 +403,7 @@ class WorldNode {
     ev.obstacle_index(static_cast<std::uint32_t>(e.obstacle_index));
     ev.position(toIdl(e.position));
     ev.relative_speed(e.relative_speed);
-    collision_w_.write(ev);
+    sent(collision_w_.write(ev), "swarm/collision");
     const char* kind = e.kind == ContactEpisode::Kind::kVehicle  ? "inter_agent"
                        : e.kind == ContactEpisode::Kind::kGround ? "ground"
                                                                  : "obstacle";
@@ -476,12 +479,12 @@ class WorldNode {
       g.rotor_speed(s.rotor_speed);
       g.state(toIdl(s.mode));
       g.command_stamp(slots_[i].applied_stamp);
-      own_[i]->ground_truth.write(g);
+      sent(own_[i]->ground_truth.write(g), "swarm/ground_truth");
     }
     // Scans go out once when cast; while waiting for agents they are repeated for late joiners.
     if (scans_fresh_ || phase == PHASE_WAITING) {
       for (std::size_t i = 0; i < scans_.size(); ++i) {
-        if (scans_[i].header().seq() > 0) own_[i]->lidar.write(scans_[i]);
+        if (scans_[i].header().seq() > 0) sent(own_[i]->lidar.write(scans_[i]), "swarm/lidar");
       }
       scans_fresh_ = false;
     }
@@ -506,7 +509,13 @@ class WorldNode {
       a.pose_seq(slots_[i].pose_seq);
       c.agents().push_back(a);
     }
-    clock_w_.write(c);
+    sent(clock_w_.write(c), "swarm/clock");
+  }
+
+  // Counts a write the middleware refused (the report's world_drops); the first few are logged.
+  void sent(bool ok, const char* topic) {
+    if (ok) return;
+    if (++refused_writes_ <= 10) spdlog::warn("{}: the middleware refused a sample (#{})", topic, refused_writes_);
   }
 
   void logProgress(WallClock::time_point run_start) {
@@ -537,6 +546,7 @@ class WorldNode {
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id
   std::uint64_t command_malformed_ = 0;                       // counted so far
+  std::uint64_t refused_writes_ = 0;
   dds::Reader<Status> status_r_;
   std::vector<Slot> slots_;
   std::vector<LidarScan> scans_;

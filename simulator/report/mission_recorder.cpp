@@ -96,9 +96,7 @@ void MissionRecorder::planning(std::uint32_t agent_id, const AgentPlanning& cumu
   planning_[agent_id] = cumulative;
 }
 
-void MissionRecorder::agentRejected(std::uint32_t agent_id, std::uint64_t samples) {
-  agent_rejected_[agent_id] = samples;
-}
+void MissionRecorder::agentDrops(std::uint32_t agent_id, const Drops& drops) { agent_drops_[agent_id] = drops; }
 
 bool MissionRecorder::reached(std::uint32_t agent_id) const {
   for (const Track& k : tracks_) {
@@ -158,7 +156,11 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
     a["collisions"] = k.collisions;
     a["final_state"] = modeName(k.last_mode);
     a["rejected_commands"] = k.rejected;
-    if (auto it = agent_rejected_.find(k.id); it != agent_rejected_.end()) a["agent_rejected_samples"] = it->second;
+    if (auto it = agent_drops_.find(k.id); it != agent_drops_.end()) {
+      a["agent_rejected_samples"] = it->second.rejected;
+      a["agent_overflowed_samples"] = it->second.overflowed;
+      a["agent_refused_writes"] = it->second.refused_writes;
+    }
     if (auto it = planning_.find(k.id); it != planning_.end()) {
       a["planning"] = {{"mapping_ms", timingJson(it->second.mapping)},
                        {"frontend_ms", timingJson(it->second.frontend)},
@@ -188,6 +190,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["lost_agents"] = c.lost_agents;
   j["rejected_commands"] = {{"total", rejectedTotal()}, {"unknown_agent", rejected_unknown_},
                             {"by_reason", rejected_reasons_}};
+  j["world_drops"] = {{"overflowed_samples", world_drops_.overflowed}, {"refused_writes", world_drops_.refused_writes}};
   return j;
 }
 

@@ -48,8 +48,15 @@ class MissionRecorder {
   void collision(const ContactEpisode& e);
   void rejectedCommand(std::uint32_t agent_id, const std::string& reason);  // agent_id 0 = unknown sender
   void planning(std::uint32_t agent_id, const AgentPlanning& cumulative);   // the agent's latest totals
-  // What the agent says it dropped of what it received (its own count, reported for diagnosis).
-  void agentRejected(std::uint32_t agent_id, std::uint64_t samples);
+  // What the agent says it dropped, by reason (its own counts, reported for diagnosis): received samples that
+  // failed validation or came from a second process, samples pushed out of a full reader queue, and its
+  // writes the middleware refused.
+  struct Drops {
+    std::uint64_t rejected = 0, overflowed = 0, refused_writes = 0;
+  };
+  void agentDrops(std::uint32_t agent_id, const Drops& drops);
+  // The world's own: commands and status samples pushed out of its full reader queues, and its refused writes.
+  void worldDrops(const Drops& drops) { world_drops_ = drops; }
 
   bool reached(std::uint32_t agent_id) const;
   // The agent's shortest reference path (nullopt when start or goal is too close to an obstacle).
@@ -95,7 +102,8 @@ class MissionRecorder {
   std::uint64_t rejected_unknown_ = 0;
   std::map<std::string, std::uint64_t> rejected_reasons_;
   std::map<std::uint32_t, AgentPlanning> planning_;
-  std::map<std::uint32_t, std::uint64_t> agent_rejected_;
+  std::map<std::uint32_t, Drops> agent_drops_;
+  Drops world_drops_;
 };
 
 // Writes `j` to `path` atomically (temporary file, then rename), so a reader never sees half a report.

@@ -117,6 +117,7 @@ void Lidar::scan(const Eigen::Vector3d& position, const Eigen::Quaterniond& orie
     if (!std::isfinite(range) || range > params_.range_max) continue;
     if (params_.range_noise_sigma > 0.0) range += rng.normal(0.0, params_.range_noise_sigma);
     if (range < params_.range_min || range > params_.range_max) continue;
+    if (!(static_cast<float>(range) > 0.0f)) continue;  // 0 means "no return" on the wire: no point either
     out.ranges[i] = static_cast<float>(range);
     out.points.push_back((position + range * d).cast<float>());
   }

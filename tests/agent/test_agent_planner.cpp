@@ -288,6 +288,38 @@ TEST(AgentPlanner, APeerWhosePoseLeftItsOldTrajectoryIsKeptClearOfWhereItIs) {
   EXPECT_GE(closest, params.d_uav) << log;
 }
 
+// A peer the world counts out (its agent died) no longer flies its trajectory: we keep clear of its last pose
+// by as far as it can drift before the world's failsafe hover, re-plan at once, and its path binds no one.
+TEST(AgentPlanner, APeerThatGoesDownIsKeptClearOfWhereItCanDrift) {
+  KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
+  const config::PlannerParams params = deterministic();
+  Flyer f(params, {2, 2, {12, 0, 1.5}}, {0, 0, 1.5}, 11);
+  f.peers.push_back({});
+  PeerState& peer = f.peers[0];
+  peer.id = 1;
+  peer.priority = 1;
+  peer.position = Eigen::Vector3d(6, 0.8, 1.5);  // just off our line, crossing it
+  peer.velocity = Eigen::Vector3d(0, -1, 0);
+  SharedTrajectory t;  // it said it would be gone by the time we get there
+  t.version = 1;
+  t.spline = UniformBSpline(std::vector<Eigen::Vector3d>(6, Eigen::Vector3d(6, -8, 1.5)), 6, 0.0, params.knot_interval);
+  t.stamp = 0.0;
+  peer.trajectory = t;
+  for (int i = 0; i <= 40; ++i) f.step(0.01 * i, m.clearance, i == 0);
+  peer.live = false;
+  const PlanningOutput out = f.step(0.41, m.clearance, false);
+  EXPECT_NE(out.log.find("agent 1 is down"), std::string::npos) << out.log;
+  EXPECT_TRUE(out.trajectory.has_value()) << "no re-plan at once";
+  const UniformBSpline* ours = f.planner.trajectory();
+  ASSERT_NE(ours, nullptr);
+  // Reach: 1 m/s for 0.6 s plus a_max 3 m/s^2 for as long, plus the margin: 1.34 m beyond d_uav.
+  double closest = 1e9;
+  for (double time = 0.41; time <= ours->endTime(); time += 0.05) {
+    closest = std::min(closest, (ours->evaluate(time) - peer.position).norm());
+  }
+  EXPECT_GE(closest, params.d_uav + 1.2) << out.log;
+}
+
 TEST(AgentPlanner, AReplanRequestForThisAgentIsAnsweredWithTheNewPathVersion) {
   KnownMap m({-4, -8}, {20, 8}, 0.5, 0.5, {});
   const config::PlannerParams params = deterministic();

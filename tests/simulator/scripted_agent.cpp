@@ -4,7 +4,8 @@
 //   --bad-commands        before each good command, send bad ones (negative, huge, unknown id, future tick)
 //                         from a second writer of its own process
 //   --nan-after S         its own commands carry a NaN rotor speed after S seconds of sim time (a fault)
-//   --impostor            another process sends well-formed full-throttle commands under this agent's id
+//   --impostor            another process sends well-formed full-throttle commands under this agent's id, and
+//                         NaN ones
 //   --silent-after S      stop answering after S seconds of sim time (the process stays up)
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -112,6 +113,10 @@ int main(int argc, char** argv) {
       const double w = sc.vehicle.rotor_speed_max;  // valid, and full throttle: it would change the flight
       c.rotor_speed({w, w, w, w});
       c.armed(true);
+      impostor_writer->write(c);
+      // A NaN from the agent itself is a fault that fails its vehicle; from another process it is dropped.
+      c.header().seq(++rogue_seq);
+      c.rotor_speed({std::numeric_limits<double>::quiet_NaN(), w, w, w});
       impostor_writer->write(c);
     }
     // Status first: the command announces the status version it follows (the lockstep barrier).

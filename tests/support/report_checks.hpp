@@ -1,7 +1,7 @@
 #pragma once
-// What every whole-mission test asks of the world's report: success, no collision of any kind, and every pair
-// of vehicles at least d_uav apart at all times (a single vehicle has no separation); and what a mission with a
-// fault in it must still give.
+// What every whole-mission test asks of the world's report: success, no collision of any kind, nothing dropped
+// by a full reader queue or a refused write, and every pair of vehicles at least d_uav apart at all times (a
+// single vehicle has no separation); and what a mission with a fault in it must still give.
 
 #include <gtest/gtest.h>
 
@@ -19,6 +19,13 @@ inline void expectSafeSuccess(const nlohmann::json& report) {
   EXPECT_TRUE(report.value("success", false)) << report.dump(1);
   EXPECT_EQ(report["collisions"]["obstacle"], 0) << report.dump(1);
   EXPECT_EQ(report["collisions"]["inter_agent"], 0) << report.dump(1);
+  // Nothing lost on the way: no reader queue overflowed, no write was refused (the world's and each agent's).
+  EXPECT_EQ(report["world_drops"]["overflowed_samples"], 0) << report.dump(1);
+  EXPECT_EQ(report["world_drops"]["refused_writes"], 0) << report.dump(1);
+  for (const auto& a : report["agents"]) {
+    EXPECT_EQ(a.value("agent_overflowed_samples", 0), 0) << a.dump(1);
+    EXPECT_EQ(a.value("agent_refused_writes", 0), 0) << a.dump(1);
+  }
   if (report["agents"].size() < 2 && report["min_separation_m"].is_null()) return;
   ASSERT_TRUE(report["min_separation_m"].is_number()) << report.dump(1);
   EXPECT_GE(report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << report.dump(1);
