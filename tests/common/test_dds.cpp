@@ -206,7 +206,7 @@ TEST(Dds, LocalhostProfileOpensSocketsOnLoopbackOnly) {
 TEST(Dds, UnknownProfileAndUnreadableFilesAreRefused) {
   dds::DdsOptions options = testOptions();
   options.profile = "no-such-profile";
-  EXPECT_THROW(dds::Participant(options, "x"), dds::DdsError);
+  EXPECT_THROW(dds::Participant(options, "x"), std::invalid_argument);  // bad input: exit 2
   dds::DdsOptions o2;
   EXPECT_THROW(o2.resolve(std::nullopt, "", "/nonexistent/qos.xml"), std::invalid_argument);
   EXPECT_THROW(o2.resolve(233, "", ""), std::invalid_argument);
