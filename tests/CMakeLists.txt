@@ -100,3 +100,8 @@ add_dependencies(test_docker swarm-world skyswarm_share)
 # Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
 skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process)
 add_dependencies(test_faults swarm-world swarm-agent)
+# The soak (scripts/swarm soak [MINUTES]; label soak, never in CI): random missions with random faults.
+skyswarm_executable(swarm_soak SOURCES soak/soak.cpp DEPS swarm_test_support swarm_common CLI11::CLI11)
+add_dependencies(swarm_soak swarm-world swarm-agent)
+add_test(NAME Soak.RandomMissionsWithRandomFaults COMMAND swarm_soak --minutes 30)
+set_tests_properties(Soak.RandomMissionsWithRandomFaults PROPERTIES LABELS soak TIMEOUT 2400 RESOURCE_LOCK mission)

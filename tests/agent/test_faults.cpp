@@ -38,24 +38,6 @@ MissionSetup transition(const std::vector<std::string>& world_args) {
   return s;
 }
 
-// The sim time of the newest complete row the world has written to ground_truth.csv (0 before any).
-double simTime(const test::RunningMission& m) {
-  const std::string csv = test::slurp(m.out_dir + "/ground_truth.csv");
-  const std::size_t end = csv.rfind('\n');
-  if (end == std::string::npos || end == 0) return 0.0;
-  const std::size_t begin = csv.rfind('\n', end - 1);
-  const std::string row = csv.substr(begin == std::string::npos ? 0 : begin + 1, end);
-  return std::isdigit(static_cast<unsigned char>(row[0])) ? std::stod(row) : 0.0;
-}
-
-void waitForSimTime(const test::RunningMission& m, double t) {
-  const auto give_up = std::chrono::steady_clock::now() + 120s;
-  while (simTime(m) < t) {
-    ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "the mission never reached t = " << t << " s";
-    std::this_thread::sleep_for(20ms);
-  }
-}
-
 // The first sim time at which vehicle `id` is in `mode` in ground_truth.csv (< 0: never).
 double firstInMode(const std::string& csv, unsigned id, const std::string& mode) {
   std::istringstream in(csv);
@@ -110,7 +92,7 @@ void expectLanded(const test::MissionRun& run, unsigned id) {
 
 TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
   test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
-  waitForSimTime(m, 6.5);  // agent 1 is flying towards the middle, the others are on their way there
+  ASSERT_TRUE(test::waitForSimTime(m, 6.5));  // agent 1 flies towards the middle, the others are on their way
   m.agents[1]->signal(SIGKILL);
   const test::MissionRun run = test::finishMission(m);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "failsafe") << run.report.dump(1);
@@ -121,7 +103,7 @@ TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
 
 TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {
   test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
-  waitForSimTime(m, 6.5);
+  ASSERT_TRUE(test::waitForSimTime(m, 6.5));
   m.agents[3]->signal(SIGSTOP);
   std::this_thread::sleep_for(2s);
   m.agents[3]->signal(SIGCONT);

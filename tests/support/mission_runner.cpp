@@ -144,6 +144,24 @@ MissionRun finishMission(RunningMission& m) {
   return run;
 }
 
+double simTimeOf(const RunningMission& m) {
+  const std::string csv = slurp(m.out_dir + "/ground_truth.csv");
+  const std::size_t end = csv.rfind('\n');
+  if (end == std::string::npos || end == 0) return 0.0;
+  const std::size_t begin = csv.rfind('\n', end - 1);
+  const std::string row = csv.substr(begin == std::string::npos ? 0 : begin + 1, end);
+  return std::isdigit(static_cast<unsigned char>(row[0])) ? std::stod(row) : 0.0;
+}
+
+bool waitForSimTime(const RunningMission& m, double t, double timeout_s) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (simTimeOf(m) < t) {
+    if (std::chrono::steady_clock::now() > give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 MissionRun runMission(const MissionSetup& setup) {
   RunningMission m = startMission(setup);
   return finishMission(m);

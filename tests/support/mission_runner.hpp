@@ -46,6 +46,10 @@ struct RunningMission {
 };
 RunningMission startMission(const MissionSetup& setup);
 MissionRun finishMission(RunningMission& mission);
+// The sim time of the newest complete row the world has written to ground_truth.csv (0 before any).
+double simTimeOf(const RunningMission& mission);
+// Waits until the mission's sim time reaches `t`; false after `timeout_s` of wall time.
+bool waitForSimTime(const RunningMission& mission, double t, double timeout_s = 120.0);
 
 // swarm-launch on a scenario with the test's own DDS domain (claimDomain, or `domain` when >= 0) and a fresh
 // output folder.
