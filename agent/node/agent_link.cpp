@@ -44,10 +44,7 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   for (const AgentSpec& a : scenario.agents) {
     if (a.id != agent_id) peers_.emplace_back(a.id, a.priority);
   }
-  limits_.rotor_speed_max = scenario.vehicle.rotor_speed_max;
-  limits_.lidar_channels = scenario.world.lidar.channels;
-  limits_.lidar_azimuth_count = scenario.world.lidar.azimuthCount();
-  limits_.max_agents = scenario.agents.size();
+  limits_ = limitsOf(scenario);
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
   // The world's topics are the first world's alone (dds::WriterPin). Peers' topics are not pinned: a process
   // that wrote first under a peer's id (before the peer had started) would lock the peer out; their samples

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/dds/convert.hpp"
+#include "common/scenario/scenario.hpp"
 #include "idl/agent.h"
 #include "idl/world.h"
 
@@ -28,6 +29,15 @@ std::vector<Eigen::Vector3d> toEigenPoints(const std::vector<Vec3>& points) {
 }
 
 }  // namespace
+
+SampleLimits limitsOf(const Scenario& scenario) {
+  SampleLimits l;
+  l.rotor_speed_max = scenario.vehicle.rotor_speed_max;
+  l.lidar_channels = scenario.world.lidar.channels;
+  l.lidar_azimuth_count = scenario.world.lidar.azimuthCount();
+  l.max_agents = scenario.agents.size();
+  return l;
+}
 
 std::string checkClock(const Clock& c, const SampleLimits& limits) {
   const bool sane = std::isfinite(c.header().stamp()) && c.header().stamp() >= 0.0 && std::isfinite(c.dt()) &&

@@ -16,6 +16,7 @@
 #include "common/types/lidar_scan.hpp"
 
 namespace swarm {
+struct Scenario;
 class Clock;
 class GroundTruth;
 class LidarScan;
@@ -34,6 +35,8 @@ struct SampleLimits {
   int lidar_azimuth_count = 0;
   std::size_t max_agents = 0;  // agents a clock may list
 };
+// The limits of `scenario`'s vehicle, lidar and agent count.
+SampleLimits limitsOf(const Scenario& scenario);
 
 constexpr std::size_t kMaxWaypoints = 10'000;
 constexpr std::size_t kMaxControlPoints = 10'000;

@@ -298,7 +298,7 @@ TEST(AgentPlanner, APeerThatGoesDownIsKeptClearOfWhereItCanDrift) {
   PeerState& peer = f.peers[0];
   peer.id = 1;
   peer.priority = 1;
-  peer.position = Eigen::Vector3d(6, 0.8, 1.5);  // just off our line, crossing it
+  peer.position = Eigen::Vector3d(3.5, 0.6, 1.5);  // just off our line ahead, crossing it
   peer.velocity = Eigen::Vector3d(0, -1, 0);
   SharedTrajectory t;  // it said it would be gone by the time we get there
   t.version = 1;

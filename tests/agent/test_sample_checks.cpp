@@ -20,14 +20,7 @@ const Scenario& forest() {
   return sc;
 }
 
-SampleLimits limits() {
-  SampleLimits l;
-  l.rotor_speed_max = forest().vehicle.rotor_speed_max;
-  l.lidar_channels = forest().world.lidar.channels;
-  l.lidar_azimuth_count = forest().world.lidar.azimuthCount();
-  l.max_agents = forest().agents.size();
-  return l;
-}
+SampleLimits limits() { return limitsOf(forest()); }
 
 bool known(std::uint32_t id) { return forest().findAgent(id) != nullptr; }
 

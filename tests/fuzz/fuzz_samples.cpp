@@ -22,16 +22,6 @@ const Scenario& scenario() {
   return sc;
 }
 
-agent::SampleLimits limits() {
-  const Scenario& sc = scenario();
-  agent::SampleLimits l;
-  l.rotor_speed_max = sc.vehicle.rotor_speed_max;
-  l.lidar_channels = sc.world.lidar.channels;
-  l.lidar_azimuth_count = sc.world.lidar.azimuthCount();
-  l.max_agents = sc.agents.size();
-  return l;
-}
-
 void require(bool ok) {
   if (!ok) std::abort();
 }
@@ -55,7 +45,7 @@ bool decode(const std::uint8_t* data, std::size_t size, T& out) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  [[maybe_unused]] static const agent::SampleLimits l = limits();
+  [[maybe_unused]] static const agent::SampleLimits l = agent::limitsOf(scenario());
 #if SKYSWARM_FUZZ_TOPIC == 0
   Clock c;
   if (decode(data, size, c)) (void)agent::checkClock(c, l);
