@@ -1,6 +1,7 @@
 // swarm-spy: inspect a running swarm, like `ros2 node list` / `ros2 topic list|echo|hz|bw|info` and Fast DDS
 // Spy. Passive: it only ever reads (best effort where it can), so it changes nothing in a lockstep run.
-//   swarm-spy participants            every process on the domain: role, host, pid, alive / lost / left
+//   swarm-spy participants            every process on the domain: role, host, pid, alive / lost / left, the
+//                                     agent ids its samples speak for (and a warning where two speak for one)
 //   swarm-spy topics                  every topic: type, writers, readers, measured rate
 //   swarm-spy echo TOPIC              samples as YAML (or --json lines); --agent K --count N --field a.b --full
 //   swarm-spy hz TOPIC / bw TOPIC     rate / bandwidth per agent and in total
@@ -17,6 +18,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "common/dds/options.hpp"
@@ -123,8 +125,21 @@ int main(int argc, char** argv) {
     swarm::spy::Spy spy(options);
 
     if (*participants) {
-      runFor(spy, discovery_s, [] {});
-      std::cout << swarm::spy::participantsTable(spy.participants()) << std::flush;
+      // Which agent ids each participant's samples speak for, from the agents' topics.
+      std::vector<std::unique_ptr<swarm::spy::Stream>> streams;
+      for (const char* t : {"swarm/control", "swarm/pose", "swarm/status", "swarm/path", "swarm/priority",
+                            "swarm/trajectory"}) {
+        streams.push_back(spy.open(t));
+      }
+      std::map<std::string, std::set<std::uint32_t>> spoke;  // by participant GUID prefix
+      runFor(spy, discovery_s, [&] {
+        for (auto& s : streams) s->take([&](swarm::spy::Sample&& x) { spoke[x.writer].insert(x.agent_id); });
+      });
+      std::vector<swarm::spy::ParticipantInfo> ps = spy.participants();
+      for (swarm::spy::ParticipantInfo& p : ps) {
+        if (const auto it = spoke.find(p.guid); it != spoke.end()) p.speaks_for.assign(it->second.begin(), it->second.end());
+      }
+      std::cout << swarm::spy::participantsTable(ps) << std::flush;
       return 0;
     }
     if (*topics) {

@@ -105,16 +105,37 @@ std::string participantsTable(std::vector<ParticipantInfo> ps) {
   std::sort(ps.begin(), ps.end(),
             [](const ParticipantInfo& a, const ParticipantInfo& b) { return roleOrder(a) < roleOrder(b); });
   std::ostringstream out;
-  char line[256];
-  std::snprintf(line, sizeof line, "%-10s %-20s %-16s %8s %-6s %-8s %s\n", "role", "name", "host", "pid", "state",
-                "lease", "guid");
+  char line[320];
+  std::snprintf(line, sizeof line, "%-10s %-20s %-16s %8s %-6s %-8s %-12s %s\n", "role", "name", "host", "pid", "state",
+                "lease", "speaks for", "guid");
   out << line;
+  std::map<std::uint32_t, std::vector<const ParticipantInfo*>> speakers;  // live ones, by agent id
+  std::vector<std::string> warnings;
   for (const ParticipantInfo& p : ps) {
-    std::snprintf(line, sizeof line, "%-10s %-20s %-16s %8s %-6s %-8s %s\n", roleOf(p.name).c_str(), p.name.c_str(),
-                  p.host.empty() ? "-" : p.host.c_str(), p.pid >= 0 ? std::to_string(p.pid).c_str() : "-",
-                  livenessName(p.liveness), (fmt("%.3g", p.lease_s) + " s").c_str(), p.guid.c_str());
+    std::string ids;
+    for (const std::uint32_t id : p.speaks_for) {
+      ids += (ids.empty() ? "" : ",") + std::to_string(id);
+      if (p.liveness == Liveness::kAlive) speakers[id].push_back(&p);
+      if (roleOf(p.name) != "agent " + std::to_string(id)) {
+        warnings.push_back("participant " + p.guid + " ('" + p.name + "') speaks for agent " + std::to_string(id) +
+                           ", which its name does not claim");
+      }
+    }
+    std::snprintf(line, sizeof line, "%-10s %-20s %-16s %8s %-6s %-8s %-12s %s\n", roleOf(p.name).c_str(),
+                  p.name.c_str(), p.host.empty() ? "-" : p.host.c_str(),
+                  p.pid >= 0 ? std::to_string(p.pid).c_str() : "-", livenessName(p.liveness),
+                  (fmt("%.3g", p.lease_s) + " s").c_str(), ids.empty() ? "-" : ids.c_str(), p.guid.c_str());
     out << line;
   }
+  for (const auto& [id, who] : speakers) {
+    if (who.size() < 2) continue;
+    std::string names;
+    for (const ParticipantInfo* p : who) names += (names.empty() ? "" : ", ") + p->guid + " ('" + p->name + "')";
+    warnings.push_back("agent " + std::to_string(id) + " is spoken for by " + std::to_string(who.size()) +
+                       " live participants: " + names +
+                       "; the swarm keeps to the first that spoke and drops the others' samples");
+  }
+  for (const std::string& w : warnings) out << "warning: " << w << "\n";
   return out.str();
 }
 

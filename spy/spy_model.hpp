@@ -26,12 +26,18 @@ struct ParticipantInfo {
   long pid = -1;         // from the skyswarm.pid property (-1 when not announced)
   double lease_s = 0.0;  // its participant lease: lost when nothing was heard from it for this long [s]
   Liveness liveness = Liveness::kAlive;
+  // The agent ids its samples on the agents' topics spoke for while the spy listened (sorted). An agent
+  // speaks for its own id only; the world and tools for none.
+  std::vector<std::uint32_t> speaks_for;
 };
 
 // "world", "agent 3", "launcher", "spy" or "unknown", from a skyswarm participant name.
 std::string roleOf(const std::string& participant_name);
 
-// One line per participant, sorted by role (world, agents by id, launcher, spies, others).
+// One line per participant, sorted by role (world, agents by id, launcher, spies, others), with the ids it
+// speaks for; then a warning for every id that more than one live participant speaks for, and for a
+// participant that speaks for an id its name does not claim. (The swarm keeps to the first process that spoke
+// for an id and drops the others' samples; which one was first is in the world's report, rejected_commands.)
 std::string participantsTable(std::vector<ParticipantInfo> participants);
 
 // --- endpoints and topics -----------------------------------------------------------------------------

@@ -90,12 +90,13 @@ class TypedStream : public Stream {
       : reader_(participant, options(wakeup, history)) {}
 
   void take(const std::function<void(Sample&&)>& on) override {
-    for (auto& [s, arrival] : reader_.takeWithArrival()) {
+    for (auto& r : reader_.takeReceived()) {
       Sample out;
-      out.arrival = arrival;
-      out.agent_id = s.agent_id();
-      out.bytes = serializedSize(s);
-      out.value = toJson(s);
+      out.arrival = r.arrival;
+      out.writer = text(r.writer);
+      out.agent_id = r.sample.agent_id();
+      out.bytes = serializedSize(r.sample);
+      out.value = toJson(r.sample);
       on(std::move(out));
     }
   }

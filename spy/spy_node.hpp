@@ -34,6 +34,7 @@ struct Sample {
   std::uint32_t agent_id = 0;
   std::size_t bytes = 0;
   double arrival = 0.0;  // steady clock, seconds since its epoch
+  std::string writer;    // GUID prefix (hex) of the participant that wrote it
   nlohmann::json value;
 };
 

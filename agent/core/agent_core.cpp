@@ -89,6 +89,7 @@ TickOutput AgentCore::step(const TickInput& in) {
   mi.state_age = in.time - in.own.stamp;
   mi.vehicle_out = in.own.condition == VehicleCondition::kCrashed || in.own.condition == VehicleCondition::kLost ||
                    in.own.condition == VehicleCondition::kFailsafe;
+  mi.vehicle_crashed = in.own.condition == VehicleCondition::kCrashed;
   mi.on_ground = est.position.z() < mission_config_.ground_z + 0.05;
 
   double scan_ms = 0.0, plan_ms = 0.0;
@@ -123,6 +124,7 @@ TickOutput AgentCore::step(const TickInput& in) {
                                                           planning::AgentGoal{id_, me_.priority, me_.goal, phase},
                                                           Rng::seedOf(scenario_.seed, kPlannerStream + id_),
                                                           planning::PeerFailsafe{scenario_.world.failsafe_timeout_s});
+      planner_->continueVersionsAfter(in.continue_after.path_version, in.continue_after.trajectory_version);
     }
     const double p0 = threadCpuMs();
     planning::PlanningInput pin;

@@ -65,6 +65,11 @@ struct TickInput {
   std::optional<LidarScanData> scan;                         // a scan newer than any handed over before
   std::vector<PeerState> peers;                              // every other agent of the scenario, in scenario order
   std::vector<planning::PriorityMessage> priority_messages;  // swarm/priority samples since the last tick
+  // A restarted agent's plans must read as newer than what its previous process shared: the planner numbers
+  // its paths and trajectories after these (0 for a first start).
+  struct Versions {
+    std::uint32_t path_version = 0, trajectory_version = 0;
+  } continue_after;
 };
 
 // What the agent publishes about itself in swarm/status.

@@ -7,7 +7,8 @@
 
 namespace swarm::agent {
 namespace {
-constexpr double kGoalSpeed = 0.3;  // slower than this at the goal counts as arrived [m/s]
+constexpr double kGoalSpeed = 0.3;      // slower than this at the goal counts as arrived [m/s]
+constexpr double kAtStartXy = 0.5;      // a vehicle this close to its start (horizontally) takes off to it [m]
 }  // namespace
 
 const char* stateName(MissionState s) {
@@ -32,7 +33,12 @@ const char* stateName(MissionState s) {
   return "unknown";
 }
 
-MissionFsm::MissionFsm(const MissionConfig& config) : cfg_(config) {}
+MissionFsm::MissionFsm(const MissionConfig& config) : cfg_(config), takeoff_point_(config.start) {}
+
+Eigen::Vector3d MissionFsm::takeoffPoint(const Eigen::Vector3d& position) const {
+  if ((position - cfg_.start).head<2>().norm() <= kAtStartXy) return cfg_.start;
+  return {position.x(), position.y(), cfg_.start.z()};
+}
 
 void MissionFsm::enter(MissionState s, double time, const std::string& why, MissionOutput& out) {
   if (s == state_ && why == detail_) return;
@@ -50,7 +56,7 @@ control::Reference MissionFsm::hold(const Eigen::Vector3d& p, double yaw) const 
 }
 
 control::Reference MissionFsm::climb(double time) const {
-  control::Reference r = control::minimumJerk(ground_point_, cfg_.start, climb_duration_, time - entered_at_);
+  control::Reference r = control::minimumJerk(ground_point_, takeoff_point_, climb_duration_, time - entered_at_);
   r.yaw = hold_yaw_;
   return r;
 }
@@ -61,8 +67,12 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
                               state_ == MissionState::kGoalReached || state_ == MissionState::kEmergency ||
                               state_ == MissionState::kLanding;
 
-  // Terminal: the world took the vehicle out of our hands.
-  if (in.vehicle_out && state_ != MissionState::kFailed) {
+  // Terminal: the world took the vehicle out of our hands. Before take-off that is a vehicle still in the
+  // failsafe of a previous process of this agent: wait for the world to hand it back.
+  if (in.vehicle_out && state_ == MissionState::kStarting && !in.vehicle_crashed) {
+    enter(MissionState::kStarting, in.time,
+          "waiting for the world to hand the vehicle back (its failsafe holds it until it has landed)", out);
+  } else if (in.vehicle_out && state_ != MissionState::kFailed) {
     enter(MissionState::kFailed, in.time, "the vehicle crashed, was lost or is in failsafe", out);
   }
 
@@ -100,12 +110,17 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
 
   switch (state_) {
     case MissionState::kStarting:
-      if (in.world_running) {
+      if (in.world_running && !in.vehicle_out) {
         ground_point_ = in.position;
+        takeoff_point_ = takeoffPoint(in.position);
         hold_yaw_ = in.yaw;
-        const double climb = std::abs(cfg_.start.z() - in.position.z()) + (cfg_.start - in.position).head<2>().norm();
+        const double climb =
+            std::abs(takeoff_point_.z() - in.position.z()) + (takeoff_point_ - in.position).head<2>().norm();
         climb_duration_ = std::max(2.0, 1.875 * climb / (0.5 * cfg_.v_max));
-        enter(MissionState::kTakingOff, in.time, "climbing to the start altitude", out);
+        enter(MissionState::kTakingOff, in.time,
+              takeoff_point_ == cfg_.start ? "climbing to the start altitude"
+                                           : "climbing to the start altitude where the vehicle stands",
+              out);
       } else {
         out.detail = detail_;
         out.state = state_;
@@ -114,7 +129,7 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
       [[fallthrough]];
     case MissionState::kTakingOff:
       out.reference = climb(in.time + in.reference_lead);
-      if (in.time - entered_at_ >= climb_duration_ && (in.position - cfg_.start).norm() < 0.15) {
+      if (in.time - entered_at_ >= climb_duration_ && (in.position - takeoff_point_).norm() < 0.15) {
         flying_since_ = flying_since_ < 0 ? in.time : flying_since_;
         enter(MissionState::kFlying, in.time, "following the trajectory", out);
       }
@@ -133,7 +148,7 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
         out.reference.jerk = in.trajectory->evaluate(at, 3);
         out.reference.yaw = hold_yaw_;
       } else {
-        out.reference = hold(cfg_.start, hold_yaw_);  // waiting for the first trajectory
+        out.reference = hold(takeoff_point_, hold_yaw_);  // waiting for the first trajectory
       }
       // At the goal: within tolerance, and the trajectory is over or (receding horizon: it always reaches
       // ahead) itself comes to rest at the goal while the vehicle has slowed down.

@@ -5,7 +5,8 @@
 //   any flying state --no safe trajectory | lost localisation | peer too close--> EMERGENCY (brake to a hover)
 //   (FLYING waits in a hover up to trajectory_timeout_s for the planner's first trajectory)
 //   EMERGENCY --condition clear for emergency_clear_s--> FLYING
-//   any state --vehicle crashed / lost / in failsafe--> FAILED
+//   any state --vehicle crashed / lost / in failsafe--> FAILED (STARTING waits instead while the world's
+//   failsafe holds the vehicle: a restarted agent gets it back once it has landed, and takes off from there)
 // The process loop calls the planner and hands its trajectory in; the state machine only decides.
 
 #include <Eigen/Core>
@@ -43,6 +44,7 @@ struct MissionInputs {
   double yaw = 0.0;                                    // [rad]
   double state_age = 0.0;                              // sim time since the own state was measured [s]
   bool vehicle_out = false;                            // the world says crashed, lost or failsafe
+  bool vehicle_crashed = false;                        // ... crashed (it never comes back)
   bool on_ground = false;
   const UniformBSpline* trajectory = nullptr;  // what the planner wants flown (absolute times)
   bool trajectory_safe = true;                 // the planner found it collision-free
@@ -74,6 +76,9 @@ class MissionFsm {
   void enter(MissionState s, double time, const std::string& why, MissionOutput& out);
   control::Reference hold(const Eigen::Vector3d& p, double yaw) const;
   control::Reference climb(double time) const;
+  // Where the take-off climbs to: the start, or, for a vehicle that is not standing at its start (handed back
+  // after a failsafe landing), the start altitude straight above it.
+  Eigen::Vector3d takeoffPoint(const Eigen::Vector3d& position) const;
 
   MissionConfig cfg_;
   MissionState state_ = MissionState::kStarting;
@@ -81,6 +86,7 @@ class MissionFsm {
   double entered_at_ = 0.0;
   double flying_since_ = -1.0;
   Eigen::Vector3d ground_point_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d takeoff_point_ = Eigen::Vector3d::Zero();
   double climb_duration_ = 1.0;
   Eigen::Vector3d hold_point_ = Eigen::Vector3d::Zero();
   double hold_yaw_ = 0.0;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <stdexcept>
 #include <utility>
 
@@ -46,9 +47,9 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   }
   limits_ = limitsOf(scenario);
   participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
-  // The world's topics are the first world's alone (dds::WriterPin). Peers' topics are not pinned: a process
-  // that wrote first under a peer's id (before the peer had started) would lock the peer out; their samples
-  // are validated one by one instead.
+  // The world's topics are the first world's alone, and each peer's samples the first process's that sent a
+  // valid one under that peer's id (dds::WriterPin): another process's are dropped and counted. A restarted
+  // peer is heard again once its previous process's lease has expired.
   dds::ReaderOptions clock_options;
   clock_options.queue_capacity = 1024;
   clock_options.wakeup = &wakeup_;
@@ -63,12 +64,33 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   dds::ReaderOptions peers;
   peers.queue_capacity = 4096;
   peers.wakeup = &wakeup_;
+  peers.pin = dds::WriterPin::kPerKey;
   peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers);
   // Every plan sample in order (not just the newest per key): each is validated once, and a flood of bad
   // samples on a peer's key cannot hide that peer's good ones from us.
   peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, peers);
   peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, peers);
   peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, peers);
+  // Only a valid sample under a peer's id claims it (garbage sent before the peer started must not lock it out).
+  std::set<std::uint32_t> ids;
+  for (const AgentSpec& a : scenario.agents) ids.insert(a.id);
+  const auto peer_id = [ids, own = agent_id](std::uint32_t id) { return id != own && ids.count(id) > 0; };
+  peer_poses_->pinOnlyWhen([peer_id](const Pose& p) {
+    PoseSample out;
+    return peer_id(p.agent_id()) && checkPose(p, out).empty();
+  });
+  peer_paths_->pinOnlyWhen([peer_id](const Path& p) {
+    planning::SharedPath out;
+    return peer_id(p.agent_id()) && checkPath(p, out).empty();
+  });
+  peer_trajectories_->pinOnlyWhen([peer_id](const Trajectory& t) {
+    planning::SharedTrajectory out;
+    return peer_id(t.agent_id()) && checkTrajectory(t, out).empty();
+  });
+  peer_priorities_->pinOnlyWhen([peer_id, ids](const Priority& m) {
+    planning::PriorityMessage out;
+    return peer_id(m.agent_id()) && checkPriority(m, [&](std::uint32_t id) { return ids.count(id) > 0; }, out).empty();
+  });
   control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_);
   pose_ = std::make_unique<dds::Writer<Pose>>(*participant_);
   status_ = std::make_unique<dds::Writer<Status>>(*participant_);
@@ -185,17 +207,19 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         continue;
       }
       std::uint64_t scan_seq = 0;
+      ListedVersions own_listed;
       std::vector<PeerTick> peer_ticks;
       for (const AgentTick& a : c.agents()) {
         if (a.agent_id() == id_) {
           scan_seq = a.scan_seq();
+          own_listed = {a.live(), a.pose_seq(), a.path_version(), a.trajectory_version(), a.priority_version()};
         } else {
           peer_ticks.push_back(
               {a.agent_id(), {a.live(), a.pose_seq(), a.path_version(), a.trajectory_version(), a.priority_version()}});
         }
       }
       pending_.push_back({c.tick(), c.header().stamp(), c.dt(), c.mode() == CLOCK_MODE_LOCKSTEP,
-                          static_cast<int>(c.phase()), scan_seq, std::move(peer_ticks)});
+                          static_cast<int>(c.phase()), scan_seq, own_listed, std::move(peer_ticks)});
     }
     if (pending_.empty()) return false;
     // The world says it is over: nothing else matters.
@@ -226,6 +250,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       return false;
     }
     const PendingTick p = pending_[pick];
+    if (!first_tick_seen_) continueAfterPreviousProcess(p.own);
     // The barrier: the own ground truth of this tick, and the scan the world listed for it.
     const auto g = ground_truth_->latest(id_);
     if (!g) {
@@ -298,6 +323,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     }
     pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pick) + 1);
     out.tick = p.tick;
+    out.continue_after = continue_after_;
     out.time = p.stamp;
     out.dt = p.dt;
     out.lockstep = p.lockstep;
@@ -319,6 +345,28 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
   }
   return TickStatus::kTimeout;
+}
+
+// The world lists what this agent last announced. On a first start that is nothing; a restarted agent
+// (same id, new process) finds its previous process's versions there. Peers still hold those samples and take
+// only newer ones, so the new process numbers its samples after them, with a gap for what the previous
+// process may have sent without announcing it (it died between its samples and its command). Until the new
+// process sends, it announces what the world listed (which peers hold).
+void AgentLink::continueAfterPreviousProcess(const ListedVersions& own) {
+  first_tick_seen_ = true;
+  if (own.pose == 0 && own.path == 0 && own.trajectory == 0 && own.priority == 0) return;
+  constexpr std::uint32_t kGap = 1000;
+  pose_seq_ = own.pose;
+  path_version_ = static_cast<std::uint32_t>(own.path);
+  trajectory_version_ = static_cast<std::uint32_t>(own.trajectory);
+  priority_version_ = static_cast<std::uint32_t>(own.priority);
+  pose_floor_ = own.pose + kGap;
+  priority_floor_ = priority_version_ + kGap;
+  continue_after_.path_version = path_version_ + kGap;
+  continue_after_.trajectory_version = trajectory_version_ + kGap;
+  spdlog::warn("the world lists samples of a previous process of agent {} (pose {}, path {}, trajectory {}, "
+               "priority {}): this one continues after them",
+               id_, own.pose, own.path, own.trajectory, own.priority);
 }
 
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
@@ -377,12 +425,13 @@ void AgentLink::publishPose(double stamp, const OwnState& e, double position_sig
   Pose p;
   p.agent_id(id_);
   p.header().stamp(stamp);
-  p.header().seq(++pose_seq_);
+  const std::uint64_t previous = std::exchange(pose_seq_, std::max(pose_seq_, pose_floor_) + 1);
+  p.header().seq(pose_seq_);
   p.position(toIdl(e.position));
   p.velocity(toIdl(e.velocity));
   p.orientation(toIdl(e.orientation));
   p.position_sigma(position_sigma);
-  if (!pose_->write(p)) unsent("swarm/pose", pose_seq_, pose_seq_ - 1);
+  if (!pose_->write(p)) unsent("swarm/pose", pose_seq_, previous);
 }
 
 void AgentLink::publishStatus(double stamp, const StatusReport& r) {
@@ -432,7 +481,7 @@ std::uint32_t AgentLink::publishPriority(double stamp, const planning::PriorityM
   p.agent_id(id_);
   p.header().stamp(stamp);
   p.header().seq(++priority_seq_);
-  const std::uint32_t previous = priority_version_++;
+  const std::uint32_t previous = std::exchange(priority_version_, std::max(priority_version_, priority_floor_) + 1);
   p.version(priority_version_);
   p.level(m.level);
   p.kind(static_cast<PriorityKind>(m.kind));

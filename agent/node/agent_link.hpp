@@ -94,6 +94,7 @@ class AgentLink {
   PeerSamples* sender(std::uint32_t id, const char* topic);
   PeerSamples* peer(std::uint32_t id);
   void reject(const std::string& what);
+  void continueAfterPreviousProcess(const ListedVersions& own);
   template <class V>
   std::uint32_t unsent(const char* topic, V& announced, V previous);
 
@@ -125,6 +126,7 @@ class AgentLink {
     bool lockstep;
     int phase;               // swarm::MissionPhase
     std::uint64_t scan_seq;  // own scan listed for this tick
+    ListedVersions own;      // what the world lists as announced by this agent
     std::vector<PeerTick> peers;
   };
   std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
@@ -135,6 +137,11 @@ class AgentLink {
   std::uint64_t bad_ground_truth_seq_ = 0;  // the last ground-truth sample rejected, so it counts once
   std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
   std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
+  // A restarted agent's first pose and priority sample are numbered above these (continueAfterPreviousProcess).
+  std::uint64_t pose_floor_ = 0;
+  std::uint32_t priority_floor_ = 0;
+  TickInput::Versions continue_after_;
+  bool first_tick_seen_ = false;
   std::uint64_t rejected_ = 0;
   std::uint64_t overflowed_ = 0;  // in the readers' queues (their sum at the last countDropped())
   std::uint64_t refused_ = 0;     // writes the middleware refused

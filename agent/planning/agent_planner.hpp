@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -74,6 +75,12 @@ class AgentPlanner {
                const PeerFailsafe& failsafe = {});
 
   PlanningOutput step(const PlanningInput& in);
+  // Number the next path and trajectory after these (a restarted agent continues its previous process's
+  // versions, which its peers still hold). Before the first step.
+  void continueVersionsAfter(std::uint32_t path_version, std::uint32_t trajectory_version) {
+    path_.version = std::max(path_.version, path_version);
+    trajectory_version_ = std::max(trajectory_version_, trajectory_version);
+  }
 
   // What the controller should track (null until the first safe trajectory).
   const UniformBSpline* trajectory() const { return horizon_.hasTrajectory() ? &horizon_.trajectory() : nullptr; }

@@ -86,22 +86,25 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     return latest_;
   }
 
+  // A queued sample with what is known of its arrival.
+  struct Received {
+    T sample;
+    double arrival = 0.0;      // steady clock, seconds since its epoch (for rate measurements)
+    std::uint64_t owners = 0;  // owners() of its key when it arrived: a count higher than that of the
+                               // sample before it means a process took the key over
+    eprosima::fastrtps::rtps::GuidPrefix_t writer;  // its writer's participant
+  };
   // Removes and returns the queued samples, oldest first (needs queue_capacity > 0).
-  std::vector<T> take() {
+  std::vector<Received> takeReceived() {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<T> out(std::make_move_iterator(queue_.begin()), std::make_move_iterator(queue_.end()));
+    std::vector<Received> out(std::make_move_iterator(queue_.begin()), std::make_move_iterator(queue_.end()));
     queue_.clear();
-    arrivals_.clear();
     return out;
   }
-  // The same with each sample's arrival time (steady clock, seconds since its epoch), for rate measurements.
-  std::vector<std::pair<T, double>> takeWithArrival() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::pair<T, double>> out;
-    out.reserve(queue_.size());
-    for (std::size_t i = 0; i < queue_.size(); ++i) out.emplace_back(std::move(queue_[i]), arrivals_[i]);
-    queue_.clear();
-    arrivals_.clear();
+  // The same, the samples alone.
+  std::vector<T> take() {
+    std::vector<T> out;
+    for (Received& r : takeReceived()) out.push_back(std::move(r.sample));
     return out;
   }
 
@@ -126,6 +129,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   bool pinned(std::uint32_t key) const {
     std::lock_guard<std::mutex> lock(mutex_);
     return owners_.count(options_.pin == WriterPin::kOneWriter ? 0u : key) > 0;
+  }
+  // How many writers (processes) have held `key` in turn (kPerKey; the topic with kOneWriter): it grows when a
+  // process takes over a key whose owner is gone, such as a restarted agent. 0 before any.
+  std::uint64_t owners(std::uint32_t key) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = pins_.find(options_.pin == WriterPin::kOneWriter ? 0u : key);
+    return it == pins_.end() ? 0 : it->second;
   }
   // Samples dropped because another writer owns their key (or the topic), by key.
   std::map<std::uint32_t, std::uint64_t> intruders() const {
@@ -186,11 +196,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
       if (options_.queue_capacity > 0) {
         if (queue_.size() >= options_.queue_capacity) {
           queue_.pop_front();
-          arrivals_.pop_front();
           ++overflowed_;
         }
-        queue_.push_back(sample);
-        arrivals_.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count());
+        const auto owner = pins_.find(options_.pin == WriterPin::kOneWriter ? 0u : Traits::key(sample));
+        queue_.push_back({sample,
+                          std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(),
+                          owner == pins_.end() ? 0 : owner->second,
+                          eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix});
       }
       latest_[Traits::key(sample)] = std::move(sample);
       any = true;
@@ -205,7 +217,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     const auto process = eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix;
     const auto it = owners_.find(slot);
     if (it == owners_.end()) {
-      if (!pin_check_ || pin_check_(sample)) owners_.emplace(slot, process);
+      if (!pin_check_ || pin_check_(sample)) {
+        owners_.emplace(slot, process);
+        ++pins_[slot];
+      }
       return true;
     }
     return it->second == process;
@@ -236,13 +251,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
   std::map<std::uint32_t, T> latest_;
-  std::deque<T> queue_;
-  std::deque<double> arrivals_;  // of the queued samples [s]
+  std::deque<Received> queue_;
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
   std::uint64_t foreign_ = 0;
   std::uint64_t malformed_ = 0;
   std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
+  std::map<std::uint32_t, std::uint64_t> pins_;  // writers that held the key (0: topic) in turn
   std::map<std::uint32_t, std::uint64_t> intruders_;
   std::function<bool(const T&)> pin_check_;
   int alive_writers_ = 0;

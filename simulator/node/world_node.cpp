@@ -98,6 +98,8 @@ struct Slot {
   std::uint32_t status_seen = 0;       // newest swarm/status version applied
   std::vector<Status> pending_status;  // received, not yet covered by an accepted command
   bool done = false;                   // its status says goal reached
+  std::uint64_t owner = 0;             // the command reader's owners() of the id: which process speaks for it
+  bool rejoining = false;              // a new process took over the id; its vehicle is handed back once landed
   WallClock::time_point last_heard;
 };
 
@@ -146,6 +148,7 @@ class WorldNode {
     bool timed_out = false;
     double next_progress = 5.0;
     while (true) {
+      handBackRestarted();
       // Each command is applied once; the world holds the vehicle's last rotor command until the next one.
       for (std::size_t i = 0; i < slots_.size(); ++i) {
         if (slots_[i].has_command) {
@@ -192,6 +195,7 @@ class WorldNode {
     for (std::size_t i = 0; i < slots_.size(); ++i) {
       if (slots_[i].lost) ctx.lost_agents.push_back(sc_.agents[i].id);
     }
+    ctx.restarted_agents = restarted_;
     recorder_.worldDrops({0, command_r_.overflowed() + status_r_.overflowed(), refused_writes_});
     nlohmann::json report = recorder_.report(ctx);
     report["events"] = events_;
@@ -286,13 +290,18 @@ class WorldNode {
         reject(id, "a second process speaking for the agent id");
       }
     }
-    for (const ControlCommand& c : command_r_.take()) {
+    for (const auto& received : command_r_.takeReceived()) {
+      const ControlCommand& c = received.sample;
       const int index = sim_.indexOf(c.agent_id());
       if (index < 0) {
         reject(c.agent_id(), "unknown agent id");
         continue;
       }
       Slot& s = slots_[static_cast<std::size_t>(index)];
+      if (received.owners > s.owner) {
+        if (s.owner > 0) takenOver(static_cast<std::size_t>(index));
+        s.owner = received.owners;
+      }
       // A non-finite rotor speed from the agent that owns the id (it joined and its writer holds the id, so no
       // other process's sample gets here) is the agent's fault, not a sample to skip: its vehicle flies the
       // failsafe at once and leaves the mission.
@@ -326,6 +335,45 @@ class WorldNode {
       s.command_stamp = c.header().stamp();
       s.command.rotor_speed = c.rotor_speed();
       s.command.armed = c.armed();
+    }
+  }
+
+  // A new process speaks for agent i (its previous one is gone: it left, or its lease expired): a restart.
+  // Its numbering starts again, and its vehicle is handed back to it once the failsafe has landed it.
+  void takenOver(std::size_t i) {
+    Slot& s = slots_[i];
+    const std::uint32_t id = sc_.agents[i].id;
+    spdlog::warn("agent {}: a new process took over the id at t={:.2f} s (the previous one is gone); {}", id,
+                 sim_.time(),
+                 sim_.inMission(i) ? "it flies the vehicle from here"
+                                   : "its vehicle is handed back to it once the failsafe has landed it");
+    s.last_seq = 0;
+    s.status_seen = 0;
+    s.status_version = 0;
+    s.pending_status.clear();
+    s.done = false;
+    s.rejoining = true;
+    events_.push_back({{"t", sim_.time()}, {"kind", "restarted"}, {"agent", id}});
+    if (std::find(restarted_.begin(), restarted_.end(), id) == restarted_.end()) restarted_.push_back(id);
+  }
+
+  // At the start of a tick (a deterministic point): vehicles of restarted agents that the failsafe has landed
+  // rejoin the mission.
+  void handBackRestarted() {
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      Slot& s = slots_[i];
+      if (!s.rejoining) continue;
+      const VehicleMode mode = sim_.state(i).mode;
+      if (mode == VehicleMode::kCrashed || sim_.inMission(i)) {
+        s.rejoining = false;  // nothing to hand back: crashed for good, or still in the agent's hands
+        continue;
+      }
+      if (!sim_.handBack(i)) continue;  // the failsafe is still flying it
+      s.rejoining = false;
+      s.lost = false;
+      spdlog::warn("agent {}: its vehicle is handed back at t={:.2f} s and rejoins the mission", sc_.agents[i].id,
+                   sim_.time());
+      events_.push_back({{"t", sim_.time()}, {"kind", "handed_back"}, {"agent", sc_.agents[i].id}});
     }
   }
 
@@ -553,6 +601,7 @@ class WorldNode {
   bool scans_fresh_ = false;
   std::uint64_t clock_seq_ = 0, ground_truth_seq_ = 0, collision_seq_ = 0;
   nlohmann::json events_ = nlohmann::json::array();
+  std::vector<std::uint32_t> restarted_;  // agents whose id a new process took over
   std::FILE* gt_log_ = nullptr;
 };
 

@@ -188,6 +188,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["timed_out"] = c.timed_out;
   j["seed"] = scenario_.seed;
   j["lost_agents"] = c.lost_agents;
+  j["restarted_agents"] = c.restarted_agents;
   j["rejected_commands"] = {{"total", rejectedTotal()}, {"unknown_agent", rejected_unknown_},
                             {"by_reason", rejected_reasons_}};
   j["world_drops"] = {{"overflowed_samples", world_drops_.overflowed}, {"refused_writes", world_drops_.refused_writes}};

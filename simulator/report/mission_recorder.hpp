@@ -72,6 +72,7 @@ class MissionRecorder {
     bool timed_out = false;
     std::string end_reason;     // why the mission ended
     std::vector<std::uint32_t> lost_agents;
+    std::vector<std::uint32_t> restarted_agents;  // a new process took over their id
   };
   bool success() const;
   nlohmann::json report(const Context& context) const;

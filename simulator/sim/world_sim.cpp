@@ -1,5 +1,6 @@
 #include "simulator/sim/world_sim.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace swarm::sim {
@@ -21,6 +22,7 @@ WorldSim::WorldSim(const Scenario& scenario)
   last_command_time_.assign(n, 0.0);
   failsafe_since_.assign(n, 0.0);
   failsafe_hold_.assign(n, Eigen::Vector3d::Zero());
+  extra_takeoff_.resize(n);
   armed_.assign(n, false);
   scan_seq_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) noise_.push_back(Rng::forStream(scenario.seed, 1000 + scenario.agents[i].id));
@@ -53,6 +55,18 @@ void WorldSim::declareLost(std::size_t index) {
   failsafe_since_[index] = time() - (mode == VehicleMode::kLanded ? 2.0 * kFailsafeHoverS : 0.0);
   failsafe_hold_[index] = physics_.state(index).position;
   physics_.setMode(index, VehicleMode::kLost);
+}
+
+bool WorldSim::handBack(std::size_t index) {
+  const VehicleMode mode = physics_.state(index).mode;
+  if (mode != VehicleMode::kFailsafe && mode != VehicleMode::kLost) return false;
+  if (!physics_.onGround(index) || time() - failsafe_since_[index] <= kFailsafeHoverS) return false;
+  physics_.setRotorCommand(index, {0, 0, 0, 0});
+  physics_.setMode(index, VehicleMode::kLanded);
+  last_command_time_[index] = time();
+  armed_[index] = false;
+  extra_takeoff_[index].push_back(physics_.state(index).position.head<2>());
+  return true;
 }
 
 bool WorldSim::inMission(std::size_t index) const {
@@ -106,6 +120,9 @@ std::vector<ContactEpisode> WorldSim::advance() {
         const Eigen::Vector2d xy = e.position.head<2>();
         const double r = scenario_.world.takeoff_zone_radius;
         if ((xy - a.start.head<2>()).norm() <= r || (xy - a.goal.head<2>()).norm() <= r) continue;
+        if (std::any_of(extra_takeoff_[i].begin(), extra_takeoff_[i].end(),
+                        [&](const Eigen::Vector2d& z) { return (xy - z).norm() <= r; }))
+          continue;
       }
       collisions.push_back(e);
       physics_.setMode(i, VehicleMode::kCrashed);

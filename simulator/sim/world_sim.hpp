@@ -38,6 +38,10 @@ class WorldSim {
   void command(std::size_t index, const VehicleCommand& command);
   // Its agent stopped answering: failsafe behaviour, out of the mission.
   void declareLost(std::size_t index);
+  // A new process of its agent (a restart) takes the vehicle back: only once the failsafe has landed it (not
+  // crashed, on the ground, rotors stopped). It is then landed and in the mission again, and where it stands
+  // counts as its take-off zone. False (nothing changes) before that.
+  bool handBack(std::size_t index);
 
   // Advances one control tick. Returns the contact episodes that count as collisions (ground contact
   // inside a take-off/landing zone or during a failsafe landing does not); a vehicle that collides is
@@ -68,6 +72,7 @@ class WorldSim {
   std::vector<double> last_command_time_;
   std::vector<double> failsafe_since_;
   std::vector<Eigen::Vector3d> failsafe_hold_;
+  std::vector<std::vector<Eigen::Vector2d>> extra_takeoff_;  // where handed-back vehicles took off again
   std::vector<bool> armed_;
   std::vector<std::uint64_t> scan_seq_;
   std::vector<Rng> noise_;

@@ -4,6 +4,8 @@
 // noticed in time.
 //   - an agent SIGKILLed mid-flight (realtime): its vehicle fails safe; its peers notice within 1 s (the
 //     world counts it out of the clock once its failsafe starts) and keep clear of where it was;
+//   - that agent restarted with the same id (realtime): the new process takes the id over once the old one's
+//     lease has expired, gets the landed vehicle back, and finishes;
 //   - an agent frozen with SIGSTOP for 2 s, then SIGCONT (realtime): the same, and the process lives on;
 //   - an agent whose trajectories stop while its poses go on (lockstep, fault injection in swarm-agent):
 //     its peers notice that its last trajectory no longer explains it and keep clear of where it is.
@@ -99,6 +101,35 @@ TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
   test::expectSafeDespite(run.report, {1});
   expectPeersNoticed(run, 1);
   expectLanded(run, 1);
+}
+
+// The killed agent is started again 1 s later, as a supervisor would. Until its old process's lease expires
+// the world refuses the new one as a second process speaking for the id; then it takes the id over, the
+// failsafe's landed vehicle is handed back, and the new process takes off where it stands and finishes.
+TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
+  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
+  ASSERT_TRUE(test::waitForSimTime(m, 5.0));
+  m.agents[1]->signal(SIGKILL);
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(test::restartAgent(m, 1), 128 + SIGKILL);
+  const test::MissionRun run = test::finishMission(m);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectSafeSuccess(run.report);
+  EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array({1})) << run.report.dump(1);
+  EXPECT_EQ(run.report["lost_agents"], nlohmann::json::array()) << run.report.dump(1);
+  // The vehicle went through the failsafe, landed, and flew again from where it stood.
+  const double failsafe = firstInMode(run.ground_truth_csv, 1, "failsafe");
+  EXPECT_GT(failsafe, 5.0);
+  double handed_back = -1.0;
+  for (const auto& e : run.report["events"]) {
+    if (e["kind"] == "handed_back" && e["agent"] == 1) handed_back = e["t"];
+  }
+  ASSERT_GT(handed_back, failsafe) << run.report.dump(1);
+  const std::string log = test::slurp(run.out_dir + "/agent1.log");
+  EXPECT_NE(log.find("this one continues after them"), std::string::npos) << log;
+  EXPECT_NE(log.find("climbing to the start altitude where the vehicle stands"), std::string::npos) << log;
+  EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
+  EXPECT_EQ(run.agent_exits[0], 0);
 }
 
 TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {

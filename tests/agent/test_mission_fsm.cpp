@@ -139,6 +139,38 @@ TEST(MissionFsm, AVehicleTakenOutByTheWorldFails) {
   EXPECT_EQ(h.fsm.state(), MissionState::kFailed);  // terminal
 }
 
+// A restarted agent: its vehicle is still in the world's failsafe when the process starts, and stands where
+// the failsafe landed it (away from the start) when it is handed back.
+TEST(MissionFsm, BeforeTakeOffAVehicleInFailsafeIsWaitedForThenClimbsWhereItStands) {
+  Harness h;
+  h.in.world_running = true;
+  h.in.vehicle_out = true;
+  h.in.position = Eigen::Vector3d(2, 1, 0.25);
+  for (int i = 0; i < 50; ++i) h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kStarting);
+  EXPECT_FALSE(h.out.fly);
+  EXPECT_NE(h.out.detail.find("hand the vehicle back"), std::string::npos) << h.out.detail;
+  h.in.vehicle_out = false;  // handed back
+  h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kTakingOff);
+  // Straight up: the take-off never leaves the vertical line above where the vehicle stood.
+  while (h.fsm.state() == MissionState::kTakingOff && h.in.time < 20) {
+    h.tick();
+    EXPECT_NEAR((h.in.position.head<2>() - Eigen::Vector2d(2, 1)).norm(), 0.0, 1e-9);
+  }
+  EXPECT_EQ(h.fsm.state(), MissionState::kFlying);
+  EXPECT_NEAR((h.in.position - Eigen::Vector3d(2, 1, 1)).norm(), 0.0, 0.15);
+}
+
+TEST(MissionFsm, BeforeTakeOffACrashedVehicleFails) {
+  Harness h;
+  h.in.world_running = true;
+  h.in.vehicle_out = true;
+  h.in.vehicle_crashed = true;
+  h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kFailed);
+}
+
 TEST(MissionFsm, LandsAtTheGoalWhenAsked) {
   MissionConfig c = config();
   c.land_at_goal = true;

@@ -227,6 +227,44 @@ TEST(Failsafe, SilentVehicleHoversThenLandsWithoutCollision) {
   EXPECT_FALSE(world.inMission(0));
 }
 
+// A restarted agent gets its vehicle back only once the failsafe has landed it; it then takes off where it
+// stands, and touching the ground there again is no collision (that spot is its take-off zone now).
+TEST(Failsafe, ALandedFailsafeVehicleIsHandedBackAndTakesOffWhereItStands) {
+  const Scenario sc = emptyScenario();
+  WorldSim world(sc);
+  const double hover = sc.vehicle.hoverRotorSpeed();
+  world.physics().teleport(0, {5, -5, 2}, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), hover);
+  world.command(0, {{hover, hover, hover, hover}, true});
+  world.physics().setMode(0, VehicleMode::kFlying);
+  for (int tick = 0; tick < 100; ++tick) world.advance();
+  ASSERT_EQ(world.state(0).mode, VehicleMode::kFailsafe);
+  EXPECT_FALSE(world.handBack(0)) << "still hovering in the failsafe";
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFailsafe);
+  for (int tick = 0; tick < 800; ++tick) EXPECT_TRUE(world.advance().empty());
+  ASSERT_NEAR(world.state(0).position.z(), sc.vehicle.radius, 0.02);
+  EXPECT_TRUE(world.handBack(0));
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kLanded);
+  EXPECT_TRUE(world.inMission(0));
+  for (int i = 0; i < 100; ++i) {  // up, then let it drop back onto the same spot
+    world.command(0, {{800, 800, 800, 800}, true});
+    EXPECT_TRUE(world.advance().empty());
+  }
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+  for (int i = 0; i < 300; ++i) {
+    world.command(0, {{0, 0, 0, 0}, true});
+    EXPECT_TRUE(world.advance().empty()) << "ground contact in its new take-off zone";
+  }
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+}
+
+TEST(Failsafe, ACrashedVehicleIsNeverHandedBack) {
+  const Scenario sc = emptyScenario();
+  WorldSim world(sc);
+  world.physics().setMode(0, VehicleMode::kCrashed);
+  EXPECT_FALSE(world.handBack(0));
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kCrashed);
+}
+
 TEST(Vehicle, StartsLandedAndArmsIntoFlight) {
   const Scenario sc = emptyScenario();
   WorldSim world(sc);

@@ -21,11 +21,11 @@ TEST(SpyModel, RolesComeFromTheParticipantNames) {
 }
 
 TEST(SpyModel, TheParticipantsTableListsWorldAgentsLauncherInOrderWithLiveness) {
-  std::vector<ParticipantInfo> ps = {{"g3", "swarm-agent-10", "h", 13, 5.0, Liveness::kLost},
-                                     {"g1", "swarm-launch", "h", 11, 5.0, Liveness::kAlive},
-                                     {"g2", "swarm-agent-2", "h", 12, 5.0, Liveness::kAlive},
-                                     {"g0", "swarm-world", "h", 10, 5.0, Liveness::kLeft},
-                                     {"g4", "other", "", -1, 2.0, Liveness::kAlive}};
+  std::vector<ParticipantInfo> ps = {{"g3", "swarm-agent-10", "h", 13, 5.0, Liveness::kLost, {10}},
+                                     {"g1", "swarm-launch", "h", 11, 5.0, Liveness::kAlive, {}},
+                                     {"g2", "swarm-agent-2", "h", 12, 5.0, Liveness::kAlive, {2}},
+                                     {"g0", "swarm-world", "h", 10, 5.0, Liveness::kLeft, {}},
+                                     {"g4", "other", "", -1, 2.0, Liveness::kAlive, {}}};
   const std::string t = participantsTable(ps);
   const auto at = [&](const std::string& s) { return t.find(s); };
   EXPECT_LT(at("swarm-world"), at("swarm-agent-2"));
@@ -35,6 +35,22 @@ TEST(SpyModel, TheParticipantsTableListsWorldAgentsLauncherInOrderWithLiveness) 
   EXPECT_NE(t.find("lost"), std::string::npos);
   EXPECT_NE(t.find("left"), std::string::npos);
   EXPECT_NE(t.find("5 s"), std::string::npos);  // the lease is named
+  EXPECT_EQ(t.find("warning"), std::string::npos) << t;  // every agent speaks for its own id alone
+}
+
+TEST(SpyModel, TheParticipantsTableWarnsOfTwoLiveProcessesSpeakingForOneId) {
+  const std::vector<ParticipantInfo> ps = {{"g2", "swarm-agent-2", "h", 12, 5.0, Liveness::kAlive, {2}},
+                                           {"g5", "swarm-agent-2", "h", 15, 5.0, Liveness::kAlive, {2}},
+                                           {"g6", "rogue", "h", 16, 5.0, Liveness::kAlive, {3}},
+                                           {"g3", "swarm-agent-3", "h", 13, 5.0, Liveness::kLost, {3}}};
+  const std::string t = participantsTable(ps);
+  EXPECT_NE(t.find("warning: agent 2 is spoken for by 2 live participants: g2 ('swarm-agent-2'), g5 ('swarm-agent-2')"),
+            std::string::npos)
+      << t;
+  EXPECT_EQ(t.find("agent 3 is spoken for"), std::string::npos) << t;  // the other one is lost (a restart)
+  EXPECT_NE(t.find("warning: participant g6 ('rogue') speaks for agent 3, which its name does not claim"),
+            std::string::npos)
+      << t;
 }
 
 TEST(SpyModel, TopicsCountWritersAndReadersAndCarryTheirRates) {

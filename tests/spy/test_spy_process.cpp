@@ -6,8 +6,10 @@
 
 #include <Eigen/Core>
 
+#include <atomic>
 #include <cmath>
 #include <csignal>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -16,6 +18,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/core/process.hpp"
+#include "common/dds/participant.hpp"
+#include "common/dds/writer.hpp"
 #include "tests/support/mission_runner.hpp"
 #include "tests/support/test_domain.hpp"
 
@@ -89,6 +93,38 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
     EXPECT_EQ(line.rfind("agent " + std::to_string(id), 0), 0u) << ps.text();
     EXPECT_NE(line.find(" " + std::to_string(agent->pid()) + " "), std::string::npos) << ps.text();
     EXPECT_NE(line.find("alive"), std::string::npos) << ps.text();
+    std::istringstream columns(line);
+    std::vector<std::string> c{std::istream_iterator<std::string>(columns), {}};
+    ASSERT_GE(c.size(), 10u) << line;
+    EXPECT_EQ(c[8], std::to_string(id)) << "speaks for its own id only\n" << ps.text();
+  }
+  EXPECT_EQ(ps.text().find("warning"), std::string::npos) << ps.text();
+
+  // A second process speaking for agent 2 (well-formed poses, numbered below the real ones, so that nothing
+  // would take them even unpinned) is shown, with a warning naming both processes.
+  {
+    std::atomic<bool> done{false};
+    std::thread impostor([&] {
+      dds::DdsOptions o;
+      o.resolve(m.domain, "localhost", "");
+      dds::Participant p(o, "impostor");
+      dds::Writer<Pose> w(p);
+      Pose pose;
+      pose.agent_id(2);
+      pose.header().seq(1);
+      pose.orientation().w(1.0);
+      while (!done) {
+        w.write(pose);
+        std::this_thread::sleep_for(10ms);
+      }
+    });
+    const SpyRun claims = spy(m.domain, {"participants", "--duration", "2"});
+    done = true;
+    impostor.join();
+    EXPECT_NE(lineOf(claims, "impostor").find(" 2 "), std::string::npos) << claims.text();
+    EXPECT_NE(claims.text().find("agent 2 is spoken for by 2 live participants"), std::string::npos) << claims.text();
+    EXPECT_NE(claims.text().find("('impostor') speaks for agent 2, which its name does not claim"), std::string::npos)
+        << claims.text();
   }
 
   // Topics with their writers, one endpoint's QoS, rates and bandwidth per agent.

@@ -121,8 +121,18 @@ RunningMission startMission(const MissionSetup& setup) {
     ChildProcess::Options o;
     o.stdout_file = m.out_dir + "/agent" + std::to_string(i) + ".log";
     m.agents[i] = std::make_unique<ChildProcess>(args, o);
+    m.agent_commands[i] = std::move(args);
   }
   return m;
+}
+
+int restartAgent(RunningMission& m, int id) {
+  const auto old = m.agents.at(id)->wait(std::chrono::seconds(10));
+  const int status = old ? *old : m.agents.at(id)->stop();
+  ChildProcess::Options o;
+  o.stdout_file = m.out_dir + "/agent" + std::to_string(id) + ".log";
+  m.agents[id] = std::make_unique<ChildProcess>(m.agent_commands.at(id), o);
+  return status;
 }
 
 MissionRun finishMission(RunningMission& m) {
