@@ -7,7 +7,7 @@ skyswarm_library(swarm_sim
     physics/physics_world.cpp
     sensors/lidar.cpp
     sim/world_sim.cpp
-    report/mission_recorder.cpp report/shortest_path.cpp
+    report/mission_recorder.cpp report/shortest_path.cpp report/ground_truth_log.cpp
   DEPS swarm_common swarm_control PkgConfig::ODE Eigen3::Eigen nlohmann_json::nlohmann_json)
 # ODE's public header uses dSINGLE/dDOUBLE from its pkg-config flags; Debian builds double precision.
 

@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
   double realtime_factor = 1.0, timeout = 0.0;
   int serve_discovery = 0;
-  bool list_agents = false;
+  bool list_agents = false, resume = false;
   swarm::dds::DdsFlags dds_flags;
   app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
       ->required();
@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
                  "be the swarm's discovery server on this UDP port (with --interface: on that address), for "
                  "networks without multicast; agents then take --discovery-server THIS_HOST:PORT")
       ->check(CLI::Range(1, 65535));
+  app.add_flag("--resume", resume,
+               "continue the mission that a killed world left in --out (from the last complete tick of its "
+               "ground_truth.csv) instead of starting one; the agents go on where they were");
   app.add_flag("--list-agents", list_agents,
                "check the scenario, print 'scenario NAME' and one 'agent ID' line per vehicle, and exit (for "
                "scripts/swarm compose)");
@@ -62,6 +65,7 @@ int main(int argc, char** argv) {
     options.realtime_factor = realtime_factor;
     options.out_dir = out_dir.empty() ? "out/" + scenario.name : out_dir;
     options.timeout_s = timeout;
+    options.resume = resume;
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

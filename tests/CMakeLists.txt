@@ -48,6 +48,7 @@ skyswarm_executable(swarm_test_peer SOURCES common/dds_peer.cpp DEPS swarm_dds s
 add_dependencies(test_dds swarm_test_peer)
 
 skyswarm_test(test_physics SOURCES simulator/test_physics.cpp DEPS swarm_sim LABELS unit)
+skyswarm_test(test_ground_truth_log SOURCES simulator/test_ground_truth_log.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_lidar SOURCES simulator/test_lidar.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_shortest_path SOURCES simulator/test_shortest_path.cpp DEPS swarm_sim LABELS unit)
 

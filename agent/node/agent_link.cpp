@@ -341,8 +341,12 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
   constexpr auto kSlice = std::chrono::seconds(2);
   for (auto waited = std::chrono::milliseconds(0); waited < timeout; waited += kSlice) {
     if (wakeup_.waitFor(ready, std::min<std::chrono::milliseconds>(kSlice, timeout - waited))) return result;
-    if (!waiting_for.empty())
+    if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
+    } else if (have_tick_) {
+      spdlog::warn("no clock from the world for {} s (is it gone?): nothing is sent until it is back",
+                   std::chrono::duration_cast<std::chrono::seconds>(waited + kSlice).count());
+    }
   }
   return TickStatus::kTimeout;
 }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <thread>
 
@@ -15,6 +16,7 @@
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
 #include "simulator/node/command_check.hpp"
+#include "simulator/report/ground_truth_log.hpp"
 #include "simulator/report/mission_recorder.hpp"
 #include "simulator/sim/world_sim.hpp"
 
@@ -130,20 +132,33 @@ class WorldNode {
     for (const AgentSpec& a : sc.agents) own_.push_back(std::make_unique<OwnWriters>(participant_, a.id));
     std::filesystem::create_directories(options.out_dir);
     writeJson(options.out_dir + "/world.json", worldJson(sc, recorder_));
-    gt_log_ = std::fopen((options.out_dir + "/ground_truth.csv").c_str(), "w");
-    if (gt_log_ == nullptr) throw std::runtime_error("cannot write " + options.out_dir + "/ground_truth.csv");
-    std::fprintf(gt_log_, "t,id,x,y,z,vx,vy,vz,qw,qx,qy,qz,mode\n");
+    const std::string gt_path = options.out_dir + "/ground_truth.csv";
+    const std::string events_path = options.out_dir + "/events.jsonl";
+    if (options.resume) resume(gt_path, events_path);
+    gt_log_ = std::fopen(gt_path.c_str(), options.resume ? "a" : "w");
+    if (gt_log_ == nullptr) throw std::runtime_error("cannot write " + gt_path);
+    if (!options.resume) writeGroundTruthHeader(gt_log_);
+    events_log_ = std::fopen(events_path.c_str(), options.resume ? "a" : "w");
+    if (events_log_ == nullptr) throw std::runtime_error("cannot write " + events_path);
+    if (options.resume) event({{"t", sim_.time()}, {"kind", "world_resumed"}});
   }
   ~WorldNode() {
     if (gt_log_ != nullptr) std::fclose(gt_log_);
+    if (events_log_ != nullptr) std::fclose(events_log_);
   }
 
   WorldExit run(const std::atomic<bool>& stop) {
     const auto wall_start = WallClock::now();
     if (!waitForAgents(stop)) return WorldExit::kCouldNotStart;
-    spdlog::info("all {} agents joined; mission '{}' starts ({} clock)", sc_.agents.size(), sc_.name,
-                 options_.lockstep ? "lockstep" : "realtime");
+    if (options_.resume) {
+      spdlog::info("the agents answered; mission '{}' goes on at t={:.2f} s ({} clock)", sc_.name, sim_.time(),
+                   options_.lockstep ? "lockstep" : "realtime");
+    } else {
+      spdlog::info("all {} agents joined; mission '{}' starts ({} clock)", sc_.agents.size(), sc_.name,
+                   options_.lockstep ? "lockstep" : "realtime");
+    }
     const auto run_start = WallClock::now();
+    const double start_time = sim_.time();  // 0, or where a resumed mission goes on
     std::string end_reason;
     bool timed_out = false;
     double next_progress = 5.0;
@@ -172,13 +187,13 @@ class WorldNode {
       }
       if (sim_.time() >= next_progress) {
         next_progress += 5.0;
-        logProgress(run_start);
+        logProgress(run_start, start_time);
       }
       publishTick(PHASE_RUNNING);
       if (options_.lockstep) {
         waitForCommands(stop);
       } else {
-        const double wall_target = sim_.time() / options_.realtime_factor;
+        const double wall_target = (sim_.time() - start_time) / options_.realtime_factor;
         std::this_thread::sleep_until(
             run_start + std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(wall_target)));
         collectCommands();
@@ -208,7 +223,53 @@ class WorldNode {
   }
 
  private:
-  // The waiting phase: republish tick 0 until every agent has answered it.
+  // --resume: the mission a killed world left in out_dir goes on from the last complete tick of its
+  // ground-truth log. The report covers the whole mission: the log's ticks and the events (collisions, restarts)
+  // are replayed into the recorder. What the killed process counted of refused commands and drops is gone.
+  void resume(const std::string& gt_path, const std::string& events_path) {
+    const GroundTruthLog log = readGroundTruthLog(gt_path, sc_);
+    if (log.ticks.empty()) {
+      throw std::invalid_argument(gt_path + ": no complete tick to resume from (start the mission afresh)");
+    }
+    for (const LoggedTick& t : log.ticks) recorder_.record(t.t, t.states);
+    std::ifstream events(events_path);
+    std::string line;
+    for (int number = 1; std::getline(events, line); ++number) {
+      if (line.empty()) continue;
+      nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_discarded() || !j.is_object() || !j.contains("kind") || !j.contains("agent")) {
+        throw std::invalid_argument(events_path + ":" + std::to_string(number) + ": not an event");
+      }
+      const std::string kind = j.value("kind", "");
+      if (kind == "obstacle" || kind == "ground" || kind == "inter_agent") {
+        ContactEpisode e;
+        e.kind = kind == "inter_agent" ? ContactEpisode::Kind::kVehicle
+                                       : (kind == "ground" ? ContactEpisode::Kind::kGround : ContactEpisode::Kind::kObstacle);
+        e.vehicle = j.value("agent", 0u);
+        e.other_vehicle = j.value("other_agent", 0u);
+        recorder_.collision(e);
+      }
+      if (kind == "restarted") restarted_.push_back(j.value("agent", 0u));
+      events_.push_back(std::move(j));
+    }
+    const LoggedTick& last = log.ticks.back();
+    std::filesystem::resize_file(gt_path, log.complete_bytes);  // a tick the killed world did not finish
+    sim_.resumeAt(last.tick, last.states);
+    start_tick_ = last.tick;
+    for (std::size_t i = 0; i < slots_.size(); ++i) slots_[i].lost = last.states[i].mode == VehicleMode::kLost;
+    spdlog::warn("resuming mission '{}' at t={:.2f} s (tick {}) from {}", sc_.name, last.t, last.tick, gt_path);
+  }
+
+  // An event for the report, also appended to events.jsonl at once (a resumed world reads it back).
+  void event(nlohmann::json j) {
+    if (events_log_ != nullptr) {
+      std::fprintf(events_log_, "%s\n", j.dump().c_str());
+      std::fflush(events_log_);
+    }
+    events_.push_back(std::move(j));
+  }
+
+  // The waiting phase: republish the first tick (0, or a resumed mission's) until every agent answered it.
   bool waitForAgents(const std::atomic<bool>& stop) {
     const auto deadline = WallClock::now() + std::chrono::duration_cast<WallClock::duration>(
                                                  std::chrono::duration<double>(sc_.world.start_timeout_s));
@@ -233,10 +294,11 @@ class WorldNode {
     }
   }
 
+  // Every agent whose vehicle is in the mission answered the first tick (tick 0, or a resumed mission's).
   bool allJoined() {
     collectCommands();
-    for (const Slot& s : slots_) {
-      if (!s.joined) return false;
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+      if (!slots_[i].joined && waitingOn(i)) return false;
     }
     return true;
   }
@@ -328,7 +390,7 @@ class WorldNode {
       s.priority_version = c.priority_version();
       s.status_version = c.status_version();
       s.pose_seq = c.pose_seq();
-      if (c.tick() == 0) s.joined = true;
+      if (c.tick() == start_tick_) s.joined = true;
       if (options_.lockstep && c.tick() != sim_.tick()) continue;  // a stale answer to an earlier tick
       s.has_command = true;
       s.command_tick = c.tick();
@@ -353,7 +415,7 @@ class WorldNode {
     s.pending_status.clear();
     s.done = false;
     s.rejoining = true;
-    events_.push_back({{"t", sim_.time()}, {"kind", "restarted"}, {"agent", id}});
+    event({{"t", sim_.time()}, {"kind", "restarted"}, {"agent", id}});
     if (std::find(restarted_.begin(), restarted_.end(), id) == restarted_.end()) restarted_.push_back(id);
   }
 
@@ -373,7 +435,7 @@ class WorldNode {
       s.lost = false;
       spdlog::warn("agent {}: its vehicle is handed back at t={:.2f} s and rejoins the mission", sc_.agents[i].id,
                    sim_.time());
-      events_.push_back({{"t", sim_.time()}, {"kind", "handed_back"}, {"agent", sc_.agents[i].id}});
+      event({{"t", sim_.time()}, {"kind", "handed_back"}, {"agent", sc_.agents[i].id}});
     }
   }
 
@@ -462,7 +524,8 @@ class WorldNode {
                         {"relative_speed_mps", e.relative_speed}};
     if (e.kind == ContactEpisode::Kind::kVehicle) j["other_agent"] = e.other_vehicle;
     if (e.kind == ContactEpisode::Kind::kObstacle) j["obstacle"] = sc_.obstacles[e.obstacle_index].describe();
-    events_.push_back(j);
+    if (e.kind == ContactEpisode::Kind::kObstacle) j["obstacle_index"] = e.obstacle_index;
+    event(j);
     spdlog::warn("collision at t={:.2f} s: agent {} {} ({:.2f} m/s)", sim_.time(), e.vehicle, kind, e.relative_speed);
   }
 
@@ -471,11 +534,10 @@ class WorldNode {
     states.reserve(sim_.vehicleCount());
     for (std::size_t i = 0; i < sim_.vehicleCount(); ++i) states.push_back(sim_.state(i));
     recorder_.record(sim_.time(), states);
-    for (const VehicleState& s : states) {
-      std::fprintf(gt_log_, "%.17g,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s\n", sim_.time(),
-                   s.id, s.position.x(), s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(), s.velocity.z(),
-                   s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(), modeName(s.mode));
-    }
+    for (const VehicleState& s : states) writeGroundTruthRow(gt_log_, sim_.time(), s);
+    // On disk before this tick's clock goes out: a world started with --resume continues from the last tick
+    // in the log, which is then never behind what the agents have seen.
+    std::fflush(gt_log_);
   }
 
   void castScansIfDue() {
@@ -566,12 +628,12 @@ class WorldNode {
     if (++refused_writes_ <= 10) spdlog::warn("{}: the middleware refused a sample (#{})", topic, refused_writes_);
   }
 
-  void logProgress(WallClock::time_point run_start) {
+  void logProgress(WallClock::time_point run_start, double start_time) {
     int at_goal = 0;
     for (const AgentSpec& a : sc_.agents) at_goal += recorder_.reached(a.id) ? 1 : 0;
     const double wall = seconds(WallClock::now() - run_start);
     spdlog::info("t={:.1f} s  at goal {}/{}  real-time factor {:.1f}", sim_.time(), at_goal, sc_.agents.size(),
-                 wall > 0 ? sim_.time() / wall : 0.0);
+                 wall > 0 ? (sim_.time() - start_time) / wall : 0.0);
   }
 
   const Scenario& sc_;
@@ -603,6 +665,8 @@ class WorldNode {
   nlohmann::json events_ = nlohmann::json::array();
   std::vector<std::uint32_t> restarted_;  // agents whose id a new process took over
   std::FILE* gt_log_ = nullptr;
+  std::FILE* events_log_ = nullptr;
+  std::uint64_t start_tick_ = 0;  // the tick agents join at: 0, or where a resumed mission goes on
 };
 
 }  // namespace

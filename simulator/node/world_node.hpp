@@ -17,6 +17,9 @@ struct WorldOptions {
   double realtime_factor = 1.0;  // realtime mode: sim seconds per wall second
   std::string out_dir;           // report.json, ground_truth.csv
   double timeout_s = 0.0;        // > 0 overrides the scenario's mission timeout [s of sim time]
+  // Continue the mission a killed world left in out_dir (its ground_truth.csv and events.jsonl) instead of
+  // starting one: vehicles where the log ends, agents joining at that tick.
+  bool resume = false;
 };
 
 // Exit status 2 is kept for bad input (main.cpp): a mission whose agents never joined failed (1).

@@ -69,7 +69,8 @@ class PhysicsWorld {
   void setRotorCommand(std::size_t index, const std::array<double, 4>& command);
   // Puts the vehicle in a mode (crashed and landed vehicles get their rotors stopped).
   void setMode(std::size_t index, VehicleMode mode);
-  // Test helper: places a vehicle at p, at rest, with rotors already turning at `rotor_speed`.
+  // Places a vehicle at p with `velocity`, no rotation rate, rotors already turning at `rotor_speed` (tests;
+  // a resumed mission).
   void teleport(std::size_t index, const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
                 const Eigen::Vector3d& velocity, double rotor_speed);
 

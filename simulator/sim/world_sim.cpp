@@ -69,6 +69,24 @@ bool WorldSim::handBack(std::size_t index) {
   return true;
 }
 
+void WorldSim::resumeAt(std::uint64_t tick, const std::vector<VehicleState>& states) {
+  tick_ = tick;
+  const double hover = scenario_.vehicle.hoverRotorSpeed();
+  for (std::size_t i = 0; i < vehicleCount() && i < states.size(); ++i) {
+    const VehicleState& s = states[i];
+    const bool airborne = s.mode == VehicleMode::kFlying ||
+                          ((s.mode == VehicleMode::kFailsafe || s.mode == VehicleMode::kLost) &&
+                           s.position.z() > scenario_.vehicle.radius + 0.05);
+    physics_.teleport(i, s.position, s.orientation.normalized(), s.velocity, airborne ? hover : 0.0);
+    physics_.setMode(i, s.mode);
+    last_command_time_[i] = time();
+    armed_[i] = airborne;
+    failsafe_since_[i] = time() - kFailsafeHoverS;
+    failsafe_hold_[i] = s.position;
+    scan_seq_[i] = (tick + static_cast<std::uint64_t>(ticks_per_scan_) - 1) / static_cast<std::uint64_t>(ticks_per_scan_);
+  }
+}
+
 bool WorldSim::inMission(std::size_t index) const {
   const VehicleMode m = physics_.state(index).mode;
   return m == VehicleMode::kLanded || m == VehicleMode::kFlying;

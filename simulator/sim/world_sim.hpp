@@ -43,6 +43,11 @@ class WorldSim {
   // counts as its take-off zone. False (nothing changes) before that.
   bool handBack(std::size_t index);
 
+  // Continues a mission from a logged tick (swarm-world --resume): the clock at `tick`, every vehicle in the
+  // logged state and mode (airborne ones with hover rotor speeds and no rotation rate, which the log does not
+  // keep), a failsafe descending from where it is, commands counted from now, scans numbered on.
+  void resumeAt(std::uint64_t tick, const std::vector<VehicleState>& states);
+
   // Advances one control tick. Returns the contact episodes that count as collisions (ground contact
   // inside a take-off/landing zone or during a failsafe landing does not); a vehicle that collides is
   // crashed and out of the mission.

@@ -14,13 +14,16 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <string>
 #include <thread>
 
 #include "tests/support/mission_runner.hpp"
 #include "tests/support/report_checks.hpp"
+#include "tests/support/test_domain.hpp"
 
 namespace swarm {
 namespace {
@@ -130,6 +133,63 @@ TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
   EXPECT_NE(log.find("climbing to the start altitude where the vehicle stands"), std::string::npos) << log;
   EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
   EXPECT_EQ(run.agent_exits[0], 0);
+}
+
+// The largest step of any vehicle between two consecutive rows of ground_truth.csv [m].
+double largestStep(const std::string& csv) {
+  std::map<unsigned, test::GtRow> last;
+  double largest = 0.0;
+  for (const test::GtRow& r : test::parseGroundTruth(csv)) {
+    if (auto it = last.find(r.id); it != last.end()) {
+      largest = std::max(largest, std::hypot(r.x - it->second.x, r.y - it->second.y, r.z - it->second.z));
+    }
+    last[r.id] = r;
+  }
+  return largest;
+}
+
+// The world SIGKILLed mid-mission and started again with --resume: the agents send nothing while it is gone
+// (they answer only the clock), then the mission goes on from the last tick of the log, and the report covers
+// all of it. Lockstep and realtime.
+class WorldRestart : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(WorldRestart, TheWorldKilledMidMissionResumesAndTheMissionFinishes) {
+  test::RunningMission m = test::startMission(transition({"--clock", GetParam()}));
+  ASSERT_TRUE(test::waitForSimTime(m, 6.0));
+  m.world->signal(SIGKILL);
+  std::this_thread::sleep_for(1s);
+  const double killed_at = test::simTimeOf(m);
+  EXPECT_EQ(test::restartWorld(m, {"--resume"}), 128 + SIGKILL);
+  const test::MissionRun run = test::finishMission(m);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectSafeSuccess(run.report);
+  EXPECT_EQ(run.report["lost_agents"], nlohmann::json::array()) << run.report.dump(1);
+  double resumed = -1.0;
+  for (const auto& e : run.report["events"]) {
+    if (e["kind"] == "world_resumed") resumed = e["t"];
+  }
+  EXPECT_NEAR(resumed, killed_at, 0.011) << run.report.dump(1);  // the last tick in the log
+  // The report covers the whole mission: the time to the goals counts from the start.
+  for (const auto& a : run.report["agents"]) EXPECT_GT(a["time_to_goal_s"].get<double>(), resumed) << a.dump(1);
+  EXPECT_LT(largestStep(run.ground_truth_csv), 0.05) << "a vehicle jumped at the resume";
+  EXPECT_NE(run.world_log.find("resuming mission"), std::string::npos);
+  for (int id = 1; id <= 4; ++id) {
+    EXPECT_EQ(run.agent_exits[static_cast<std::size_t>(id - 1)], 0) << "agent " << id;
+    const std::string log = test::slurp(run.out_dir + "/agent" + std::to_string(id) + ".log");
+    EXPECT_NE(log.find("no clock from the world"), std::string::npos) << "agent " << id << "\n" << log;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, WorldRestart, ::testing::Values("lockstep", "realtime"));
+
+TEST(Faults, ResumingWithoutALogIsBadInput) {
+  const std::string dir = test::makeTempDir("skyswarm-resume");
+  std::string out;
+  EXPECT_EQ(test::runCommand({std::string(SKYSWARM_BIN_DIR) + "/swarm-world", "--scenario", "transition-4", "--out",
+                              dir, "--resume", "--domain", std::to_string(test::claimDomain())},
+                             &out),
+            2);
+  EXPECT_NE(out.find(dir + "/ground_truth.csv: cannot read it"), std::string::npos) << out;
 }
 
 TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {

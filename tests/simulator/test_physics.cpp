@@ -265,6 +265,36 @@ TEST(Failsafe, ACrashedVehicleIsNeverHandedBack) {
   EXPECT_EQ(world.state(0).mode, VehicleMode::kCrashed);
 }
 
+// swarm-world --resume: the clock, the vehicles and the scan numbering go on from a logged tick.
+TEST(Resume, AWorldResumedAtALoggedTickGoesOnFromThere) {
+  const Scenario sc = emptyScenario(2);
+  WorldSim world(sc);
+  VehicleState flying = world.state(0), lost = world.state(1);
+  flying.position = {1, 2, 3};
+  flying.velocity = {0.5, 0, 0};
+  flying.mode = VehicleMode::kFlying;
+  lost.mode = VehicleMode::kLost;
+  world.resumeAt(250, {flying, lost});
+  EXPECT_EQ(world.tick(), 250u);
+  EXPECT_EQ(world.state(0).position, flying.position);
+  EXPECT_EQ(world.state(0).velocity, flying.velocity);
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+  EXPECT_EQ(world.state(1).mode, VehicleMode::kLost);
+  EXPECT_TRUE(world.inMission(0));
+  EXPECT_FALSE(world.inMission(1));
+  ASSERT_TRUE(world.scanDue());
+  LidarScanData scan;
+  world.scan(0, scan);
+  EXPECT_EQ(scan.seq, 26u);  // the scans of ticks 0, 10, ..., 250, as the first world numbered them
+  EXPECT_DOUBLE_EQ(scan.stamp, 2.5);
+  // Hover rotor speeds: a flying vehicle does not drop out of the sky while its agent answers the first tick.
+  const double hover = sc.vehicle.hoverRotorSpeed();
+  world.command(0, {{hover, hover, hover, hover}, true});
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(world.advance().empty());
+  EXPECT_NEAR(world.state(0).position.z(), 3.0, 0.02);
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+}
+
 TEST(Vehicle, StartsLandedAndArmsIntoFlight) {
   const Scenario sc = emptyScenario();
   WorldSim world(sc);

@@ -95,6 +95,7 @@ RunningMission startMission(const MissionSetup& setup) {
   ChildProcess::Options world_opts;
   world_opts.stdout_file = m.out_dir + "/world.log";
   m.world = std::make_unique<ChildProcess>(world, world_opts);
+  m.world_command = world;
   std::vector<int> order = setup.start_order;
   if (order.empty()) {
     for (int i = 1; i <= setup.agents; ++i) order.push_back(i);
@@ -124,6 +125,17 @@ RunningMission startMission(const MissionSetup& setup) {
     m.agent_commands[i] = std::move(args);
   }
   return m;
+}
+
+int restartWorld(RunningMission& m, const std::vector<std::string>& extra) {
+  const auto old = m.world->wait(std::chrono::seconds(10));
+  const int status = old ? *old : m.world->stop();
+  std::vector<std::string> cmd = m.world_command;
+  cmd.insert(cmd.end(), extra.begin(), extra.end());
+  ChildProcess::Options o;
+  o.stdout_file = m.out_dir + "/world.log";
+  m.world = std::make_unique<ChildProcess>(cmd, o);
+  return status;
 }
 
 int restartAgent(RunningMission& m, int id) {

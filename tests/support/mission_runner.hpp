@@ -43,6 +43,7 @@ struct RunningMission {
   std::unique_ptr<ChildProcess> world;
   std::map<int, std::unique_ptr<ChildProcess>> agents;  // by agent id
   std::map<int, std::vector<std::string>> agent_commands;  // by agent id, to restart one
+  std::vector<std::string> world_command;
   double wall_timeout_s = 240.0;
 };
 RunningMission startMission(const MissionSetup& setup);
@@ -50,6 +51,8 @@ MissionRun finishMission(RunningMission& mission);
 // Starts agent `id` again with the same command line (same id, a new process), after its process has ended
 // (it was killed); its log goes on in the same file. Returns the old process's exit status.
 int restartAgent(RunningMission& mission, int id);
+// The same for the world, with `extra` arguments (such as --resume); its log goes on in world.log.
+int restartWorld(RunningMission& mission, const std::vector<std::string>& extra);
 // The sim time of the newest complete row the world has written to ground_truth.csv (0 before any).
 double simTimeOf(const RunningMission& mission);
 // Waits until the mission's sim time reaches `t`; false after `timeout_s` of wall time.
