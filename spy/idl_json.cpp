@@ -63,6 +63,15 @@ const char* name(CollisionKind k) {
   }
   return "?";
 }
+const char* name(CommandKind k) {
+  switch (k) {
+    case COMMAND_ROTOR_SPEEDS:
+      return "COMMAND_ROTOR_SPEEDS";
+    case COMMAND_SETPOINT:
+      return "COMMAND_SETPOINT";
+  }
+  return "?";
+}
 const char* name(PriorityKind k) {
   switch (k) {
     case PRIORITY_HEARTBEAT:
@@ -163,6 +172,11 @@ json toJson(const ControlCommand& s) {
   j["priority_version"] = s.priority_version();
   j["status_version"] = s.status_version();
   j["pose_seq"] = s.pose_seq();
+  j["kind"] = name(s.kind());
+  const Setpoint& p = s.setpoint();
+  j["setpoint"] = {{"time", p.time()},         {"position", vec(p.position())}, {"velocity", vec(p.velocity())},
+                   {"acceleration", vec(p.acceleration())}, {"jerk", vec(p.jerk())}, {"yaw", p.yaw()},
+                   {"yaw_rate", p.yaw_rate()}};
   return j;
 }
 

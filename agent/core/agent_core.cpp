@@ -152,8 +152,10 @@ TickOutput AgentCore::step(const TickInput& in) {
   }
   mi.trajectory = trajectory_ ? &*trajectory_ : nullptr;
   // Realtime over a network: the command of this tick takes effect `lead` ticks late (0 in lockstep).
-  const int lead =
-      in.lockstep || mi.on_ground ? 0 : control::LatencyPredictor::steps(in.own.stamp, in.own.command_stamp, in.dt);
+  // With setpoints the vehicle's own controller closes the loop and extrapolates the setpoint to its now.
+  const int lead = in.lockstep || mi.on_ground || setpoints_
+                       ? 0
+                       : control::LatencyPredictor::steps(in.own.stamp, in.own.command_stamp, in.dt);
   mi.reference_lead = lead * in.dt;
   mi.trajectory_safe = trajectory_safe_;
   const MissionOutput mo = fsm_.step(mi);
@@ -161,7 +163,9 @@ TickOutput AgentCore::step(const TickInput& in) {
     spdlog::info("t={:.2f} s: {} ({})", in.time, stateName(mo.state), mo.detail);
     if (mo.state == MissionState::kTakingOff) controller_.reset();
   }
-  if (mo.fly) {
+  if (mo.fly && setpoints_) {
+    out.setpoint = mo.reference;
+  } else if (mo.fly) {
     control::ControlState state{est.position, est.velocity, est.orientation, est.angular_velocity};
     // Realtime over a network: close the loop on the state the vehicle will be in when this command arrives.
     // In lockstep the loop has no delay beyond its one tick, and the state is used as it is.

@@ -84,6 +84,9 @@ struct StatusReport {
 
 struct TickOutput {
   std::array<double, 4> rotor_speed{};  // the command [rad/s]
+  // With setpoint commands (AgentCore::commandSetpoints), while flying: the reference at the tick's time,
+  // for the controller next to the vehicle, instead of rotor speeds (which are then zero).
+  std::optional<control::Reference> setpoint;
   bool armed = false;
   OwnState estimate;                                     // the own pose estimate to share (swarm/pose)
   double position_sigma = 0.0;                           // its 1-sigma position uncertainty [m]
@@ -99,6 +102,9 @@ class AgentCore {
   AgentCore(const Scenario& scenario, std::uint32_t id, std::optional<UniformBSpline> reference = std::nullopt);
 
   TickOutput step(const TickInput& in);
+  // Command setpoints instead of rotor speeds (swarm-agent --command setpoints): the vehicle's own controller,
+  // in the world, closes the loops, so that a link that loses or delays samples does not (before the first step).
+  void commandSetpoints(bool on) { setpoints_ = on; }
 
   std::uint32_t id() const { return id_; }
   MissionState state() const { return fsm_.state(); }
@@ -124,6 +130,7 @@ class AgentCore {
   std::unique_ptr<planning::AgentPlanner> planner_;
   std::optional<UniformBSpline> trajectory_;  // what the state machine hands the controller
   bool trajectory_safe_ = true;
+  bool setpoints_ = false;  // commandSetpoints
   std::string last_planner_detail_;
   double last_status_ = -1e9;
   std::vector<mapping::GlobalGrid2D::Mark> flown_;  // for the grid's picture

@@ -289,11 +289,13 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     std::optional<LidarScanData> scan;
     if (p.scan_seq > last_scan_seq_) {
       const auto s = lidar_->latest(id_);
-      if (!s || s->header().seq() < p.scan_seq) {
+      // In realtime a running tick does not wait for a late scan (repairs on a lossy link): the control loop
+      // goes on, and the scan is taken at the first tick after it has arrived.
+      if ((!s || s->header().seq() < p.scan_seq) && (p.lockstep || !running)) {
         waiting_for = "the own scan " + std::to_string(p.scan_seq);
         return false;
       }
-      if (running) {
+      if (running && s && s->header().seq() > last_scan_seq_) {
         LidarScanData data;
         if (const std::string why = checkScan(*s, limits_, data); why.empty()) {
           scan = std::move(data);
@@ -381,7 +383,7 @@ void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
   for (const planning::PriorityMessage& m : o.messages) publishPriority(tick.time, m);
   if (o.trajectory) publishTrajectory(tick.time, *o.trajectory);
   if (o.status) publishStatus(tick.time, *o.status);
-  sendCommand(tick, o.rotor_speed, o.armed);
+  sendCommand(tick, o.rotor_speed, o.armed, o.setpoint);
 }
 
 // A sample the middleware refused is not announced in the next command (peers would wait for it forever in
@@ -394,7 +396,8 @@ std::uint32_t AgentLink::unsent(const char* topic, V& announced, V previous) {
   return 0;
 }
 
-void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed) {
+void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed,
+                            const std::optional<control::Reference>& setpoint) {
   ControlCommand c;
   c.agent_id(id_);
   c.header().stamp(tick.time);
@@ -414,6 +417,24 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   }
   c.rotor_speed(w);
   c.armed(armed);
+  if (setpoint) {
+    const control::Reference& r = *setpoint;
+    c.kind(COMMAND_SETPOINT);
+    c.rotor_speed({0.0, 0.0, 0.0, 0.0});
+    c.setpoint().time(tick.time);
+    c.setpoint().position(toIdl(r.position));
+    c.setpoint().velocity(toIdl(r.velocity));
+    c.setpoint().acceleration(toIdl(r.acceleration));
+    c.setpoint().jerk(toIdl(r.jerk));
+    c.setpoint().yaw(r.yaw);
+    c.setpoint().yaw_rate(r.yaw_rate);
+    const bool finite = r.position.allFinite() && r.velocity.allFinite() && r.acceleration.allFinite() &&
+                        r.jerk.allFinite() && std::isfinite(r.yaw) && std::isfinite(r.yaw_rate);
+    if (!finite && !faulted_) {
+      faulted_ = true;
+      spdlog::error("tick {}: the reference is not finite; the world takes the vehicle over (failsafe)", tick.tick);
+    }
+  }
   c.status_version(status_version_);
   c.path_version(path_version_);
   c.trajectory_version(trajectory_version_);

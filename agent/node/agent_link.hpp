@@ -65,7 +65,9 @@ class AgentLink {
 
   // The command answering `tick`; rotor speeds are clamped to [0, rotor_speed_max] before they leave, and a
   // non-finite one is sent as it is (a fault: the world flies the failsafe).
-  void sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed);
+  // With a setpoint, the command is COMMAND_SETPOINT (zero rotor speeds); a non-finite one goes out as it is.
+  void sendCommand(const TickInput& tick, const std::array<double, 4>& rotor_speed, bool armed,
+                   const std::optional<control::Reference>& setpoint = std::nullopt);
   // The own pose estimate for peers.
   void publishPose(double stamp, const OwnState& estimate, double position_sigma);
   void publishStatus(double stamp, const StatusReport& status);

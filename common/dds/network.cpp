@@ -85,6 +85,11 @@ void applyNetwork(const DdsOptions& options, fdds::DomainParticipantQos& qos) {
   if (!options.interface_address.empty()) {
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     udp->interfaceWhiteList.push_back(options.interface_address);
+    // Below an Ethernet MTU: a large sample (a scan is ~100 kB) is then cut into RTPS fragments of one datagram
+    // each, so a lost packet costs one fragment, repaired alone. With the default 64 kB messages the kernel
+    // cuts each message into ~45 IP fragments, and losing any of them loses the whole message: at 30 % loss no
+    // scan got through, and the repairs flooded the link.
+    udp->maxMessageSize = 1400;
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(udp);
     qos.transport().use_builtin_transports = false;  // no shared memory: hosts do not share /dev/shm

@@ -26,6 +26,7 @@ namespace {
 using WallClock = std::chrono::steady_clock;
 
 using dds::toIdl;
+using dds::toEigen;
 
 ::swarm::VehicleState toIdl(VehicleMode m) {
   switch (m) {
@@ -116,7 +117,9 @@ class WorldNode {
         clock_w_(participant_),
         collision_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
-        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kPerKey}),
+        // In realtime best effort: a lost command must not hold back the ones after it.
+        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", options.lockstep ? "" : "swarm/control/realtime",
+                                  dds::WriterPin::kPerKey}),
         status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
@@ -364,14 +367,15 @@ class WorldNode {
         if (s.owner > 0) takenOver(static_cast<std::size_t>(index));
         s.owner = received.owners;
       }
-      // A non-finite rotor speed from the agent that owns the id (it joined and its writer holds the id, so no
-      // other process's sample gets here) is the agent's fault, not a sample to skip: its vehicle flies the
-      // failsafe at once and leaves the mission.
+      // A non-finite rotor speed or setpoint from the agent that owns the id (it joined and its writer holds
+      // the id, so no other process's sample gets here) is the agent's fault, not a sample to skip: its
+      // vehicle flies the failsafe at once and leaves the mission.
       if (s.joined && !s.lost && command_r_.pinned(c.agent_id()) && c.header().seq() > s.last_seq &&
-          !finiteRotorSpeeds(c)) {
-        spdlog::error("agent {} commanded a non-finite rotor speed at tick {}: a fault, its vehicle goes to failsafe",
-                      c.agent_id(), sim_.tick());
-        reject(c.agent_id(), "non-finite rotor speed (a fault: the vehicle went to failsafe)");
+          !finiteCommand(c)) {
+        const char* what = c.kind() == COMMAND_SETPOINT ? "setpoint" : "rotor speed";
+        spdlog::error("agent {} commanded a non-finite {} at tick {}: a fault, its vehicle goes to failsafe",
+                      c.agent_id(), what, sim_.tick());
+        reject(c.agent_id(), std::string("non-finite ") + what + " (a fault: the vehicle went to failsafe)");
         s.lost = true;
         sim_.declareLost(static_cast<std::size_t>(index));
         continue;
@@ -397,6 +401,18 @@ class WorldNode {
       s.command_stamp = c.header().stamp();
       s.command.rotor_speed = c.rotor_speed();
       s.command.armed = c.armed();
+      s.command.setpoint.reset();
+      if (c.kind() == COMMAND_SETPOINT) {
+        const Setpoint& p = c.setpoint();
+        control::Reference r;
+        r.position = toEigen(p.position());
+        r.velocity = toEigen(p.velocity());
+        r.acceleration = toEigen(p.acceleration());
+        r.jerk = toEigen(p.jerk());
+        r.yaw = p.yaw();
+        r.yaw_rate = p.yaw_rate();
+        s.command.setpoint = VehicleCommand::Setpoint{p.time(), r};
+      }
     }
   }
 

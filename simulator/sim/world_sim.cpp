@@ -27,6 +27,8 @@ WorldSim::WorldSim(const Scenario& scenario)
   scan_seq_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) noise_.push_back(Rng::forStream(scenario.seed, 1000 + scenario.agents[i].id));
   autopilot_ = std::make_unique<control::CascadedController>(control::ControllerParams(), scenario.vehicle);
+  onboard_.assign(n, control::CascadedController(control::ControllerParams(), scenario.vehicle));
+  setpoint_.assign(n, std::nullopt);
 }
 
 void WorldSim::command(std::size_t index, const VehicleCommand& c) {
@@ -34,9 +36,11 @@ void WorldSim::command(std::size_t index, const VehicleCommand& c) {
   if (mode != VehicleMode::kLanded && mode != VehicleMode::kFlying) return;  // out of the agent's hands
   last_command_time_[index] = time();
   armed_[index] = c.armed;
+  if (c.setpoint && !setpoint_[index]) onboard_[index].reset();  // a new mode: start the integral afresh
+  setpoint_[index] = c.armed ? c.setpoint : std::nullopt;
   if (mode == VehicleMode::kLanded) {
     const bool spinning = c.rotor_speed[0] + c.rotor_speed[1] + c.rotor_speed[2] + c.rotor_speed[3] > 0.0;
-    if (!c.armed || !spinning) {
+    if (!c.armed || (!spinning && !setpoint_[index])) {
       physics_.setRotorCommand(index, {0, 0, 0, 0});
       return;
     }
@@ -45,7 +49,22 @@ void WorldSim::command(std::size_t index, const VehicleCommand& c) {
     physics_.setMode(index, VehicleMode::kLanded);
     return;
   }
-  physics_.setRotorCommand(index, c.rotor_speed);
+  if (!setpoint_[index]) physics_.setRotorCommand(index, c.rotor_speed);  // else trackSetpoint, every tick
+}
+
+void WorldSim::trackSetpoint(std::size_t index) {
+  const VehicleCommand::Setpoint& sp = *setpoint_[index];
+  // Extrapolated along its own derivatives (a delayed or lost setpoint is bridged); never backwards.
+  const double tau = std::max(0.0, time() - sp.time);
+  const control::Reference& r = sp.reference;
+  control::Reference ref = r;
+  ref.position = r.position + r.velocity * tau + r.acceleration * (tau * tau / 2) + r.jerk * (tau * tau * tau / 6);
+  ref.velocity = r.velocity + r.acceleration * tau + r.jerk * (tau * tau / 2);
+  ref.acceleration = r.acceleration + r.jerk * tau;
+  ref.yaw = r.yaw + r.yaw_rate * tau;
+  const VehicleState s = physics_.state(index);
+  const control::ControlState cs{s.position, s.velocity, s.orientation, s.angular_velocity};
+  physics_.setRotorCommand(index, onboard_[index].update(cs, ref, dt_).rotor_speed);
 }
 
 void WorldSim::declareLost(std::size_t index) {
@@ -63,6 +82,7 @@ bool WorldSim::handBack(std::size_t index) {
   if (!physics_.onGround(index) || time() - failsafe_since_[index] <= kFailsafeHoverS) return false;
   physics_.setRotorCommand(index, {0, 0, 0, 0});
   physics_.setMode(index, VehicleMode::kLanded);
+  setpoint_[index].reset();
   last_command_time_[index] = time();
   armed_[index] = false;
   extra_takeoff_[index].push_back(physics_.state(index).position.head<2>());
@@ -80,6 +100,7 @@ void WorldSim::resumeAt(std::uint64_t tick, const std::vector<VehicleState>& sta
     physics_.teleport(i, s.position, s.orientation.normalized(), s.velocity, airborne ? hover : 0.0);
     physics_.setMode(i, s.mode);
     last_command_time_[i] = time();
+    setpoint_[i].reset();  // until the agent's first command of the resumed mission
     armed_[i] = airborne;
     failsafe_since_[i] = time() - kFailsafeHoverS;
     failsafe_hold_[i] = s.position;
@@ -122,7 +143,12 @@ std::vector<ContactEpisode> WorldSim::advance() {
       failsafe_hold_[i] = physics_.state(i).position;
     }
     const VehicleMode m = physics_.state(i).mode;
-    if (m == VehicleMode::kFailsafe || m == VehicleMode::kLost) runFailsafe(i);
+    if (m == VehicleMode::kFailsafe || m == VehicleMode::kLost) {
+      setpoint_[i].reset();
+      runFailsafe(i);
+    } else if (m == VehicleMode::kFlying && setpoint_[i]) {
+      trackSetpoint(i);
+    }
   }
 
   std::vector<ContactEpisode> collisions;

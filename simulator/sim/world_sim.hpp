@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "agent/control/controller.hpp"
@@ -20,6 +21,12 @@ namespace swarm::sim {
 struct VehicleCommand {
   std::array<double, 4> rotor_speed{};  // [rad/s], already validated
   bool armed = true;
+  // Instead of rotor speeds: a reference point for the controller next to the vehicle (COMMAND_SETPOINT).
+  struct Setpoint {
+    double time = 0.0;  // the sim time it is for [s]
+    control::Reference reference;
+  };
+  std::optional<Setpoint> setpoint;
 };
 
 class WorldSim {
@@ -66,6 +73,9 @@ class WorldSim {
 
  private:
   void runFailsafe(std::size_t index);
+  // COMMAND_SETPOINT: the onboard controller's rotor speeds for this tick, from the setpoint extrapolated with
+  // its derivatives to now.
+  void trackSetpoint(std::size_t index);
 
   const Scenario& scenario_;
   PhysicsWorld physics_;
@@ -82,6 +92,9 @@ class WorldSim {
   std::vector<std::uint64_t> scan_seq_;
   std::vector<Rng> noise_;
   std::unique_ptr<control::CascadedController> autopilot_;
+  // The controllers next to the vehicles (COMMAND_SETPOINT), one each, and the setpoint each tracks.
+  std::vector<control::CascadedController> onboard_;
+  std::vector<std::optional<VehicleCommand::Setpoint>> setpoint_;
 };
 
 }  // namespace swarm::sim

@@ -2,8 +2,9 @@
 // namespace of its own (nothing is added to this machine's own namespace, and nothing can leave). Every
 // process runs on the `network` profile bound to its namespace's one interface, and a whole mission flies:
 // with multicast discovery, through a discovery server (the world's --serve-discovery), and in realtime mode
-// with a delay of 20 +- 5 ms on every packet every host sends (netem's job, done in user space through NFQUEUE by
-// swarm_link_shaper, because this kernel has no netem). Each time: the report (success, no
+// with a delay of 20 +- 5 ms on every packet every host sends, and with setpoint commands under 100 ms each way
+// or 10 % / 30 % loss (netem's job, done in user space through NFQUEUE by swarm_link_shaper, because this
+// kernel has no netem). Each time: the report (success, no
 // collision, min separation >= d_uav), every socket of every process on its namespace's address (or a
 // multicast listener), and each agent host received about its own scans only.
 #include <gtest/gtest.h>
@@ -273,7 +274,11 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   r.logs = slurp(out + "/world.log");
   const std::string report = slurp(out + "/world/report.json");
   if (!report.empty()) r.report = nlohmann::json::parse(report);
-  fs::remove_all(out);
+  if (r.report.value("success", false)) {
+    fs::remove_all(out);
+  } else {
+    std::printf("the failed run's logs are kept in %s\n", out.c_str());
+  }
   return r;
 }
 
@@ -319,6 +324,7 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
 struct LinkFault {
   const char* name;
   double delay_ms, jitter_ms, loss;
+  bool setpoints = false;  // the agents command setpoints (swarm-agent --command setpoints), not rotor speeds
 };
 
 class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {};
@@ -330,7 +336,8 @@ TEST_P(HostsLink, RealtimeFlies) {
   const double rtt = net_->minRoundTripMs(1, 0);
   std::printf("round trip host 1 -> world: %.1f ms (min of 20 pings)\n", rtt);
   EXPECT_GE(rtt, 2 * (f.delay_ms - f.jitter_ms) - 0.5);
-  const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {});
+  const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"},
+                         f.setpoints ? std::vector<std::string>{"--command", "setpoints"} : std::vector<std::string>{});
   const std::vector<PrivateNetwork::Shaped> shaped = net_->stopShaping();
   for (std::size_t h = 0; h < shaped.size(); ++h) {
     std::printf("host %zu: %lld packets delayed, %lld dropped\n", h, shaped[h].delayed, shaped[h].dropped);
@@ -346,15 +353,21 @@ TEST_P(HostsLink, RealtimeFlies) {
 
 std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.param.name; }
 
-INSTANTIATE_TEST_SUITE_P(Links, HostsLink, ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0}), linkName);
+// With rotor speeds over the link the agent closes the vehicle's attitude loop over DDS (100 Hz), and the
+// loop-delay predictor holds it only while the delay is steady: 20 ms flies. With setpoints the controller
+// next to the vehicle (in the world) closes the loops and bridges a late or lost setpoint along its
+// derivatives: 100 ms each way and 10 % or 30 % loss fly.
+INSTANTIATE_TEST_SUITE_P(Links, HostsLink,
+                         ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0},
+                                           LinkFault{"SetpointsDelay100ms", 100, 10, 0.0, true},
+                                           LinkFault{"SetpointsLoss10PercentDelay20ms", 20, 5, 0.10, true},
+                                           LinkFault{"SetpointsLoss30PercentDelay20ms", 20, 5, 0.30, true}),
+                         linkName);
 
-// Not flown yet (issue 15): the agent closes the vehicle's attitude loop over DDS (rotor speeds at 100 Hz),
-// and the loop-delay predictor holds it only while the delay is steady. With 100 ms each way one vehicle
-// crashes and the other never reaches its goal; with 10 % or 30 % loss the repairs of reliable DDS make the
-// delay jitter and both crash during the climb. The cure is the split PX4 makes (the inner loops next to the
-// vehicle, setpoints over the link), a change of the command contract. Run them with
-// --gtest_also_run_disabled_tests.
-INSTANTIATE_TEST_SUITE_P(DISABLED_LinksNotFlownYet, HostsLink,
+// Rotor speeds over links that rotor speeds cannot fly: with 100 ms each way one vehicle crashed and the
+// other never reached its goal; with 10 % or 30 % loss the repairs of reliable DDS make the delay jitter and
+// both crashed during the climb (measured; run them with --gtest_also_run_disabled_tests).
+INSTANTIATE_TEST_SUITE_P(DISABLED_RotorSpeedsCannotFly, HostsLink,
                          ::testing::Values(LinkFault{"Delay100ms", 100, 10, 0.0},
                                            LinkFault{"Loss10PercentDelay20ms", 20, 5, 0.10},
                                            LinkFault{"Loss30PercentDelay20ms", 20, 5, 0.30}),

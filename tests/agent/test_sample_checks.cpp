@@ -116,7 +116,23 @@ TEST(SampleChecks, ImpossibleValuesAreRefusedWithTheirReason) {
   ControlCommand cmd = test::sampleCommand(forest(), 1, 3);
   cmd.rotor_speed()[1] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(sim::commandProblem(cmd, forest().vehicle.rotor_speed_max), "non-finite rotor speed");
-  EXPECT_FALSE(sim::finiteRotorSpeeds(cmd));
+  EXPECT_FALSE(sim::finiteCommand(cmd));
+
+  const double w_max = forest().vehicle.rotor_speed_max;
+  ControlCommand sp = test::sampleSetpointCommand(forest(), 1, 3);
+  EXPECT_EQ(sim::commandProblem(sp, w_max), "");
+  sp.setpoint().jerk().y(std::numeric_limits<double>::infinity());
+  EXPECT_EQ(sim::commandProblem(sp, w_max), "non-finite setpoint");
+  EXPECT_FALSE(sim::finiteCommand(sp));
+  sp = test::sampleSetpointCommand(forest(), 1, 3);
+  sp.setpoint().velocity().x(500.0);
+  EXPECT_EQ(sim::commandProblem(sp, w_max), "setpoint derivatives out of range");
+  sp = test::sampleSetpointCommand(forest(), 1, 3);
+  sp.setpoint().time(sp.header().stamp() - 5.0);
+  EXPECT_EQ(sim::commandProblem(sp, w_max), "setpoint time more than 1 s from the command's stamp");
+  sp = test::sampleSetpointCommand(forest(), 1, 3);
+  sp.kind(static_cast<CommandKind>(7));
+  EXPECT_EQ(sim::commandProblem(sp, w_max), "unknown command kind");
 }
 
 // The generated type support throws on a bad encapsulation (inside the middleware's receive path, which would

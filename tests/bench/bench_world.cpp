@@ -52,7 +52,9 @@ void BM_WorldTick(benchmark::State& state) {
   swarm::LidarScanData scan;
   std::int64_t ticks = 0;
   for (auto _ : state) {
-    for (int i = 0; i < n; ++i) world.command(static_cast<std::size_t>(i), {{hover, hover, hover, hover}, true});
+    swarm::sim::VehicleCommand hovering;
+    hovering.rotor_speed = {hover, hover, hover, hover};
+    for (int i = 0; i < n; ++i) world.command(static_cast<std::size_t>(i), hovering);
     benchmark::DoNotOptimize(world.advance());
     if (world.scanDue()) {
       for (int i = 0; i < n; ++i) world.scan(static_cast<std::size_t>(i), scan);

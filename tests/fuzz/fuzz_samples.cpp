@@ -85,7 +85,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif SKYSWARM_FUZZ_TOPIC == 7
   ControlCommand c;
   if (decode(data, size, c) && sim::commandProblem(c, l.rotor_speed_max).empty()) {
-    require(sim::finiteRotorSpeeds(c));
+    require(sim::finiteCommand(c));
   }
 #else
 #error "SKYSWARM_FUZZ_TOPIC: 0..7"

@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
     write(out / "priority", "heartbeat", heartbeat);
     write(out / "trajectory", "line", test::sampleTrajectory(b, 3));
     write(out / "control", "hover", test::sampleCommand(sc, a, 10));
+    write(out / "control", "setpoint", test::sampleSetpointCommand(sc, a, 10));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_make_seeds: %s\n", e.what());
     return 2;

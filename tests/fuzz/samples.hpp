@@ -175,6 +175,20 @@ inline ControlCommand sampleCommand(const Scenario& sc, std::uint32_t id, std::u
   return c;
 }
 
+// The same as a setpoint (COMMAND_SETPOINT) climbing at 0.5 m/s above the agent's start.
+inline ControlCommand sampleSetpointCommand(const Scenario& sc, std::uint32_t id, std::uint64_t tick) {
+  ControlCommand c = sampleCommand(sc, id, tick);
+  c.rotor_speed({0.0, 0.0, 0.0, 0.0});
+  c.kind(COMMAND_SETPOINT);
+  const AgentSpec* a = sc.findAgent(id);
+  c.setpoint().time(c.header().stamp());
+  c.setpoint().position().x(a != nullptr ? a->start.x() : 0.0);
+  c.setpoint().position().y(a != nullptr ? a->start.y() : 0.0);
+  c.setpoint().position().z(1.0);
+  c.setpoint().velocity().z(0.5);
+  return c;
+}
+
 // The CDR bytes a writer puts on the wire for `sample` (encapsulation header included).
 template <class T>
 std::vector<unsigned char> serialize(const T& sample) {

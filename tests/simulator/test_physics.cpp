@@ -28,6 +28,13 @@ Scenario emptyScenario(int agents = 1) {
 
 constexpr double kDt = 1.0 / 400.0;
 
+VehicleCommand rotors(const std::array<double, 4>& w, bool armed) {
+  VehicleCommand c;
+  c.rotor_speed = w;
+  c.armed = armed;
+  return c;
+}
+
 TEST(Physics, FreeFallMatchesGravity) {
   Scenario sc = emptyScenario();
   sc.vehicle.linear_drag = 0.0;
@@ -135,7 +142,7 @@ TEST(Collision, DrivingIntoABoxCountsExactlyOneObstacleCollision) {
   world.physics().setMode(0, VehicleMode::kFlying);
   int obstacle = 0, other = 0;
   for (int tick = 0; tick < 400; ++tick) {  // 4 s: hits, bounces, falls to the ground
-    world.command(0, {{hover, hover, hover, hover}, true});
+    world.command(0, rotors({hover, hover, hover, hover}, true));
     for (const ContactEpisode& e : world.advance()) {
       (e.kind == ContactEpisode::Kind::kObstacle ? obstacle : other)++;
       EXPECT_EQ(e.obstacle_index, 0u);
@@ -160,7 +167,7 @@ TEST(Collision, TwoVehiclesDrivenTogetherCountOneInterAgentCollision) {
   world.physics().setMode(1, VehicleMode::kFlying);
   int inter = 0, other = 0;
   for (int tick = 0; tick < 400; ++tick) {
-    for (std::size_t i = 0; i < 2; ++i) world.command(i, {{hover, hover, hover, hover}, true});
+    for (std::size_t i = 0; i < 2; ++i) world.command(i, rotors({hover, hover, hover, hover}, true));
     for (const ContactEpisode& e : world.advance()) {
       if (e.kind == ContactEpisode::Kind::kVehicle) {
         ++inter;
@@ -188,7 +195,7 @@ TEST(Collision, GroundCountsOutsideTakeOffZonesOnly) {
   world.physics().setMode(1, VehicleMode::kFlying);
   int ground_1 = 0, ground_2 = 0;
   for (int tick = 0; tick < 200; ++tick) {
-    for (std::size_t i = 0; i < 2; ++i) world.command(i, {{0, 0, 0, 0}, true});
+    for (std::size_t i = 0; i < 2; ++i) world.command(i, rotors({0, 0, 0, 0}, true));
     for (const ContactEpisode& e : world.advance()) {
       ASSERT_EQ(e.kind, ContactEpisode::Kind::kGround);
       (e.vehicle == 1 ? ground_1 : ground_2)++;
@@ -203,7 +210,7 @@ TEST(Failsafe, SilentVehicleHoversThenLandsWithoutCollision) {
   WorldSim world(sc);
   const double hover = sc.vehicle.hoverRotorSpeed();
   world.physics().teleport(0, {2, 2, 3}, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), hover);
-  world.command(0, {{hover, hover, hover, hover}, true});
+  world.command(0, rotors({hover, hover, hover, hover}, true));
   world.physics().setMode(0, VehicleMode::kFlying);
   std::size_t collisions = 0;
   double z_at_1s = 0;
@@ -234,7 +241,7 @@ TEST(Failsafe, ALandedFailsafeVehicleIsHandedBackAndTakesOffWhereItStands) {
   WorldSim world(sc);
   const double hover = sc.vehicle.hoverRotorSpeed();
   world.physics().teleport(0, {5, -5, 2}, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), hover);
-  world.command(0, {{hover, hover, hover, hover}, true});
+  world.command(0, rotors({hover, hover, hover, hover}, true));
   world.physics().setMode(0, VehicleMode::kFlying);
   for (int tick = 0; tick < 100; ++tick) world.advance();
   ASSERT_EQ(world.state(0).mode, VehicleMode::kFailsafe);
@@ -246,12 +253,12 @@ TEST(Failsafe, ALandedFailsafeVehicleIsHandedBackAndTakesOffWhereItStands) {
   EXPECT_EQ(world.state(0).mode, VehicleMode::kLanded);
   EXPECT_TRUE(world.inMission(0));
   for (int i = 0; i < 100; ++i) {  // up, then let it drop back onto the same spot
-    world.command(0, {{800, 800, 800, 800}, true});
+    world.command(0, rotors({800, 800, 800, 800}, true));
     EXPECT_TRUE(world.advance().empty());
   }
   EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
   for (int i = 0; i < 300; ++i) {
-    world.command(0, {{0, 0, 0, 0}, true});
+    world.command(0, rotors({0, 0, 0, 0}, true));
     EXPECT_TRUE(world.advance().empty()) << "ground contact in its new take-off zone";
   }
   EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
@@ -289,9 +296,36 @@ TEST(Resume, AWorldResumedAtALoggedTickGoesOnFromThere) {
   EXPECT_DOUBLE_EQ(scan.stamp, 2.5);
   // Hover rotor speeds: a flying vehicle does not drop out of the sky while its agent answers the first tick.
   const double hover = sc.vehicle.hoverRotorSpeed();
-  world.command(0, {{hover, hover, hover, hover}, true});
+  world.command(0, rotors({hover, hover, hover, hover}, true));
   for (int i = 0; i < 10; ++i) EXPECT_TRUE(world.advance().empty());
   EXPECT_NEAR(world.state(0).position.z(), 3.0, 0.02);
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+}
+
+// COMMAND_SETPOINT: the controller next to the vehicle takes it off and holds it at the setpoint, and a
+// setpoint that stops arriving is followed along its derivatives (here: a climb at 0.5 m/s).
+TEST(Setpoints, TheOnboardControllerTracksASetpointAndExtrapolatesAStaleOne) {
+  const Scenario sc = emptyScenario();
+  WorldSim world(sc);
+  VehicleCommand c;
+  c.armed = true;
+  c.setpoint = VehicleCommand::Setpoint{0.0, {}};
+  c.setpoint->reference.position = Eigen::Vector3d(0, 0, 1.5);
+  for (int i = 0; i < 400; ++i) {  // 4 s, a fresh setpoint every tick
+    c.setpoint->time = world.time();
+    world.command(0, c);
+    EXPECT_TRUE(world.advance().empty());
+  }
+  EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
+  EXPECT_NEAR((world.state(0).position - Eigen::Vector3d(0, 0, 1.5)).norm(), 0.0, 0.05);
+  // One setpoint at t0: at 1.5 m, climbing at 0.5 m/s; then nothing for 0.4 s (less than the failsafe's 0.5 s).
+  c.setpoint->time = world.time();
+  c.setpoint->reference.velocity = Eigen::Vector3d(0, 0, 0.5);
+  world.command(0, c);
+  const double t0 = world.time();
+  for (int i = 0; i < 40; ++i) world.advance();
+  const double climbed = world.state(0).position.z() - 1.5;
+  EXPECT_NEAR(climbed, 0.5 * (world.time() - t0), 0.06) << "the stale setpoint is extrapolated, not held";
   EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
 }
 
@@ -301,12 +335,12 @@ TEST(Vehicle, StartsLandedAndArmsIntoFlight) {
   EXPECT_EQ(world.state(0).mode, VehicleMode::kLanded);
   EXPECT_NEAR(world.state(0).position.z(), sc.vehicle.radius, 1e-9);
   for (int i = 0; i < 100; ++i) {  // on the ground and resting: no collision
-    world.command(0, {{0, 0, 0, 0}, false});
+    world.command(0, rotors({0, 0, 0, 0}, false));
     EXPECT_TRUE(world.advance().empty());
   }
   EXPECT_NEAR(world.state(0).position.z(), sc.vehicle.radius, 0.01);
   for (int i = 0; i < 100; ++i) {
-    world.command(0, {{800, 800, 800, 800}, true});
+    world.command(0, rotors({800, 800, 800, 800}, true));
     EXPECT_TRUE(world.advance().empty());
   }
   EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
