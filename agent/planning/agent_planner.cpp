@@ -54,12 +54,13 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
     back_end::PeerTrajectory t;
     t.id = p.id;
     if (!p.live) {
-      // Counted out by the world: no longer flying its trajectory. It kept its last command for the failsafe
-      // timeout after its last pose, then hovers there and lands: kept clear of that whole reach.
+      // Counted out by the world: no longer flying its trajectory. It kept its last command (rotor speeds) for
+      // the failsafe timeout after its last pose, so it went on at its velocity, give or take what that thrust
+      // adds (a_max at most); there the world's failsafe holds it, then lands it straight down.
       const double ts = failsafe_.timeout_s + kTickAllowance;
-      t.extra_keep_out = std::min(o.peer_margin + p.position_sigma + p.velocity.norm() * ts + 0.5 * params_.a_max * ts * ts,
-                                  kMaxDownReach);
-      t.spline = back_end::hoverSpline(where, in.time, params_.knot_interval);
+      const Eigen::Vector3d hold = where + p.velocity * ts;
+      t.extra_keep_out = std::min(o.peer_margin + p.position_sigma + 0.5 * params_.a_max * ts * ts, kMaxDownReach);
+      t.spline = back_end::hoverSpline(hold, in.time, params_.knot_interval);
       out.push_back(std::move(t));
       continue;
     }

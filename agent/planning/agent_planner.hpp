@@ -59,7 +59,7 @@ struct PlanningOutput {
 // last command this long, then hovers where it is and lands. A peer the world counts out is kept clear of
 // where its last pose says it was, by as far as it can drift before that hover.
 struct PeerFailsafe {
-  double timeout_s = 0.5;
+  double timeout_s = 0.5;  // world.failsafe_timeout_s
 };
 
 struct AgentGoal {

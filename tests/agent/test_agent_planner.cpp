@@ -312,12 +312,16 @@ TEST(AgentPlanner, APeerThatGoesDownIsKeptClearOfWhereItCanDrift) {
   EXPECT_TRUE(out.trajectory.has_value()) << "no re-plan at once";
   const UniformBSpline* ours = f.planner.trajectory();
   ASSERT_NE(ours, nullptr);
-  // Reach: 1 m/s for 0.6 s plus a_max 3 m/s^2 for as long, plus the margin: 1.34 m beyond d_uav.
+  // It kept its last command for 0.6 s (the failsafe timeout and a tick): on at 1 m/s to 0.6 m further, onto
+  // our line, give or take a_max 3 m/s^2 for as long (0.54 m); the world's failsafe holds it there. Kept clear
+  // of that spot by d_uav, the margin and that 0.54 m. (Planned against its last trajectory instead, we pass
+  // 0.99 m from its last pose.)
+  const Eigen::Vector3d hold = peer.position + peer.velocity * 0.6;
   double closest = 1e9;
   for (double time = 0.41; time <= ours->endTime(); time += 0.05) {
-    closest = std::min(closest, (ours->evaluate(time) - peer.position).norm());
+    closest = std::min(closest, (ours->evaluate(time) - hold).norm());
   }
-  EXPECT_GE(closest, params.d_uav + 1.2) << out.log;
+  EXPECT_GE(closest, params.d_uav + params.optimizer.peer_margin + 0.54 - 0.05) << out.log;
 }
 
 TEST(AgentPlanner, AReplanRequestForThisAgentIsAnsweredWithTheNewPathVersion) {

@@ -1,8 +1,11 @@
 // swarm_soak: random missions with random faults for a given time (scripts/swarm soak [MINUTES]; not in CI).
 // Each round picks a shipped scenario (the forest with a new seed and density), a clock, and a fault: none, an
-// agent SIGKILLed or frozen for 2 s mid-flight (realtime), or an agent that stops sharing trajectories. It
+// agent SIGKILLed or frozen for 2 s mid-flight (realtime), an agent that stops sharing trajectories, an agent
+// SIGKILLed and started again 1 s later with its id (realtime), or the world SIGKILLed and started again 1 s
+// later with --resume. It
 // flies the mission (swarm-world and one swarm-agent per vehicle, on a private DDS domain) and checks:
-//   - the report: no collision, every pair at least d_uav apart, every vehicle but the faulty one at its goal;
+//   - the report: no collision, every pair at least d_uav apart, every vehicle but the faulty one at its goal
+//     (after a restart, every vehicle);
 //   - memory: the peak RSS of the world and of each agent, per scenario, never grows by more than 25 % over
 //     the first round of that scenario (a leak across rounds shows there);
 //   - shared memory: nothing the round made is left in /dev/shm.
@@ -120,9 +123,11 @@ int main(int argc, char** argv) {
     }
     const std::string file = work + "/round.yaml";
     std::ofstream(file) << text;
-    const int fault = r.agents > 2 ? pick(4) : 0;  // no fault in the head-on: its peer must be there to test
-    r.clock = fault == 1 || fault == 2 || pick(2) == 0 ? "realtime" : "lockstep";
-    r.faulty = fault == 0 ? 0 : static_cast<unsigned>(1 + pick(r.agents));
+    // 0 none, 1 kill, 2 freeze, 3 silent trajectories, 4 kill and restart, 5 world killed and resumed. No agent
+    // fault in the head-on: its peer must be there to test.
+    int fault = r.agents > 2 ? pick(6) : (pick(2) == 0 ? 0 : 5);
+    r.clock = fault == 1 || fault == 2 || fault == 4 || pick(2) == 0 ? "realtime" : "lockstep";
+    r.faulty = fault == 0 || fault == 5 ? 0 : static_cast<unsigned>(1 + pick(r.agents));
     const double at = 4.0 + pick(5);
 
     test::MissionSetup setup;
@@ -144,20 +149,42 @@ int main(int argc, char** argv) {
       world_peak = std::max(world_peak, rssKb(m.world->pid()));
       for (auto& [id, a] : m.agents) agent_peak = std::max(agent_peak, rssKb(a->pid()));
     };
-    if (fault == 1 || fault == 2) {
+    if (fault == 1 || fault == 2 || fault == 4 || fault == 5) {
       while (test::simTimeOf(m) < at && !m.world->poll() && !g_stop) {
         sample();
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
-      auto& victim = *m.agents.at(static_cast<int>(r.faulty));
-      if (fault == 1) {
-        victim.signal(SIGKILL);
-        r.fault = "agent " + std::to_string(r.faulty) + " killed";
-      } else {
-        victim.signal(SIGSTOP);
-        std::this_thread::sleep_for(std::chrono::seconds(2));
-        victim.signal(SIGCONT);
-        r.fault = "agent " + std::to_string(r.faulty) + " frozen 2 s";
+      const std::string victim = "agent " + std::to_string(r.faulty);
+      if (m.world->poll()) fault = -1;  // the mission ended before the fault was due: nothing to inject
+      switch (fault) {
+        case -1:
+          r.fault = "none (mission over)";
+          r.faulty = 0;
+          break;
+        case 1:
+          m.agents.at(static_cast<int>(r.faulty))->signal(SIGKILL);
+          r.fault = victim + " killed";
+          break;
+        case 2:
+          m.agents.at(static_cast<int>(r.faulty))->signal(SIGSTOP);
+          std::this_thread::sleep_for(std::chrono::seconds(2));
+          m.agents.at(static_cast<int>(r.faulty))->signal(SIGCONT);
+          r.fault = victim + " frozen 2 s";
+          break;
+        case 4:
+          m.agents.at(static_cast<int>(r.faulty))->signal(SIGKILL);
+          std::this_thread::sleep_for(std::chrono::seconds(1));
+          test::restartAgent(m, static_cast<int>(r.faulty));
+          r.fault = victim + " restarted";
+          r.faulty = 0;  // it must finish too
+          break;
+        default:  // 5
+          m.world->signal(SIGKILL);
+          std::this_thread::sleep_for(std::chrono::seconds(1));
+          test::restartWorld(m, {"--resume"});
+          r.fault = "world resumed";
+          r.faulty = 0;
+          break;
       }
     }
     if (r.fault.empty()) r.fault = "none";
