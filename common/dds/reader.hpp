@@ -90,8 +90,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   struct Received {
     T sample;
     double arrival = 0.0;      // steady clock, seconds since its epoch (for rate measurements)
-    std::uint64_t owners = 0;  // owners() of its key when it arrived: a count higher than that of the
-                               // sample before it means a process took the key over
+    std::uint64_t owners = 0;  // how many processes had held its key in turn when it arrived (with a pin):
+                               // a count higher than that of the sample before means a process took the key over
     eprosima::fastrtps::rtps::GuidPrefix_t writer;  // its writer's participant
   };
   // Removes and returns the queued samples, oldest first (needs queue_capacity > 0).
@@ -129,13 +129,6 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   bool pinned(std::uint32_t key) const {
     std::lock_guard<std::mutex> lock(mutex_);
     return owners_.count(options_.pin == WriterPin::kOneWriter ? 0u : key) > 0;
-  }
-  // How many writers (processes) have held `key` in turn (kPerKey; the topic with kOneWriter): it grows when a
-  // process takes over a key whose owner is gone, such as a restarted agent. 0 before any.
-  std::uint64_t owners(std::uint32_t key) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = pins_.find(options_.pin == WriterPin::kOneWriter ? 0u : key);
-    return it == pins_.end() ? 0 : it->second;
   }
   // Samples dropped because another writer owns their key (or the topic), by key.
   std::map<std::uint32_t, std::uint64_t> intruders() const {

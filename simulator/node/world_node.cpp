@@ -101,7 +101,7 @@ struct Slot {
   std::uint32_t status_seen = 0;       // newest swarm/status version applied
   std::vector<Status> pending_status;  // received, not yet covered by an accepted command
   bool done = false;                   // its status says goal reached
-  std::uint64_t owner = 0;             // the command reader's owners() of the id: which process speaks for it
+  std::uint64_t owner = 0;             // Received::owners of the id's last command: which process speaks for it
   bool rejoining = false;              // a new process took over the id; its vehicle is handed back once landed
   WallClock::time_point last_heard;
 };
