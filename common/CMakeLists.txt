@@ -16,4 +16,6 @@ skyswarm_library(swarm_dds
     dds/participant.cpp
     dds/shm_ports.cpp
     dds/network.cpp
+    dds/resource_limits.cpp
+    dds/agent_filter.cpp
   DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)

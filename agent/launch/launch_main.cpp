@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<swarm::dds::Reader<swarm::Clock>> clock_reader;
   std::unique_ptr<swarm::dds::Reader<swarm::GroundTruth>> truth;
   try {
-    swarm::dds::DdsOptions watch = dds;
+    swarm::dds::DdsOptions watch = dds.forAgents(sc.agentIds());
     // No shared memory for the watcher: nothing is left behind should the launcher be killed.
     if (watch.profile == "localhost") watch.profile = "localhost-udp";
     participant = std::make_unique<swarm::dds::Participant>(watch, "swarm-launch");

@@ -46,7 +46,8 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
     if (a.id != agent_id) peers_.emplace_back(a.id, a.priority);
   }
   limits_ = limitsOf(scenario);
-  participant_ = std::make_unique<dds::Participant>(options, "swarm-agent-" + std::to_string(agent_id));
+  participant_ =
+      std::make_unique<dds::Participant>(options.forAgents(scenario.agentIds()), "swarm-agent-" + std::to_string(agent_id));
   // The world's topics are the first world's alone, and each peer's samples the first process's that sent a
   // valid one under that peer's id (dds::WriterPin): another process's are dropped and counted. A restarted
   // peer is heard again once its previous process's lease has expired.
@@ -116,6 +117,13 @@ void AgentLink::countDropped(const R& reader, const char* topic) {
       spdlog::warn("{} samples for agent {} from a second process (the first one to write them owns them): dropped",
                    topic, key);
     }
+    rejected_ += n - seen;
+    seen = n;
+  }
+  for (const auto& [key, n] : reader.unknownIds()) {
+    std::uint64_t& seen = dropped_seen_[std::string(topic) + " unknown " + std::to_string(key)];
+    if (n <= seen) continue;
+    if (seen == 0) spdlog::warn("{} samples for agent {}, which is not in the scenario: dropped", topic, key);
     rejected_ += n - seen;
     seen = n;
   }
@@ -391,7 +399,7 @@ void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
 template <class V>
 std::uint32_t AgentLink::unsent(const char* topic, V& announced, V previous) {
   ++refused_;
-  spdlog::warn("{}: the middleware refused a sample; it is not announced", topic);
+  spdlog::warn("{}: a sample was refused (past an IDL bound, or by the middleware); it is not announced", topic);
   announced = previous;
   return 0;
 }

@@ -5,6 +5,7 @@
 
 #include "common/dds/convert.hpp"
 #include "common/scenario/scenario.hpp"
+#include "common/types/wire_limits.hpp"
 #include "idl/agent.h"
 #include "idl/world.h"
 
@@ -154,8 +155,8 @@ std::string checkPath(const Path& p, planning::SharedPath& out) {
   if (!std::isfinite(p.header().stamp()) || !(std::abs(p.altitude()) < kMaxCoordinate) || !sanePoints({p.goal()})) {
     return who + " with a non-finite or impossible field";
   }
-  if (p.waypoints().empty() || p.waypoints().size() > kMaxWaypoints) {
-    return who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." + std::to_string(kMaxWaypoints) +
+  if (p.waypoints().empty() || p.waypoints().size() > wire::kMaxWaypoints) {
+    return who + " with " + std::to_string(p.waypoints().size()) + " waypoints (1.." + std::to_string(wire::kMaxWaypoints) +
            ")";
   }
   if (!sanePoints(p.waypoints())) return who + " with a non-finite or impossible waypoint";
@@ -176,9 +177,9 @@ std::string checkTrajectory(const Trajectory& t, planning::SharedTrajectory& out
       !std::isfinite(t.knot_interval()) || !(t.knot_interval() > 1e-3) || t.knot_interval() > 10.0) {
     return who + " with a non-finite or impossible time field";
   }
-  if (t.order() < 2 || t.order() > 10 || n < t.order() || n > kMaxControlPoints) {
+  if (t.order() < 2 || t.order() > 10 || n < t.order() || n > wire::kMaxControlPoints) {
     return who + " of order " + std::to_string(t.order()) + " with " + std::to_string(n) +
-           " control points (order 2..10, order.." + std::to_string(kMaxControlPoints) + " points)";
+           " control points (order 2..10, order.." + std::to_string(wire::kMaxControlPoints) + " points)";
   }
   if (!sanePoints(t.control_points())) return who + " with a non-finite or impossible control point";
   out.version = t.version();

@@ -38,8 +38,6 @@ struct SampleLimits {
 // The limits of `scenario`'s vehicle, lidar and agent count.
 SampleLimits limitsOf(const Scenario& scenario);
 
-constexpr std::size_t kMaxWaypoints = 10'000;
-constexpr std::size_t kMaxControlPoints = 10'000;
 constexpr double kMaxCoordinate = 1e6;  // [m]: anything farther is not a place in a mission
 
 // A clock sample in itself (the tick, phase and listed versions are the caller's).

@@ -5,6 +5,7 @@
 #include "common/config/planner_params.hpp"
 #include "common/config/vehicle_params.hpp"
 #include "common/config/world_params.hpp"
+#include "common/types/wire_limits.hpp"
 
 namespace swarm::config {
 
@@ -37,6 +38,13 @@ void LidarParams::validate() const {
   const double turns = 360.0 / azimuth_step_deg;
   if (std::abs(turns - std::round(turns)) > 1e-6) {
     throw ConfigError("world.lidar.azimuth_step_deg", "must divide 360 degrees evenly");
+  }
+  const auto rays = static_cast<std::size_t>(channels) * static_cast<std::size_t>(azimuthCount());
+  if (rays > wire::kMaxScanRays) {
+    throw ConfigError("world.lidar.azimuth_step_deg",
+                      std::to_string(channels) + " channels x " + std::to_string(azimuthCount()) + " azimuths = " +
+                          std::to_string(rays) + " rays, more than a swarm/lidar sample carries (" +
+                          std::to_string(wire::kMaxScanRays) + ")");
   }
 }
 

@@ -3,9 +3,11 @@
 // flags first, then the environment (SWARM_DOMAIN, SWARM_QOS_PROFILE, SWARM_QOS_FILE, Fast DDS's own
 // FASTRTPS_DEFAULT_PROFILES_FILE), then the defaults (domain 0, profile "localhost", the source tree's file).
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace CLI {
 class App;
@@ -23,6 +25,17 @@ struct DdsOptions {
   std::string discovery_server;   // "IP:PORT" of a discovery server (--discovery-server, SWARM_DISCOVERY_SERVER)
   int serve_discovery_port = 0;   // > 0: this participant is the discovery server, on this UDP port
   bool super_client = false;      // a tool: learns every endpoint from the server, not only its matches
+
+  // The scenario's agent ids (empty for a tool that does not know the scenario). With them, every reader
+  // takes samples of these ids and of 0 (the world) only, and every reader and writer holds that many
+  // instances (common/dds/agent_filter.hpp, common/dds/resource_limits.hpp).
+  std::vector<std::uint32_t> agent_ids;
+  // These options for a process of a scenario with these agents.
+  DdsOptions forAgents(std::vector<std::uint32_t> ids) const {
+    DdsOptions sized = *this;
+    sized.agent_ids = std::move(ids);
+    return sized;
+  }
 
   // Fills unset values from the environment and the defaults, then validates; throws std::invalid_argument
   // naming the variable or flag and why.

@@ -7,9 +7,11 @@
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "common/dds/agent_filter.hpp"
 #include "common/dds/network.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
@@ -61,7 +63,7 @@ void checkParticipantProfile(const DdsOptions& options) {
 }
 
 Participant::Participant(const DdsOptions& options, const std::string& name, fdds::DomainParticipantListener* listener)
-    : options_(options) {
+    : options_(options), filter_factory_(std::make_unique<AgentFilterFactory>()) {
   loadQosFile(options_.qos_file);
   // Type objects let tools (the spy, Wireshark, other vendors) learn the types.
   static std::once_flag types_once;
@@ -90,6 +92,10 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
                    " with profile '" + options_.profile + "'");
   }
   try {
+    if (participant_->register_content_filter_factory(kAgentFilterClass, filter_factory_.get()) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw DdsError("could not register the agent id filter");
+    }
     publisher("");
     subscriber("");
   } catch (const DdsError&) {
@@ -124,6 +130,22 @@ fdds::Topic* Participant::topic(const std::string& topic_name, const std::string
   if (t == nullptr) throw DdsError("could not create topic " + topic_name + " (" + type_name + ")");
   topics_[topic_name] = t;
   return t;
+}
+
+Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic) {
+  if (options_.agent_ids.empty()) return {};
+  FilteredTopic filtered;
+  filtered.refused = std::make_shared<RefusedIds>();
+  const std::string expression = filter_factory_->expressionFor(options_.agent_ids, filtered.refused);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::string name = topic->get_name() + "|agents-" + std::to_string(++filtered_);
+  filtered.topic = participant_->create_contentfilteredtopic(name, topic, expression, {}, kAgentFilterClass);
+  if (filtered.topic == nullptr) throw DdsError("could not create the agent id filter on " + topic->get_name());
+  return filtered;
+}
+
+void Participant::deleteFiltered(const FilteredTopic& filtered) {
+  if (filtered.topic != nullptr) participant_->delete_contentfilteredtopic(filtered.topic);
 }
 
 fdds::Publisher* Participant::publisher(const std::string& partition) {

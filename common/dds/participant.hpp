@@ -17,11 +17,15 @@ class DomainParticipant;
 class DomainParticipantListener;
 class Publisher;
 class Subscriber;
+class ContentFilteredTopic;
 class Topic;
 class TopicDataType;
 }  // namespace eprosima::fastdds::dds
 
 namespace swarm::dds {
+
+class AgentFilterFactory;
+class RefusedIds;
 
 // Participant properties every skyswarm process announces in discovery (propagated), for tools.
 inline constexpr const char* kHostProperty = "skyswarm.host";  // the host name
@@ -60,6 +64,16 @@ class Participant {
   eprosima::fastdds::dds::Topic* topic(const std::string& topic_name, const std::string& type_name,
                                        eprosima::fastdds::dds::TopicDataType* (*make_type)());
 
+  // A view of `topic` that lets only the scenario's agent ids (and 0) through, for one reader, with the
+  // counts of what it refused (common/dds/agent_filter.hpp); {nullptr, nullptr} when options().agent_ids is
+  // empty (a tool reads every id). Delete it with deleteFiltered() after its reader.
+  struct FilteredTopic {
+    eprosima::fastdds::dds::ContentFilteredTopic* topic = nullptr;
+    std::shared_ptr<RefusedIds> refused;
+  };
+  FilteredTopic agentFiltered(eprosima::fastdds::dds::Topic* topic);
+  void deleteFiltered(const FilteredTopic& filtered);
+
  private:
   DdsOptions options_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
@@ -67,6 +81,8 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;    // by partition
   std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;  // by partition
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::unique_ptr<AgentFilterFactory> filter_factory_;  // registered with the participant
+  int filtered_ = 0;                   // views made so far (their names are numbered)
 };
 
 // Loads the QoS profile file into Fast DDS (once per file and process). Participant's constructor calls it;

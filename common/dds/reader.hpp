@@ -8,6 +8,7 @@
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <chrono>
@@ -21,7 +22,9 @@
 #include <vector>
 
 #include "common/core/wakeup.hpp"
+#include "common/dds/agent_filter.hpp"
 #include "common/dds/participant.hpp"
+#include "common/dds/resource_limits.hpp"
 #include "common/dds/topics.hpp"
 
 namespace swarm::dds {
@@ -59,15 +62,26 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     auto* topic = participant.topic(options_.topic_name, Traits::kTypeName, &makeType);
     if (options_.only_key) options_.partition = agentPartition(*options_.only_key);
     const std::string& profile = options_.profile.empty() ? options_.topic_name : options_.profile;
-    reader_ = participant.subscriber(options_.partition)->create_datareader_with_profile(topic, profile, this);
+    auto* subscriber = participant.subscriber(options_.partition);
+    eprosima::fastdds::dds::DataReaderQos qos;
+    if (subscriber->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no data_reader profile '" + profile + "' in " + participant.options().qos_file);
+    }
+    sizeReader(qos, participant.options());
+    filtered_ = participant.agentFiltered(topic);
+    eprosima::fastdds::dds::TopicDescription* source = topic;
+    if (filtered_.topic != nullptr) source = filtered_.topic;
+    reader_ = subscriber->create_datareader(source, qos, this);
     if (reader_ == nullptr) {
-      throw DdsError("could not create a reader on " + options_.topic_name + " (no data_reader profile '" + profile +
-                     "' in " + participant.options().qos_file + "?)");
+      participant.deleteFiltered(filtered_);
+      throw DdsError("could not create a reader on " + options_.topic_name + " with the QoS of profile '" + profile +
+                     "' in " + participant.options().qos_file);
     }
   }
   ~Reader() override {
     reader_->set_listener(nullptr);
     participant_.subscriber(options_.partition)->delete_datareader(reader_);
+    participant_.deleteFiltered(filtered_);
   }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -135,6 +149,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return intruders_;
   }
+  // Samples of agent ids outside the scenario, refused by the filter before they were stored, by id (none for
+  // a reader of a tool, which reads every id).
+  std::map<std::uint32_t, std::uint64_t> unknownIds() const {
+    return filtered_.refused ? filtered_.refused->counts() : std::map<std::uint32_t, std::uint64_t>{};
+  }
   // Samples whose bytes did not decode as T: dropped.
   std::uint64_t malformed() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -167,14 +186,15 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     T sample;
     eprosima::fastdds::dds::SampleInfo info;
     bool any = false;
-    CheckedType<T>::failed() = false;
+    auto& decodes = CheckedType<T>::decodes();
+    const std::uint64_t failed_before = decodes.failed;
+    decodes.last_failed = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // dispose / unregister notifications carry no data
       std::lock_guard<std::mutex> lock(mutex_);
-      if (CheckedType<T>::failed()) {  // bytes that do not decode as T (CheckedType)
-        CheckedType<T>::failed() = false;
+      if (decodes.last_failed) {  // handed over although its bytes did not decode (counted below)
+        decodes.last_failed = false;
         sample = T();
-        ++malformed_;
         continue;
       }
       if (options_.only_key && Traits::key(sample) != *options_.only_key) {
@@ -199,6 +219,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
       }
       latest_[Traits::key(sample)] = std::move(sample);
       any = true;
+    }
+    if (const std::uint64_t failed = decodes.failed - failed_before; failed > 0) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      malformed_ += failed;
     }
     if (any && options_.wakeup != nullptr) options_.wakeup->notify();
   }
@@ -241,6 +265,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
 
   Participant& participant_;
   ReaderOptions options_;
+  Participant::FilteredTopic filtered_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
   std::map<std::uint32_t, T> latest_;

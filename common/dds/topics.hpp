@@ -6,6 +6,7 @@
 
 #include <cstdint>
 
+#include "common/types/wire_limits.hpp"
 #include "idl/agent.h"
 #include "idl/agentPubSubTypes.h"
 #include "idl/world.h"
@@ -38,28 +39,55 @@ SKYSWARM_TOPIC(Status, "swarm/status")
 
 #undef SKYSWARM_TOPIC
 
+static_assert(::swarm::MAX_AGENTS == wire::kMaxAgents && ::swarm::MAX_SCAN_RAYS == wire::kMaxScanRays &&
+                  ::swarm::MAX_WAYPOINTS == wire::kMaxWaypoints &&
+                  ::swarm::MAX_CONTROL_POINTS == wire::kMaxControlPoints,
+              "idl/common.idl and common/types/wire_limits.hpp must declare the same bounds");
+
+// Whether every sequence of `sample` is within its IDL bound. fastddsgen 2.3 reads and writes a bounded
+// sequence of any length (the bound only sizes the type's largest serialized size), so Writer and
+// CheckedType check it.
+template <class T>
+bool withinBounds(const T&) {
+  return true;  // no sequence
+}
+inline bool withinBounds(const ::swarm::Clock& c) { return c.agents().size() <= MAX_AGENTS; }
+inline bool withinBounds(const ::swarm::LidarScan& s) {
+  return s.ranges().size() <= MAX_SCAN_RAYS && s.points().size() <= MAX_SCAN_RAYS;
+}
+inline bool withinBounds(const ::swarm::Path& p) { return p.waypoints().size() <= MAX_WAYPOINTS; }
+inline bool withinBounds(const ::swarm::Trajectory& t) { return t.control_points().size() <= MAX_CONTROL_POINTS; }
+
 // The type support every reader and writer registers: the generated one, made safe for samples off the wire.
 // The generated deserialize() lets Fast CDR's BadParamException (a malformed encapsulation) escape, which
-// would end the process from inside the middleware's receive path, and Fast DDS 2.9 ignores a failed
-// deserialization, handing over a half-filled sample as valid. Here both end as a failure that the reader on
-// this thread sees (failed()) and drops, counted (Reader::malformed()).
+// would end the process from inside the middleware's receive path. Here it, and a sequence past its bound,
+// end as a failed decode, which Fast DDS 2.9.1 answers by skipping the sample: take_next_sample() goes on to
+// the next one or returns NO_DATA. Nothing else tells the reader, so the failures on each thread are counted
+// here (decodes()), and the reader counts them as malformed (Reader::malformed()). A sample handed over
+// although its decode failed (last_failed) is dropped too.
 template <class T>
 class CheckedType : public TopicTraits<T>::PubSubType {
  public:
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
     bool ok = false;
     try {
-      ok = TopicTraits<T>::PubSubType::deserialize(payload, data);
+      ok = TopicTraits<T>::PubSubType::deserialize(payload, data) && withinBounds(*static_cast<T*>(data));
     } catch (const eprosima::fastcdr::exception::Exception&) {
       ok = false;
     }
-    failed() = !ok;
+    Decodes& d = decodes();
+    d.last_failed = !ok;
+    if (!ok) ++d.failed;
     return ok;
   }
-  // Whether the last deserialize() on this thread failed.
-  static bool& failed() {
-    thread_local bool f = false;
-    return f;
+  // The decodes of T on this thread: how many failed, and whether the last one did.
+  struct Decodes {
+    std::uint64_t failed = 0;
+    bool last_failed = false;
+  };
+  static Decodes& decodes() {
+    thread_local Decodes d;
+    return d;
   }
 };
 

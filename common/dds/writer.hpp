@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common/dds/participant.hpp"
+#include "common/dds/resource_limits.hpp"
 #include "common/dds/topics.hpp"
 
 namespace swarm::dds {
@@ -27,6 +28,7 @@ class Writer {
         ReturnCode_t::RETCODE_OK) {
       throw DdsError("no data_writer profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file);
     }
+    sizeWriter(qos, participant.options());
     writer_ = participant.publisher(partition_)->create_datawriter(topic, qos);
     if (writer_ == nullptr) {
       throw DdsError("could not create a writer on " + topic_name + " with the QoS of profile '" +
@@ -37,8 +39,9 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  // Returns false when the middleware refused the sample (history full past its blocking time).
-  bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  // Returns false when the sample is past an IDL bound (readers would drop it) or the middleware refused it
+  // (history full past its blocking time).
+  bool write(const T& sample) { return withinBounds(sample) && writer_->write(const_cast<T*>(&sample)); }
 
   // Readers currently matched (for start-up barriers and tests).
   int matchedReaders() const {

@@ -12,6 +12,7 @@
 
 #include "common/config/fields.hpp"
 #include "common/core/random.hpp"
+#include "common/types/wire_limits.hpp"
 
 namespace swarm {
 namespace {
@@ -328,6 +329,12 @@ bool Bounds::contains(const Eigen::Vector3d& p, double margin) const {
   return (p.array() >= min.array() + margin).all() && (p.array() <= max.array() - margin).all();
 }
 
+std::vector<std::uint32_t> Scenario::agentIds() const {
+  std::vector<std::uint32_t> ids;
+  for (const AgentSpec& a : agents) ids.push_back(a.id);
+  return ids;
+}
+
 const AgentSpec* Scenario::findAgent(std::uint32_t id) const {
   for (const AgentSpec& a : agents) {
     if (a.id == id) return &a;
@@ -446,7 +453,9 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
   YAML::Node agents = top.require("agents");
   if (!agents.IsSequence()) top.fail("agents", agents, "must be a list");
   if (agents.size() == 0) top.fail("agents", agents, "must list at least one agent");
-  if (agents.size() > 255) top.fail("agents", agents, "at most 255 agents are supported");
+  if (agents.size() > wire::kMaxAgents) {
+    top.fail("agents", agents, "at most " + std::to_string(wire::kMaxAgents) + " agents are supported");
+  }
   std::vector<int> agent_lines;
   for (std::size_t i = 0; i < agents.size(); ++i) {
     Section a(source, "agents[" + std::to_string(i) + "]", agents[i], lineOf(agents));

@@ -87,6 +87,7 @@ struct Scenario {
   config::PlannerParams planner;
 
   const AgentSpec* findAgent(std::uint32_t id) const;
+  std::vector<std::uint32_t> agentIds() const;  // in the scenario's order
   // Smallest signed distance from p to any obstacle [m] (+infinity with no obstacles).
   double obstacleDistance(const Eigen::Vector3d& p) const;
 };

@@ -24,9 +24,18 @@
   everyone waits for it. So pose and ground truth are TRANSIENT_LOCAL like the plan topics (a late reader gets
   the writer's last samples per key); the clock, scans and commands are matched before an agent joins.
 
-  Every keyed profile allows 256 instances (agent ids): Fast DDS's default resource limit is 10 instances, and
-  with more than 10 vehicles the 11th key was refused on every keyed topic (agents waited for a ground truth or
-  a peer's pose that was never stored).
+  Memory: every IDL type is bounded (idl/common.idl), so every history is PREALLOCATED: each buffer has the
+  type's largest serialized size, and a reader refuses a sample (or a fragmented sample's announced size)
+  larger than that before it allocates anything. (Fast DDS 2.9 picks PREALLOCATED by itself for a type that
+  says it is bounded, but fastddsgen 2.3 says so of no type with an enum member: clock, ground truth, command,
+  priority, status. So the profiles ask for it.)
+
+  Resource limits: the history per instance (max_samples_per_instance) is the profile's. The instance count is
+  the scenario's agent count, which only the process knows: skyswarm's processes set max_instances to it (plus
+  the world's key), and max_samples to that many instances' histories plus 256 samples that a reliable reader
+  may hold while it waits for repairs (common/dds/resource_limits.cpp). The 256 written here hold for
+  a tool that loads this file without a scenario; Fast DDS's own default of 10 instances refused the 11th
+  vehicle's key on every keyed topic.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -115,7 +124,7 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/clock">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>256</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
@@ -123,7 +132,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/ground_truth: latest value per vehicle. -->
@@ -134,7 +143,7 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/ground_truth">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
@@ -142,7 +151,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/lidar: ~100 kB per scan (fragmented over UDP, whole over SHM); readers filter to their own key. -->
@@ -153,7 +162,7 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/lidar">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
@@ -161,7 +170,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/control: one command per tick and vehicle; reliable in lockstep. -->
@@ -172,7 +181,7 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/control">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
@@ -180,7 +189,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/control in realtime, as the world reads it: best effort, so that a lost command never holds back
@@ -191,7 +200,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/pose: the agent's own estimate for its peers; latest value per agent. -->
@@ -207,7 +216,7 @@
         </liveliness>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/pose">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>1024</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
@@ -220,7 +229,7 @@
           <announcement_period><nanosec>500000000</nanosec></announcement_period>
         </liveliness>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/path, swarm/trajectory, swarm/status: the last samples per agent survive for late joiners. -->
@@ -236,7 +245,7 @@
         </liveliness>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/path">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>1024</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
@@ -249,7 +258,7 @@
           <announcement_period><nanosec>500000000</nanosec></announcement_period>
         </liveliness>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <data_writer profile_name="swarm/trajectory">
@@ -264,7 +273,7 @@
         </liveliness>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/trajectory">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>1024</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
@@ -277,7 +286,7 @@
           <announcement_period><nanosec>500000000</nanosec></announcement_period>
         </liveliness>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <data_writer profile_name="swarm/status">
@@ -292,7 +301,7 @@
         </liveliness>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/status">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
@@ -305,7 +314,7 @@
           <announcement_period><nanosec>500000000</nanosec></announcement_period>
         </liveliness>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/priority: requests must not overwrite each other unseen, so a deeper history per agent. -->
@@ -321,7 +330,7 @@
         </liveliness>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/priority">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
@@ -334,7 +343,7 @@
           <announcement_period><nanosec>500000000</nanosec></announcement_period>
         </liveliness>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm/collision: every event counts; keep them all for readers that join during the mission. -->
@@ -345,7 +354,7 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/collision">
       <topic><historyQos><kind>KEEP_ALL</kind></historyQos><resourceLimitsQos><max_samples>256000</max_samples><max_instances>256</max_instances><max_samples_per_instance>1000</max_samples_per_instance></resourceLimitsQos></topic>
@@ -353,7 +362,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
     <!-- swarm-spy's readers. "spy": best effort and volatile, so that a writer never waits for (or repairs
@@ -367,7 +376,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
     <data_reader profile_name="spy-latched">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
@@ -375,7 +384,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
-      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
   </profiles>

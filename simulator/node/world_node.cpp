@@ -113,7 +113,7 @@ class WorldNode {
         options_(options),
         sim_(sc),
         recorder_(sc),
-        participant_(dds_options, "swarm-world"),
+        participant_(dds_options.forAgents(sc.agentIds()), "swarm-world"),
         clock_w_(participant_),
         collision_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
@@ -354,6 +354,9 @@ class WorldNode {
       for (std::uint64_t& seen = command_intruders_[id]; seen < n; ++seen) {
         reject(id, "a second process speaking for the agent id");
       }
+    }
+    for (const auto& [id, n] : command_r_.unknownIds()) {
+      for (std::uint64_t& seen = command_unknown_[id]; seen < n; ++seen) reject(id, "unknown agent id");
     }
     for (const auto& received : command_r_.takeReceived()) {
       const ControlCommand& c = received.sample;
@@ -671,6 +674,7 @@ class WorldNode {
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id
+  std::map<std::uint32_t, std::uint64_t> command_unknown_;    // refused by the agent id filter, counted so far
   std::uint64_t command_malformed_ = 0;                       // counted so far
   std::uint64_t refused_writes_ = 0;
   dds::Reader<Status> status_r_;

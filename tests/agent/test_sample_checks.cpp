@@ -145,10 +145,10 @@ TEST(SampleChecks, BytesThatDoNotDecodeAreAFailureNotAnExceptionOrAHalfSample) {
   std::vector<unsigned char> bad_encapsulation = bytes;
   bad_encapsulation[0] = 0x01;
   EXPECT_NO_THROW(EXPECT_FALSE(test::deserialize(bad_encapsulation.data(), bad_encapsulation.size(), out)));
-  EXPECT_TRUE(dds::CheckedType<Pose>::failed());
+  EXPECT_TRUE(dds::CheckedType<Pose>::decodes().last_failed);
   EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size() / 2, out));
   EXPECT_TRUE(test::deserialize(bytes.data(), bytes.size(), out));
-  EXPECT_FALSE(dds::CheckedType<Pose>::failed());
+  EXPECT_FALSE(dds::CheckedType<Pose>::decodes().last_failed);
 }
 
 template <class T>
@@ -183,6 +183,36 @@ TEST(SampleChecks, TheFuzzSeedCorpusDecodesAndPasses) {
   for (const ControlCommand& c : decodeSeeds<ControlCommand>("control")) {
     EXPECT_EQ(sim::commandProblem(c, forest().vehicle.rotor_speed_max), "");
   }
+}
+
+// fastddsgen 2.3 reads a bounded sequence of any length; the type the readers register refuses one past its
+// IDL bound as bytes that do not decode.
+TEST(SampleChecks, ASequencePastItsIdlBoundDoesNotDecode) {
+  Path path = test::samplePath(2, 5);
+  path.waypoints(std::vector<Vec3>(MAX_WAYPOINTS));
+  Path out;
+  std::vector<unsigned char> bytes = test::serialize(path);
+  EXPECT_TRUE(test::deserialize(bytes.data(), bytes.size(), out));
+  path.waypoints().emplace_back();
+  bytes = test::serialize(path);
+  EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size(), out));
+  EXPECT_TRUE(dds::CheckedType<Path>::decodes().last_failed);
+
+  LidarScan scan = test::sampleScan(forest(), 1, 1);
+  scan.points(std::vector<Point3f>(MAX_SCAN_RAYS + 1));
+  LidarScan scan_out;
+  bytes = test::serialize(scan);
+  EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size(), scan_out));
+  Trajectory t = test::sampleTrajectory(3, 1);
+  t.control_points(std::vector<Vec3>(MAX_CONTROL_POINTS + 1));
+  Trajectory t_out;
+  bytes = test::serialize(t);
+  EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size(), t_out));
+  Clock c;
+  c.agents(std::vector<AgentTick>(MAX_AGENTS + 1));
+  Clock c_out;
+  bytes = test::serialize(c);
+  EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size(), c_out));
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 //   echo           republish every swarm/pose sample with agent_id k < 100 as agent_id k + 100
 //   publish-paths  publish swarm/path versions 1..5 for agents 1..3, print "PUBLISHED", then stay up
 //   publish-scans  publish a swarm/lidar scan for agents 1..3 every 50 ms
+//   publish-oversized-path
+//                  as a writer that ignores the IDL's bounds: swarm/path version 1 of agent 1 with more
+//                  waypoints than MAX_WAYPOINTS (a type that declares no bound), then a valid version 2
 // Each mode runs until SIGTERM or --seconds pass. Uses the localhost profile and the given domain.
 #include <CLI/CLI.hpp>
 
@@ -10,6 +13,10 @@
 #include <csignal>
 #include <iostream>
 #include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
@@ -32,6 +39,22 @@ swarm::LidarScan makeScan(std::uint32_t id, unsigned long long seq) {
   return s;
 }
 
+// swarm::Path as another implementation might declare it: unbounded, with room for any sample.
+class UnboundedPath : public swarm::PathPubSubType {
+ public:
+  UnboundedPath() { m_typeSize = 4u << 20; }
+  bool is_bounded() const override { return false; }
+};
+
+swarm::Path makePath(std::uint32_t version, std::size_t waypoints) {
+  swarm::Path p;
+  p.agent_id(1);
+  p.header().seq(version);
+  p.version(version);
+  p.waypoints(std::vector<swarm::Vec3>(waypoints));
+  return p;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -39,7 +62,7 @@ int main(int argc, char** argv) {
   std::string mode;
   double seconds = 30.0;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("mode", mode)->required()->check(CLI::IsMember({"echo", "publish-paths", "publish-scans"}));
+  app.add_option("mode", mode)->required()->check(CLI::IsMember({"echo", "publish-paths", "publish-scans", "publish-oversized-path"}));
   app.add_option("--seconds", seconds);
   dds_flags.addTo(app);
   CLI11_PARSE(app, argc, argv);
@@ -83,6 +106,23 @@ int main(int argc, char** argv) {
     }
     std::cout << "PUBLISHED" << std::endl;
     while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  } else if (mode == "publish-oversized-path") {
+    namespace fdds = eprosima::fastdds::dds;
+    fdds::TypeSupport type(new UnboundedPath());
+    type->auto_fill_type_information(false);  // as every skyswarm participant (common/dds/participant.cpp)
+    if (type.register_type(participant.raw()) != ReturnCode_t::RETCODE_OK) return 1;
+    fdds::Topic* topic = participant.raw()->create_topic("swarm/path", type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::DataWriterQos qos;
+    participant.publisher()->get_datawriter_qos_from_profile("swarm/path", qos);
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+    fdds::DataWriter* writer = participant.publisher()->create_datawriter(topic, qos);
+    if (topic == nullptr || writer == nullptr) return 1;
+    swarm::Path oversized = makePath(1, swarm::MAX_WAYPOINTS + 1000);
+    swarm::Path valid = makePath(2, 3);
+    if (!writer->write(&oversized) || !writer->write(&valid)) return 1;
+    std::cout << "PUBLISHED" << std::endl;
+    while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    participant.publisher()->delete_datawriter(writer);
   } else {
     // Each agent's scans in its own partition, as the world writes them; plus a forger that writes agent 3's
     // key into agent 2's partition.

@@ -115,6 +115,18 @@ TEST(Config, CrossFieldRules) {
   w = WorldParams();
   w.lidar.rate_hz = 30;  // 100 Hz is no multiple of it
   EXPECT_THROW(w.validate(), ConfigError);
+  w = WorldParams();
+  w.lidar.channels = 32;
+  w.lidar.azimuth_step_deg = 0.3515625;  // 1024 per turn: 32768 rays, the most a scan sample carries
+  EXPECT_NO_THROW(w.validate());
+  w.lidar.azimuth_step_deg = 0.3;  // 1200 per turn: 38400 rays
+  try {
+    w.validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "world.lidar.azimuth_step_deg");
+    EXPECT_NE(std::string(e.what()).find("38400 rays"), std::string::npos) << e.what();
+  }
 
   VehicleParams v;
   v.rotor_speed_max = 700;  // barely above hover: thrust-to-weight < 1.5

@@ -203,6 +203,102 @@ TEST(Dds, LocalhostProfileOpensSocketsOnLoopbackOnly) {
   }
 }
 
+// fastddsgen 2.3 writes and reads a bounded sequence of any length; the layer holds the IDL's bounds: our
+// writer refuses a longer sample, and a reader drops one that a writer sent anyway.
+TEST(Dds, ASamplePastItsIdlBoundIsRefusedAndDroppedAsMalformed) {
+  const dds::DdsOptions options = testOptions();
+  dds::Participant participant(options, "test_dds_bounds");
+  Wakeup wakeup;
+  dds::ReaderOptions ro;
+  ro.queue_capacity = 16;
+  ro.wakeup = &wakeup;
+  ro.partition = "bounds";
+  dds::Reader<LidarScan> reader(participant, ro);
+  dds::Writer<LidarScan> writer(participant, dds::TopicTraits<LidarScan>::kTopic, "bounds");
+  ASSERT_TRUE(wakeup.waitFor([&] { return writer.matchedReaders() >= 1; }, 20s));
+  LidarScan within;
+  within.agent_id(1);
+  within.header().seq(1);
+  within.points(std::vector<Point3f>(MAX_SCAN_RAYS));
+  // More points than the bound, but no ranges: it fits the type's largest size, so the middleware sends it.
+  LidarScan past = within;
+  past.header().seq(2);
+  past.points(std::vector<Point3f>(MAX_SCAN_RAYS + 1));
+  EXPECT_TRUE(writer.write(within));
+  EXPECT_FALSE(writer.write(past));
+  ASSERT_TRUE(writer.raw()->write(&past));  // what a writer that does not check the bound sends
+  LidarScan after = within;
+  after.header().seq(3);
+  ASSERT_TRUE(writer.write(after));
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(1) && reader.latest(1)->header().seq() == 3; }, 20s));
+  std::vector<std::uint64_t> seqs;
+  for (const LidarScan& scan : reader.take()) seqs.push_back(scan.header().seq());
+  EXPECT_EQ(seqs, (std::vector<std::uint64_t>{1, 3}));
+  EXPECT_EQ(reader.malformed(), 1u);
+}
+
+// A sample larger than the type's largest size (from a writer that declares no bound) is refused by the
+// middleware before it is stored: every history is preallocated at that size. Had it been stored, the bound
+// check would have counted it as malformed.
+TEST(Dds, AnOversizedSampleIsRefusedBeforeItIsStored) {
+  const dds::DdsOptions options = testOptions();
+  auto peer = startPeer("publish-oversized-path", options);
+  expectLine(*peer, "PUBLISHED");
+  dds::Participant participant(options, "test_dds_oversized");
+  Wakeup wakeup;
+  dds::Reader<Path> reader(participant, {64, std::nullopt, "", &wakeup, "", ""});
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(1).has_value(); }, 20s));
+  std::this_thread::sleep_for(200ms);
+  std::vector<std::uint32_t> versions;
+  for (const Path& p : reader.take()) versions.push_back(p.version());
+  EXPECT_EQ(versions, (std::vector<std::uint32_t>{2}));
+  EXPECT_EQ(reader.malformed(), 0u);
+  EXPECT_EQ(peer->stop(), 0);
+}
+
+// Every endpoint holds as many instances as the scenario has agents, plus the world's (a tool without a
+// scenario: the wire's maximum), each with the profile's history.
+TEST(Dds, ResourceLimitsComeFromTheScenariosAgents) {
+  const dds::DdsOptions options = testOptions();
+  dds::Participant sized(options.forAgents({1, 2, 3}), "test_dds_sized");
+  const dds::Reader<Pose> pose_reader(sized);
+  const dds::Writer<Path> path_writer(sized);
+  const auto r = pose_reader.raw()->get_qos().resource_limits();
+  EXPECT_EQ(r.max_instances, 4);
+  EXPECT_EQ(r.max_samples_per_instance, 4);  // the profile's keep-last 4
+  EXPECT_EQ(r.max_samples, 16 + 256);  // and room for samples waiting for lost ones to be repaired
+  EXPECT_EQ(r.allocated_samples, 1);
+  const auto w = path_writer.raw()->get_qos().resource_limits();
+  EXPECT_EQ(w.max_instances, 4);
+  EXPECT_EQ(w.max_samples, 16 + 256);
+  dds::Participant tool(options, "test_dds_tool");
+  const dds::Reader<Pose> tool_reader(tool);
+  EXPECT_EQ(tool_reader.raw()->get_qos().resource_limits().max_instances, static_cast<int>(MAX_AGENTS));
+}
+
+// Fast DDS keeps an instance while its writer lives, so a writer of ids beyond the scenario would fill a
+// reader sized for 2 agents. The agent id filter refuses them before they are stored, and counts them.
+TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
+  const dds::DdsOptions options = testOptions();
+  dds::Participant participant(options.forAgents({1, 2}), "test_dds_forged_ids");
+  Wakeup wakeup;
+  dds::Reader<Pose> reader(participant, {1024, std::nullopt, "", &wakeup, "", ""});
+  dds::Participant forger_participant(options, "test_dds_forger");
+  dds::Writer<Pose> forger(forger_participant);
+  ASSERT_TRUE(wakeup.waitFor([&] { return forger.matchedReaders() >= 1; }, 20s));
+  for (std::uint32_t id = 100; id < 140; ++id) forger.write(makePose(id, 1));
+  for (std::uint32_t id = 1; id <= 2; ++id) forger.write(makePose(id, 7));
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(1) && reader.latest(2); }, 20s))
+      << "the real agents' samples never arrived behind " << reader.latestAll().size() << " other keys";
+  EXPECT_EQ(reader.latest(1)->header().seq(), 7u);
+  EXPECT_EQ(reader.latest(2)->header().seq(), 7u);
+  EXPECT_EQ(reader.latestAll().size(), 2u);
+  const auto unknown = reader.unknownIds();
+  EXPECT_EQ(unknown.size(), 40u);
+  EXPECT_EQ(unknown.count(100), 1u);
+  EXPECT_EQ(unknown.at(139), 1u);
+}
+
 TEST(Dds, UnknownProfileAndUnreadableFilesAreRefused) {
   dds::DdsOptions options = testOptions();
   options.profile = "no-such-profile";
