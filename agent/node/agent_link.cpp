@@ -39,6 +39,16 @@ void fillTiming(StageTiming& out, const TimingStats& s) {
   out.histogram(bins);
 }
 
+// A reader of the world's clock with the data_reader profile `profile` ("" for the topic's own).
+dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
+  dds::ReaderOptions o;
+  o.queue_capacity = 1024;
+  o.wakeup = wakeup;
+  o.pin = dds::WriterPin::kOneWriter;
+  o.profile = profile;
+  return o;
+}
+
 }  // namespace
 
 AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario) : id_(agent_id) {
@@ -51,11 +61,7 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   // The world's topics are the first world's alone, and each peer's samples the first process's that sent a
   // valid one under that peer's id (dds::WriterPin): another process's are dropped and counted. A restarted
   // peer is heard again once its previous process's lease has expired.
-  dds::ReaderOptions clock_options;
-  clock_options.queue_capacity = 1024;
-  clock_options.wakeup = &wakeup_;
-  clock_options.pin = dds::WriterPin::kOneWriter;
-  clock_ = std::make_unique<dds::Reader<Clock>>(*participant_, clock_options);
+  clock_ = std::make_unique<dds::Reader<Clock>>(*participant_, clockOptions(&wakeup_, ""));
   dds::ReaderOptions own;
   own.only_key = agent_id;
   own.wakeup = &wakeup_;
@@ -136,13 +142,14 @@ void AgentLink::countDropped(const R& reader, const char* topic) {
 }
 
 void AgentLink::countDropped() {
-  const std::uint64_t overflowed = clock_->overflowed() + peer_poses_->overflowed() + peer_paths_->overflowed() +
+  const std::uint64_t overflowed = clock_->overflowed() + (clock_realtime_ ? clock_realtime_->overflowed() : 0) + peer_poses_->overflowed() + peer_paths_->overflowed() +
                                    peer_trajectories_->overflowed() + peer_priorities_->overflowed();
   if (overflowed > overflowed_) {
     spdlog::warn("{} received samples pushed out of a full reader queue so far", overflowed);
     overflowed_ = overflowed;
   }
   countDropped(*clock_, "swarm/clock");
+  if (clock_realtime_) countDropped(*clock_realtime_, "swarm/clock (best effort)");
   countDropped(*ground_truth_, "swarm/ground_truth");
   countDropped(*lidar_, "swarm/lidar");
   countDropped(*peer_poses_, "swarm/pose");
@@ -209,11 +216,16 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
   std::string waiting_for;  // what the barrier lacks, for the log
   auto ready = [&]() {
     waiting_for.clear();
-    for (const Clock& c : clock_->take()) {
+    std::vector<Clock> clocks = clock_->take();
+    if (clock_realtime_) {
+      for (Clock& c : clock_realtime_->take()) clocks.push_back(std::move(c));
+    }
+    for (const Clock& c : clocks) {
       if (const std::string why = checkClock(c, limits_); !why.empty()) {
         reject(why);
         continue;
       }
+      if (c.mode() == CLOCK_MODE_REALTIME) realtime_clock_seen_ = true;
       std::uint64_t scan_seq = 0;
       ListedVersions own_listed;
       std::vector<PeerTick> peer_ticks;
@@ -230,6 +242,9 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
                           static_cast<int>(c.phase()), scan_seq, own_listed, std::move(peer_ticks)});
     }
     if (pending_.empty()) return false;
+    // Two readers in realtime: in tick order (a stable sort, so a single reader's order stands).
+    std::stable_sort(pending_.begin(), pending_.end(),
+                     [](const PendingTick& a, const PendingTick& b) { return a.tick < b.tick; });
     // The world says it is over: nothing else matters.
     for (const PendingTick& p : pending_) {
       if (p.phase == PHASE_ENDED) {
@@ -350,7 +365,11 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
   // In slices, so that a barrier that does not open says what it is waiting for.
   constexpr auto kSlice = std::chrono::seconds(2);
   for (auto waited = std::chrono::milliseconds(0); waited < timeout; waited += kSlice) {
-    if (wakeup_.waitFor(ready, std::min<std::chrono::milliseconds>(kSlice, timeout - waited))) return result;
+    const bool done = wakeup_.waitFor(ready, std::min<std::chrono::milliseconds>(kSlice, timeout - waited));
+    if (realtime_clock_seen_ && !clock_realtime_) {
+      clock_realtime_ = std::make_unique<dds::Reader<Clock>>(*participant_, clockOptions(&wakeup_, "swarm/clock/realtime"));
+    }
+    if (done) return result;
     if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
     } else if (have_tick_) {

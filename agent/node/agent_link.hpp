@@ -105,6 +105,10 @@ class AgentLink {
   Wakeup wakeup_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<Clock>> clock_;
+  // In realtime, besides clock_: best effort, so that a tick lost on the link does not hold back the newer ones
+  // until it is repaired. Made once the world's clock says realtime.
+  std::unique_ptr<dds::Reader<Clock>> clock_realtime_;
+  bool realtime_clock_seen_ = false;
   std::unique_ptr<dds::Reader<GroundTruth>> ground_truth_;
   std::unique_ptr<dds::Reader<LidarScan>> lidar_;
   std::unique_ptr<dds::Reader<Pose>> peer_poses_;

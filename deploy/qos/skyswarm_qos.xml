@@ -135,6 +135,19 @@
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
+    <!-- swarm/clock in realtime, as an agent reads it besides the reliable reader once the world says it runs
+         in realtime: best effort, so that a lost tick never holds back the ones after it while it is repaired
+         (the writer keeps 64 ticks, so a repair is waited for, and at 30 % loss that took over 0.5 s: the
+         world's failsafe timeout). The agent answers the newest tick either reader has. -->
+    <data_reader profile_name="swarm/clock/realtime">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>256</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_reader>
+
     <!-- swarm/ground_truth: latest value per vehicle. -->
     <data_writer profile_name="swarm/ground_truth">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
