@@ -139,7 +139,8 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
   int writers = 0;
   pose_row >> name >> type >> writers;
   EXPECT_EQ(writers, 3) << topics.text();
-  const SpyRun info = spy(m.domain, {"info", "swarm/pose", "--duration", "1"});
+  // Discovery of every endpoint can take more than a second on a loaded host (CI saw the writers missing).
+  const SpyRun info = spy(m.domain, {"info", "swarm/pose", "--duration", "3"});
   EXPECT_NE(info.text().find("writer of swarm-agent-2"), std::string::npos) << info.text();
   EXPECT_NE(info.text().find("reliability: reliable"), std::string::npos) << info.text();
   EXPECT_NE(info.text().find("lease 2 s"), std::string::npos) << info.text();
