@@ -289,19 +289,11 @@ int main(int argc, char** argv) {
   clock_reader.reset();
   truth.reset();
   participant.reset();
-  // Shared-memory segments of processes that died abruptly (only segments nobody holds are removed).
-  {
-    swarm::ChildProcess::Options o;
-    o.stdout_file = out_dir + "/logs/shm-clean.log";
-    try {
-      swarm::ChildProcess clean({"fastdds", "shm", "clean"}, o);
-      clean.wait(std::chrono::seconds(10));
-    } catch (const std::exception&) {
-      // fastdds-tools absent: nothing to clean with.
-    }
-    // What `fastdds shm clean` can not see: ports a killed process had opened as a sender.
-    const int orphans = swarm::dds::removeOrphanedPorts(dds.domain);
-    if (orphans > 0) spdlog::debug("removed {} orphaned shared-memory ports of domain {}", orphans, dds.domain);
+  // What processes that died abruptly left in shared memory (common/dds/shm_ports.hpp).
+  const swarm::dds::ShmRemoved orphans = swarm::dds::removeOrphanedShm(dds.domain);
+  if (orphans.ports + orphans.segments > 0) {
+    spdlog::debug("removed {} orphaned shared-memory ports of domain {} and {} segments", orphans.ports, dds.domain,
+                  orphans.segments);
   }
 
   std::ifstream in(out_dir + "/report.json");

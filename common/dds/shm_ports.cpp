@@ -1,60 +1,67 @@
 #include "common/dds/shm_ports.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
 namespace swarm::dds {
 namespace {
 
 constexpr int kPortsPerDomain = 250;  // Fast DDS's domain id gain
 
-// Whether another process holds a lock on `path` (the listener of a port holds its lock file).
-bool lockedByAnotherProcess(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
-  if (fd < 0) return false;
-  struct flock lock {};
-  lock.l_type = F_WRLCK;
-  lock.l_whence = SEEK_SET;
-  const bool held = ::fcntl(fd, F_GETLK, &lock) == 0 && lock.l_type != F_UNLCK;
-  ::close(fd);
-  return held;
-}
-
-// Whether this process has `path` open (its own listeners' lock files: F_GETLK does not report own locks).
-bool openHere(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path target = fs::weakly_canonical(path, ec);
-  for (const auto& fd : fs::directory_iterator("/proc/self/fd", ec)) {
-    std::error_code link_ec;
-    if (fs::read_symlink(fd.path(), link_ec) == target) return true;
-  }
-  return false;
-}
-
+// Whether a live process (this one included: flock(2) locks belong to an open file, not to a process) holds
+// a lock on `lock_file`, the way Fast DDS itself tests it (RobustExclusiveLock::is_locked): try to take it.
 bool held(const std::string& lock_file) {
-  std::error_code ec;
-  return std::filesystem::exists(lock_file, ec) && (lockedByAnotherProcess(lock_file) || openHere(lock_file));
+  const int fd = ::open(lock_file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  if (!locked) ::flock(fd, LOCK_UN);
+  ::close(fd);
+  return locked;
+}
+
+// `name` is a participant's segment: "fastrtps_" and 16 hexadecimal digits.
+bool isSegment(const std::string& name) {
+  const std::string prefix = "fastrtps_";
+  if (name.size() != prefix.size() + 16 || name.rfind(prefix, 0) != 0) return false;
+  for (std::size_t i = prefix.size(); i < name.size(); ++i) {
+    if (!std::isxdigit(static_cast<unsigned char>(name[i]))) return false;
+  }
+  return true;
 }
 
 }  // namespace
 
 int firstPortOf(int domain) { return 7400 + kPortsPerDomain * domain; }
 
-int removeOrphanedPorts(int domain, const std::string& dir) {
+ShmRemoved removeOrphanedShm(int domain, const std::string& dir) {
   namespace fs = std::filesystem;
-  int removed = 0;
+  ShmRemoved removed;
+  std::error_code ec;
   for (int port = firstPortOf(domain); port < firstPortOf(domain) + kPortsPerDomain; ++port) {
     const std::string base = dir + "/fastrtps_port" + std::to_string(port);
-    std::error_code ec;
     if (!fs::exists(base, ec)) continue;
     if (held(base + "_el") || held(base + "_sl")) continue;
     for (const char* suffix : {"", "_el", "_sl"}) fs::remove(base + suffix, ec);
     fs::remove(dir + "/sem.fastrtps_port" + std::to_string(port) + "_mutex", ec);
-    ++removed;
+    ++removed.ports;
+  }
+  std::vector<std::string> segments;  // listed first: nothing is removed from a directory being read
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (isSegment(entry.path().filename().string())) segments.push_back(entry.path().string());
+  }
+  for (const std::string& segment : segments) {
+    const std::string lock = segment + "_el";
+    // Without its lock file the segment is not one whose owner can be told (the lock comes first): leave it.
+    if (!fs::exists(lock, ec) || held(lock)) continue;
+    fs::remove(segment, ec);
+    fs::remove(lock, ec);
+    ++removed.segments;
   }
   return removed;
 }

@@ -6,10 +6,12 @@
 #include <map>
 
 #include <dirent.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -17,6 +19,7 @@
 
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
+#include "common/dds/shm_ports.hpp"
 #include "common/dds/writer.hpp"
 #include "tests/support/test_domain.hpp"
 
@@ -266,7 +269,7 @@ TEST(Dds, ResourceLimitsComeFromTheScenariosAgents) {
   const auto r = pose_reader.raw()->get_qos().resource_limits();
   EXPECT_EQ(r.max_instances, 4);
   EXPECT_EQ(r.max_samples_per_instance, 4);  // the profile's keep-last 4
-  EXPECT_EQ(r.max_samples, 16 + 256);  // and room for samples waiting for lost ones to be repaired
+  EXPECT_EQ(r.max_samples, 16 + 256);        // and room for samples waiting for lost ones to be repaired
   EXPECT_EQ(r.allocated_samples, 1);
   const auto w = path_writer.raw()->get_qos().resource_limits();
   EXPECT_EQ(w.max_instances, 4);
@@ -297,6 +300,70 @@ TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
   EXPECT_EQ(unknown.size(), 40u);
   EXPECT_EQ(unknown.count(100), 1u);
   EXPECT_EQ(unknown.at(139), 1u);
+}
+
+std::set<std::string> shmFiles() {
+  std::set<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm")) out.insert(e.path().filename().string());
+  return out;
+}
+
+// `file` is one of the files of a shared-memory port of `domain`.
+bool portOfDomain(const std::string& file, int domain) {
+  const std::size_t at = file.find("fastrtps_port");
+  const int port = at == std::string::npos ? 0 : std::atoi(file.c_str() + at + 13);
+  return port >= dds::firstPortOf(domain) && port < dds::firstPortOf(domain) + 250;
+}
+
+// What a SIGKILLed participant leaves in /dev/shm (its segment and the port it listened on) is removed; what
+// a live one holds stays, this process's own included (common/dds/shm_ports.hpp).
+TEST(Dds, AKilledParticipantsSharedMemoryIsRemovedAndALiveOnesStays) {
+  const dds::DdsOptions options = testOptions();
+  auto participant_ptr = std::make_unique<dds::Participant>(options, "test_dds_shm");
+  dds::Participant& participant = *participant_ptr;
+  Wakeup wakeup;
+  auto reader_ptr =
+      std::make_unique<dds::Reader<Pose>>(participant, dds::ReaderOptions{0, std::nullopt, "", &wakeup, "", ""});
+  auto writer_ptr = std::make_unique<dds::Writer<Pose>>(participant);
+  dds::Reader<Pose>& reader = *reader_ptr;
+  dds::Writer<Pose>& writer = *writer_ptr;
+  const std::set<std::string> own = shmFiles();
+  auto peer = startPeer("echo", options);
+  expectLine(*peer, "READY");
+  ASSERT_TRUE(wakeup.waitFor([&] { return writer.matchedReaders() >= 2 && reader.matchedWriters() >= 2; }, 20s));
+  for (unsigned long long seq = 1; seq <= 5; ++seq) writer.write(makePose(1, seq));  // traffic both ways
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(101).has_value(); }, 10s));
+  std::set<std::string> peers;  // the peer's files (and any a parallel test made meanwhile)
+  for (const std::string& f : shmFiles()) {
+    if (!own.count(f)) peers.insert(f);
+  }
+  ASSERT_FALSE(peers.empty()) << "the peer made no shared-memory files: is SHM in the localhost profile?";
+  peer->signal(SIGKILL);
+  peer->wait(10s);
+
+  const dds::ShmRemoved removed = dds::removeOrphanedShm(options.domain);
+  EXPECT_GE(removed.segments, 1);
+  EXPECT_GE(removed.ports, 1);
+  const std::set<std::string> after = shmFiles();
+  for (const std::string& f : own) {
+    EXPECT_TRUE(after.count(f)) << "/dev/shm/" << f << " of this live participant was removed";
+  }
+  for (const std::string& f : peers) {  // the peer's ports on this domain are gone
+    if (portOfDomain(f, options.domain)) {
+      EXPECT_FALSE(after.count(f)) << "/dev/shm/" << f << " stayed";
+    }
+  }
+  // This participant still works: it hears itself.
+  writer.write(makePose(2, 1));
+  EXPECT_TRUE(wakeup.waitFor([&] { return reader.latest(2).has_value(); }, 10s));
+  // Sending to the dead peer made its port again (a writer creates the port it sends to): once this
+  // participant is gone too, nothing of the domain stays.
+  reader_ptr.reset();
+  writer_ptr.reset();
+  participant_ptr.reset();
+  dds::removeOrphanedShm(options.domain);
+  for (const std::string& f : shmFiles())
+    EXPECT_FALSE(portOfDomain(f, options.domain)) << "/dev/shm/" << f << " stayed";
 }
 
 TEST(Dds, UnknownProfileAndUnreadableFilesAreRefused) {

@@ -1,11 +1,14 @@
-// removeOrphanedPorts on a scratch directory: only the domain's ports that no live listener holds go.
+// removeOrphanedShm on a scratch directory: only the domain's ports that no live listener holds, and the
+// segments whose lock nobody holds, go.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "common/dds/shm_ports.hpp"
 
@@ -33,62 +36,94 @@ TEST(ShmPorts, DomainPortRange) {
   EXPECT_EQ(swarm::dds::firstPortOf(106), 33900);
 }
 
-TEST(ShmPorts, RemovesOnlyTheDomainsUnheldPorts) {
-  Scratch s;
-  const int first = swarm::dds::firstPortOf(3);  // 8150
-  // An orphan (a dead sender's port: no lock file), a dead listener's port (lock file nobody holds), a live
-  // listener's port (its lock held by another process), and another domain's orphan.
-  for (int n : {first + 11, first + 13, first + 15}) {
-    touch(s.port(n));
-    touch(s.mutex(n));
-  }
-  touch(s.port(first + 13, "_el"));
-  touch(s.port(first + 15, "_el"));
-  touch(s.port(first + 250 + 11));
-
+// A child that holds flock(2) locks on `files` the way Fast DDS's listeners and participants do, until killed.
+pid_t holdLocks(const std::vector<fs::path>& files, int how) {
   int ready[2];
-  ASSERT_EQ(::pipe(ready), 0);
+  if (::pipe(ready) != 0) return -1;
   const pid_t holder = ::fork();
-  ASSERT_GE(holder, 0);
   if (holder == 0) {
-    const int fd = ::open(s.port(first + 15, "_el").c_str(), O_RDWR);
-    struct flock lock {};
-    lock.l_type = F_WRLCK;
-    lock.l_whence = SEEK_SET;
-    const bool ok = fd >= 0 && ::fcntl(fd, F_SETLK, &lock) == 0;
+    bool ok = true;
+    for (const fs::path& f : files) {
+      const int fd = ::open(f.c_str(), O_RDONLY);
+      ok = ok && fd >= 0 && ::flock(fd, how | LOCK_NB) == 0;
+    }
     const char c = ok ? '1' : '0';
     (void)!::write(ready[1], &c, 1);
     ::pause();
     ::_exit(0);
   }
   char c = 0;
-  ASSERT_EQ(::read(ready[0], &c, 1), 1);
-  ASSERT_EQ(c, '1') << "the holder could not lock";
+  const bool ok = holder > 0 && ::read(ready[0], &c, 1) == 1 && c == '1';
+  ::close(ready[0]);
+  ::close(ready[1]);
+  return ok ? holder : -1;
+}
 
+void release(pid_t holder) {
+  ::kill(holder, SIGKILL);
+  ::waitpid(holder, nullptr, 0);
+}
+
+TEST(ShmPorts, RemovesOnlyTheDomainsUnheldPortsAndTheDeadSegments) {
+  Scratch s;
+  const int first = swarm::dds::firstPortOf(3);  // 8150
+  // An orphan (a dead sender's port: no lock file), a dead listener's port (lock file nobody holds), live
+  // listeners' ports (an exclusive and a shared lock held by another process), and another domain's orphan.
+  for (int n : {first + 11, first + 13, first + 15, first + 16}) {
+    touch(s.port(n));
+    touch(s.mutex(n));
+  }
+  touch(s.port(first + 13, "_el"));
+  touch(s.port(first + 15, "_el"));
+  touch(s.port(first + 16, "_sl"));
+  touch(s.port(first + 250 + 11));
+  // Segments: a dead participant's (lock nobody holds), a live one's, one without a lock file, and a name
+  // that is not a segment's.
+  const fs::path dead = s.dir / "fastrtps_0123456789abcdef", live = s.dir / "fastrtps_fedcba9876543210",
+                 lockless = s.dir / "fastrtps_00000000000000aa", other = s.dir / "fastrtps_notasegment";
+  for (const fs::path& f : {dead, live, lockless, other}) touch(f);
+  touch(dead.string() + "_el");
+  touch(live.string() + "_el");
+  touch(other.string() + "_el");
+
+  const pid_t exclusive = holdLocks({s.port(first + 15, "_el"), live.string() + "_el"}, LOCK_EX);
+  ASSERT_GT(exclusive, 0) << "the holder could not lock";
+  const pid_t shared = holdLocks({s.port(first + 16, "_sl")}, LOCK_SH);
+  ASSERT_GT(shared, 0) << "the holder could not lock";
   // And a listener in this very process (a test's own participant).
   touch(s.port(first + 17));
   touch(s.port(first + 17, "_el"));
-  const int own = ::open(s.port(first + 17, "_el").c_str(), O_RDWR);
+  const int own = ::open(s.port(first + 17, "_el").c_str(), O_RDONLY);
   ASSERT_GE(own, 0);
+  ASSERT_EQ(::flock(own, LOCK_EX | LOCK_NB), 0);
 
-  EXPECT_EQ(swarm::dds::removeOrphanedPorts(3, s.dir.string()), 2);
-  EXPECT_TRUE(fs::exists(s.port(first + 17))) << "this process's own port stays";
-  ::close(own);
-  ::kill(holder, SIGKILL);
-  ::waitpid(holder, nullptr, 0);
-  ::close(ready[0]);
-  ::close(ready[1]);
-
+  const swarm::dds::ShmRemoved removed = swarm::dds::removeOrphanedShm(3, s.dir.string());
+  EXPECT_EQ(removed.ports, 2);
+  EXPECT_EQ(removed.segments, 1);
   EXPECT_FALSE(fs::exists(s.port(first + 11)));
   EXPECT_FALSE(fs::exists(s.mutex(first + 11)));
   EXPECT_FALSE(fs::exists(s.port(first + 13)));
   EXPECT_FALSE(fs::exists(s.port(first + 13, "_el")));
-  EXPECT_TRUE(fs::exists(s.port(first + 15))) << "a live listener's port stays";
+  EXPECT_TRUE(fs::exists(s.port(first + 15))) << "a live exclusive listener's port stays";
   EXPECT_TRUE(fs::exists(s.port(first + 15, "_el")));
   EXPECT_TRUE(fs::exists(s.mutex(first + 15)));
+  EXPECT_TRUE(fs::exists(s.port(first + 16))) << "a live shared listener's port stays";
+  EXPECT_TRUE(fs::exists(s.port(first + 17))) << "this process's own port stays";
   EXPECT_TRUE(fs::exists(s.port(first + 250 + 11))) << "another domain's port stays";
-  // Now that their holders have let go, the last two ports are orphans too.
-  EXPECT_EQ(swarm::dds::removeOrphanedPorts(3, s.dir.string()), 2);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_FALSE(fs::exists(dead.string() + "_el"));
+  EXPECT_TRUE(fs::exists(live)) << "a live participant's segment stays";
+  EXPECT_TRUE(fs::exists(lockless));
+  EXPECT_TRUE(fs::exists(other));
+
+  // Once their holders have let go, the last three ports and the live segment are orphans too.
+  ::close(own);
+  release(exclusive);
+  release(shared);
+  const swarm::dds::ShmRemoved again = swarm::dds::removeOrphanedShm(3, s.dir.string());
+  EXPECT_EQ(again.ports, 3);
+  EXPECT_EQ(again.segments, 1);
+  EXPECT_FALSE(fs::exists(live));
 }
 
 }  // namespace

@@ -157,8 +157,8 @@ MissionRun finishMission(RunningMission& m) {
     const auto s = a->wait(std::chrono::seconds(10));
     run.agent_exits.push_back(s ? *s : a->stop());
   }
-  // A killed process's shared-memory ports would outlive the test (common/dds/shm_ports.hpp).
-  dds::removeOrphanedPorts(m.domain);
+  // A killed process's shared-memory files would outlive the test (common/dds/shm_ports.hpp).
+  dds::removeOrphanedShm(m.domain);
   run.world_log = slurp(m.out_dir + "/world.log");
   const std::string report = slurp(m.out_dir + "/report.json");
   if (!report.empty()) run.report = nlohmann::json::parse(report);
