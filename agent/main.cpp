@@ -48,12 +48,12 @@ int main(int argc, char** argv) {
                  "front end still plans and shares paths");
   app.add_option("--out", out_dir, "write this agent's maps here at the end (map3d-agent-K.bt, grid2d-agent-K.png)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
-  std::string command = "rotor-speeds";
+  std::string command = "auto";
   app.add_option("--command", command,
-                 "what the agent commands: rotor-speeds (its controller closes every loop over DDS; the default) "
-                 "or setpoints (position to jerk and yaw, tracked by the controller next to the vehicle; for "
-                 "links with loss or delays of tens of milliseconds and more)")
-      ->check(CLI::IsMember({"rotor-speeds", "setpoints"}));
+                 "what the agent commands: auto (the default: rotor speeds in lockstep, setpoints in realtime), "
+                 "rotor-speeds (its controller closes every loop over DDS) or setpoints (position to jerk and yaw, "
+                 "tracked by the controller next to the vehicle, as a PX4 offboard setpoint)")
+      ->check(CLI::IsMember({"auto", "rotor-speeds", "setpoints"}));
   std::string fault;
   app.add_option("--inject-fault", fault,
                  "fault injection for tests: silent-trajectories@T stops sharing trajectories from sim time T "
@@ -93,7 +93,10 @@ int main(int argc, char** argv) {
     const swarm::dds::DdsOptions dds = dds_flags.finish();
     swarm::agent::AgentLink link(dds, id, sc);
     swarm::agent::AgentCore core(sc, id, std::move(reference));
-    core.commandSetpoints(command == "setpoints");
+    using Mode = swarm::agent::AgentCore::CommandMode;
+    core.commandMode(command == "setpoints"      ? Mode::kSetpoints
+                     : command == "rotor-speeds" ? Mode::kRotorSpeeds
+                                                 : Mode::kAuto);
     spdlog::info("agent {} up: start [{:.1f}, {:.1f}, {:.1f}] goal [{:.1f}, {:.1f}, {:.1f}], DDS domain {}", id,
                  me->start.x(), me->start.y(), me->start.z(), me->goal.x(), me->goal.y(), me->goal.z(), dds.domain);
 

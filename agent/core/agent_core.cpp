@@ -118,8 +118,8 @@ TickOutput AgentCore::step(const TickInput& in) {
       // Agents replan at evenly spread phases of the replan period, in scenario order.
       std::size_t index = 0;
       while (scenario_.agents[index].id != id_) ++index;
-      const double phase = static_cast<double>(index) / static_cast<double>(scenario_.agents.size()) /
-                           scenario_.planner.replan_rate_hz;
+      const double phase =
+          static_cast<double>(index) / static_cast<double>(scenario_.agents.size()) / scenario_.planner.replan_rate_hz;
       planner_ = std::make_unique<planning::AgentPlanner>(planningParams(scenario_.planner, in.lockstep),
                                                           planning::AgentGoal{id_, me_.priority, me_.goal, phase},
                                                           Rng::seedOf(scenario_.seed, kPlannerStream + id_),
@@ -151,6 +151,15 @@ TickOutput AgentCore::step(const TickInput& in) {
     }
   }
   mi.trajectory = trajectory_ ? &*trajectory_ : nullptr;
+  const bool setpoints =
+      command_mode_ == CommandMode::kSetpoints || (command_mode_ == CommandMode::kAuto && !in.lockstep);
+  if (setpoints != setpoints_) {
+    // A switch (the clock's mode changed, e.g. a world resumed in the other one): the agent's controller
+    // starts again from where the vehicle is, not from integrators it stopped updating.
+    spdlog::info("t={:.2f} s: commanding {}", in.time, setpoints ? "setpoints" : "rotor speeds");
+    controller_.reset();
+    setpoints_ = setpoints;
+  }
   // Realtime over a network: the command of this tick takes effect `lead` ticks late (0 in lockstep).
   // With setpoints the vehicle's own controller closes the loop and extrapolates the setpoint to its now.
   const int lead = in.lockstep || mi.on_ground || setpoints_

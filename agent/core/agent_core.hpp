@@ -84,7 +84,7 @@ struct StatusReport {
 
 struct TickOutput {
   std::array<double, 4> rotor_speed{};  // the command [rad/s]
-  // With setpoint commands (AgentCore::commandSetpoints), while flying: the reference at the tick's time,
+  // With setpoint commands (AgentCore::commandMode), while flying: the reference at the tick's time,
   // for the controller next to the vehicle, instead of rotor speeds (which are then zero).
   std::optional<control::Reference> setpoint;
   bool armed = false;
@@ -102,9 +102,14 @@ class AgentCore {
   AgentCore(const Scenario& scenario, std::uint32_t id, std::optional<UniformBSpline> reference = std::nullopt);
 
   TickOutput step(const TickInput& in);
-  // Command setpoints instead of rotor speeds (swarm-agent --command setpoints): the vehicle's own controller,
-  // in the world, closes the loops, so that a link that loses or delays samples does not (before the first step).
-  void commandSetpoints(bool on) { setpoints_ = on; }
+  // What the agent commands (swarm-agent --command; before the first step). With setpoints the vehicle's own
+  // controller, in the world, closes the loops, so that a link or a host that loses or delays samples does not.
+  enum class CommandMode {
+    kAuto,         // rotor speeds in lockstep (the paper's set-up), setpoints in realtime
+    kRotorSpeeds,  // the agent's controller closes every loop over DDS, in either clock
+    kSetpoints,
+  };
+  void commandMode(CommandMode mode) { command_mode_ = mode; }
 
   std::uint32_t id() const { return id_; }
   MissionState state() const { return fsm_.state(); }
@@ -130,7 +135,8 @@ class AgentCore {
   std::unique_ptr<planning::AgentPlanner> planner_;
   std::optional<UniformBSpline> trajectory_;  // what the state machine hands the controller
   bool trajectory_safe_ = true;
-  bool setpoints_ = false;  // commandSetpoints
+  CommandMode command_mode_ = CommandMode::kAuto;
+  bool setpoints_ = false;  // this tick's command is a setpoint (from command_mode_ and the clock)
   std::string last_planner_detail_;
   double last_status_ = -1e9;
   std::vector<mapping::GlobalGrid2D::Mark> flown_;  // for the grid's picture

@@ -109,6 +109,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--references", references,
                  "fly given trajectories: DIR/agent-<id>.json per agent (agent/mission/reference_file.hpp)");
+  std::string command = "auto";
+  app.add_option("--command", command,
+                 "what every agent commands: auto (rotor speeds in lockstep, setpoints in realtime; the default), "
+                 "rotor-speeds or setpoints (swarm-agent --command)")
+      ->check(CLI::IsMember({"auto", "rotor-speeds", "setpoints"}));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   app.add_flag("--no-plot", no_plot, "do not draw trajectories.png");
   try {
@@ -194,8 +199,9 @@ int main(int argc, char** argv) {
     wo.stdout_file = out_dir + "/logs/world.log";
     world = std::make_unique<swarm::ChildProcess>(world_cmd, wo);
     for (const swarm::AgentSpec& a : sc.agents) {
-      std::vector<std::string> cmd = {bin + "/swarm-agent", "--scenario", scenario_file, "--id",
-                                      std::to_string(a.id), "--out",      out_dir};
+      std::vector<std::string> cmd = {
+          bin + "/swarm-agent", "--scenario", scenario_file, "--id", std::to_string(a.id), "--out", out_dir,
+          "--command",          command};
       if (!references.empty()) {
         cmd.insert(cmd.end(), {"--reference", references + "/agent-" + std::to_string(a.id) + ".json"});
       }

@@ -85,6 +85,58 @@ TEST(AgentCore, WaitingTicksNeitherFlyNorPlan) {
   EXPECT_EQ(core.state(), agent::MissionState::kStarting);
 }
 
+// What the core commands once it flies: `mode` and the clock's mode decide; auto sends rotor speeds in
+// lockstep and setpoints in realtime, and follows the clock when its mode changes.
+struct Commanded {
+  int setpoints = 0, rotor_speeds = 0;  // ticks with a setpoint, with non-zero rotor speeds
+};
+Commanded command(agent::AgentCore& core, bool lockstep, std::uint64_t& tick) {
+  Commanded c;
+  for (int i = 0; i < 300; ++i, ++tick) {  // 3 s on the ground, running: the vehicle arms and takes off
+    agent::TickInput in;
+    in.tick = tick;
+    in.dt = 0.01;
+    in.time = 0.01 * static_cast<double>(tick);
+    in.lockstep = lockstep;
+    in.running = true;
+    in.own.stamp = in.time;
+    in.own.command_stamp = in.time - in.dt;
+    in.own.position = Eigen::Vector3d(0, 0, 0.25);
+    const agent::TickOutput out = core.step(in);
+    c.setpoints += out.setpoint ? 1 : 0;
+    c.rotor_speeds += out.rotor_speed[0] > 0.0 ? 1 : 0;
+    if (out.setpoint) {
+      EXPECT_EQ(out.rotor_speed[0], 0.0) << "a setpoint goes with zero rotor speeds";
+    }
+  }
+  return c;
+}
+
+TEST(AgentCore, CommandsRotorSpeedsInLockstepAndSetpointsInRealtimeUnlessTold) {
+  using Mode = agent::AgentCore::CommandMode;
+  struct Case {
+    Mode mode;
+    bool lockstep, setpoints;
+  };
+  for (const Case& k : {Case{Mode::kAuto, true, false}, Case{Mode::kAuto, false, true},
+                        Case{Mode::kRotorSpeeds, false, false}, Case{Mode::kSetpoints, true, true}}) {
+    agent::AgentCore core(pillar(), 1);
+    core.commandMode(k.mode);
+    std::uint64_t tick = 1;
+    const Commanded c = command(core, k.lockstep, tick);
+    SCOPED_TRACE(::testing::Message() << "mode " << static_cast<int>(k.mode) << ", lockstep " << k.lockstep);
+    EXPECT_EQ(c.setpoints > 0, k.setpoints);
+    EXPECT_EQ(c.rotor_speeds > 0, !k.setpoints);
+  }
+  // Auto follows the clock: a world resumed in realtime after lockstep gets setpoints from then on.
+  agent::AgentCore core(pillar(), 1);
+  std::uint64_t tick = 1;
+  EXPECT_EQ(command(core, true, tick).setpoints, 0);
+  const Commanded after = command(core, false, tick);
+  EXPECT_EQ(after.setpoints, 300);
+  EXPECT_EQ(after.rotor_speeds, 0);
+}
+
 // Unknown space is never a hazard: at every tick of a flight at v_max around a corner with a pillar hidden
 // behind it, braking at a_max from any state the vehicle is committed to ends in space its lidar has
 // observed (every point of the brake has an observed voxel within the vehicle's height). Committed: the

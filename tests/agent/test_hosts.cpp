@@ -78,10 +78,9 @@ class PrivateNetwork {
       ChildProcess::Options o;
       o.capture_stdout = true;
       auto shaper = std::make_unique<ChildProcess>(
-          entering(*hosts_[i],
-                   {test::binPath("swarm_link_shaper"), "--queue", "0", "--delay-ms", std::to_string(mean_ms),
-                    "--jitter-ms", std::to_string(jitter_ms), "--loss", std::to_string(loss), "--seed",
-                    std::to_string(i + 1)}),
+          entering(*hosts_[i], {test::binPath("swarm_link_shaper"), "--queue", "0", "--delay-ms",
+                                std::to_string(mean_ms), "--jitter-ms", std::to_string(jitter_ms), "--loss",
+                                std::to_string(loss), "--seed", std::to_string(i + 1)}),
           o);
       const auto line = shaper->readLine(std::chrono::seconds(10));
       if (!line || line->find("ready") == std::string::npos) {
@@ -324,7 +323,7 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
 struct LinkFault {
   const char* name;
   double delay_ms, jitter_ms, loss;
-  bool setpoints = false;  // the agents command setpoints (swarm-agent --command setpoints), not rotor speeds
+  bool setpoints = false;  // the agents command setpoints, not rotor speeds (swarm-agent --command)
 };
 
 class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {};
@@ -336,15 +335,16 @@ TEST_P(HostsLink, RealtimeFlies) {
   const double rtt = net_->minRoundTripMs(1, 0);
   std::printf("round trip host 1 -> world: %.1f ms (min of 20 pings)\n", rtt);
   EXPECT_GE(rtt, 2 * (f.delay_ms - f.jitter_ms) - 0.5);
-  const HostsRun r = fly(*net_, "head-on-2", 2, {"--clock", "realtime"},
-                         f.setpoints ? std::vector<std::string>{"--command", "setpoints"} : std::vector<std::string>{});
+  const HostsRun r =
+      fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {"--command", f.setpoints ? "setpoints" : "rotor-speeds"});
   const std::vector<PrivateNetwork::Shaped> shaped = net_->stopShaping();
   for (std::size_t h = 0; h < shaped.size(); ++h) {
     std::printf("host %zu: %lld packets delayed, %lld dropped\n", h, shaped[h].delayed, shaped[h].dropped);
     if (h > 2) continue;
     EXPECT_GT(shaped[h].delayed, 1000) << "host " << h << " sent its traffic around the shaper";
     if (f.loss > 0) {  // the share dropped is the loss asked for, within a few per cent
-      const double share = static_cast<double>(shaped[h].dropped) / static_cast<double>(shaped[h].delayed + shaped[h].dropped);
+      const double share =
+          static_cast<double>(shaped[h].dropped) / static_cast<double>(shaped[h].delayed + shaped[h].dropped);
       EXPECT_NEAR(share, f.loss, 0.05) << "host " << h;
     }
   }
