@@ -1,5 +1,7 @@
 #include "common/dds/participant.hpp"
 
+#include <fastdds/rtps/transport/UDPTransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -13,12 +15,14 @@
 
 #include "common/dds/agent_filter.hpp"
 #include "common/dds/network.hpp"
+#include "common/dds/shm_ports.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <mutex>
 #include <set>
@@ -26,6 +30,32 @@
 namespace swarm::dds {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+// The participant talks over shared memory: Fast DDS's built-in transports (UDP and SHM) or a SHM user one.
+bool usesSharedMemory(const fdds::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) return true;
+  }
+  return false;
+}
+
+// How many participant ids peers look for per host (the UDP transports' initial peers range: a participant
+// beyond it is not found through initial peers); Fast DDS's 120 ids per domain without initial peers.
+int participantIdRange(const fdds::DomainParticipantQos& qos) {
+  int range = 120;
+  if (qos.wire_protocol().builtin.initialPeersList.empty()) return range;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPTransportDescriptor>(t)) {
+      range = std::min(range, static_cast<int>(t->max_initial_peers_range()));
+    }
+  }
+  return range;
+}
+
+}  // namespace
 
 void loadQosFile(const std::string& path) {
   static std::mutex mutex;
@@ -75,8 +105,8 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(options_.profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw std::invalid_argument("no participant profile '" + options_.profile + "' in QoS file '" +
-                                options_.qos_file + "'");
+    throw std::invalid_argument("no participant profile '" + options_.profile + "' in QoS file '" + options_.qos_file +
+                                "'");
   }
   qos.name(name);
   // Who we are, for tools (the spy): sent with the participant's discovery data.
@@ -85,6 +115,12 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
   qos.properties().properties().emplace_back(kHostProperty, host, true);
   qos.properties().properties().emplace_back(kPidProperty, std::to_string(getpid()), true);
   applyNetwork(options_, qos);
+  if (usesSharedMemory(qos)) {
+    // Never a port a killed process listened on (common/dds/shm_ports.hpp, unusedParticipantId).
+    if (const auto id = unusedParticipantId(options_.domain, participantIdRange(qos))) {
+      qos.wire_protocol().participant_id = *id;
+    }
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos, listener,
                                              fdds::StatusMask::none());
   if (participant_ == nullptr) {

@@ -1,10 +1,14 @@
 #include "common/dds/shm_ports.hpp"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cctype>
+#include <cstdint>
 #include <filesystem>
 #include <system_error>
 #include <vector>
@@ -33,6 +37,19 @@ bool isSegment(const std::string& name) {
     if (!std::isxdigit(static_cast<unsigned char>(name[i]))) return false;
   }
   return true;
+}
+
+// Whether a UDP socket can be bound to `port` on every address (nothing listens on it on any interface).
+bool udpPortFree(int port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_ANY);
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  const bool free = ::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+  ::close(fd);
+  return free;
 }
 
 }  // namespace
@@ -64,6 +81,17 @@ ShmRemoved removeOrphanedShm(int domain, const std::string& dir) {
     ++removed.segments;
   }
   return removed;
+}
+
+std::optional<int> unusedParticipantId(int domain, int max_ids, const std::string& dir) {
+  std::error_code ec;
+  for (int id = 0; id < max_ids; ++id) {
+    const int metatraffic = firstPortOf(domain) + 10 + 2 * id, user = metatraffic + 1;  // Fast DDS's offsets
+    if (user >= firstPortOf(domain) + kPortsPerDomain) break;
+    if (std::filesystem::exists(dir + "/fastrtps_port" + std::to_string(user), ec)) continue;
+    if (udpPortFree(metatraffic) && udpPortFree(user)) return id;
+  }
+  return std::nullopt;
 }
 
 }  // namespace swarm::dds

@@ -7,6 +7,7 @@
 
 #include <dirent.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -340,6 +341,30 @@ TEST(Dds, AKilledParticipantsSharedMemoryIsRemovedAndALiveOnesStays) {
   ASSERT_FALSE(peers.empty()) << "the peer made no shared-memory files: is SHM in the localhost profile?";
   peer->signal(SIGKILL);
   peer->wait(10s);
+
+  // A participant made now (an agent restarted with the dead one's id) does not take over the dead one's
+  // port (Fast DDS would remove the file and make a new one, which writers that knew the old one may never
+  // notice): the dead port's file stays as it was.
+  std::map<std::string, ino_t> dead_ports;
+  for (const std::string& f : peers) {
+    struct stat st {};
+    if (portOfDomain(f, options.domain) && f.find("sem.") == std::string::npos &&
+        ::stat(("/dev/shm/" + f).c_str(), &st) == 0) {
+      dead_ports[f] = st.st_ino;
+    }
+  }
+  ASSERT_FALSE(dead_ports.empty());
+  {
+    dds::Participant fresh(options, "test_dds_fresh");
+    dds::Reader<Pose> fresh_reader(fresh, {0, std::nullopt, "", &wakeup, "", ""});
+    writer.write(makePose(3, 1));
+    EXPECT_TRUE(wakeup.waitFor([&] { return fresh_reader.latest(3).has_value(); }, 10s)) << "the fresh one hears";
+    for (const auto& [f, inode] : dead_ports) {
+      struct stat st {};
+      EXPECT_TRUE(::stat(("/dev/shm/" + f).c_str(), &st) == 0 && st.st_ino == inode)
+          << "/dev/shm/" << f << " of the dead peer was taken over";
+    }
+  }
 
   const dds::ShmRemoved removed = dds::removeOrphanedShm(options.domain);
   EXPECT_GE(removed.segments, 1);

@@ -1,8 +1,11 @@
 // removeOrphanedShm on a scratch directory: only the domain's ports that no live listener holds, and the
 // segments whose lock nobody holds, go.
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/file.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "common/dds/shm_ports.hpp"
+#include "tests/support/test_domain.hpp"
 
 namespace fs = std::filesystem;
 
@@ -124,6 +128,28 @@ TEST(ShmPorts, RemovesOnlyTheDomainsUnheldPortsAndTheDeadSegments) {
   EXPECT_EQ(again.ports, 3);
   EXPECT_EQ(again.segments, 1);
   EXPECT_FALSE(fs::exists(live));
+}
+
+// A participant id is unused while no shared-memory port file of its user port exists and its two UDP
+// ports are free.
+TEST(ShmPorts, AnUnusedParticipantIdHasNoPortFileAndFreeUdpPorts) {
+  Scratch s;
+  const int domain = swarm::test::claimDomain();
+  const int first = swarm::dds::firstPortOf(domain);
+  ASSERT_EQ(swarm::dds::unusedParticipantId(domain, 120, s.dir.string()), 0);
+  touch(s.port(first + 11));  // id 0: a dead listener's port (or one a writer made again)
+  touch(s.port(first + 15));  // id 2
+  EXPECT_EQ(swarm::dds::unusedParticipantId(domain, 120, s.dir.string()), 1);
+  // id 1's metatraffic UDP port is taken by someone.
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<std::uint16_t>(first + 12));
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+  EXPECT_EQ(swarm::dds::unusedParticipantId(domain, 120, s.dir.string()), 3);
+  EXPECT_EQ(swarm::dds::unusedParticipantId(domain, 3, s.dir.string()), std::nullopt) << "ids 0-2 are all used";
+  ::close(fd);
 }
 
 }  // namespace
