@@ -328,7 +328,23 @@ TEST(Dds, AKilledParticipantsSharedMemoryIsRemovedAndALiveOnesStays) {
   auto writer_ptr = std::make_unique<dds::Writer<Pose>>(participant);
   dds::Reader<Pose>& reader = *reader_ptr;
   dds::Writer<Pose>& writer = *writer_ptr;
-  const std::set<std::string> own = shmFiles();
+  // This participant's files: its domain's ports (nobody else is on it yet) and the segments this process
+  // maps. (Not all of /dev/shm: tests running beside this one come and go.)
+  std::set<std::string> own;
+  for (const std::string& f : shmFiles()) {
+    if (portOfDomain(f, options.domain)) own.insert(f);
+  }
+  {
+    std::ifstream maps("/proc/self/maps");
+    for (std::string line; std::getline(maps, line);) {
+      const std::size_t at = line.find("/dev/shm/fastrtps_");
+      if (at == std::string::npos || line.find("port", at) != std::string::npos) continue;
+      const std::string segment = line.substr(at + 9, 25);  // "fastrtps_" and 16 hex digits
+      own.insert(segment);
+      own.insert(segment + "_el");
+    }
+  }
+  ASSERT_FALSE(own.empty());
   auto peer = startPeer("echo", options);
   expectLine(*peer, "READY");
   ASSERT_TRUE(wakeup.waitFor([&] { return writer.matchedReaders() >= 2 && reader.matchedWriters() >= 2; }, 20s));
