@@ -29,6 +29,7 @@ include(SkyswarmTargets)
 # Dependencies (all from Debian 12 packages; see scripts/install-deps and docs/dependencies.md).
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS Security: the credentials are checked before Fast DDS sees them
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
@@ -41,7 +42,8 @@ find_program(FASTDDSGEN fastddsgen REQUIRED)
 # install (cmake --install build --prefix P).
 set(SKYSWARM_SHARE_FILES
   deploy/qos/skyswarm_qos.xml qos/skyswarm_qos.xml
-  scripts/plot_mission.py plot_mission.py)
+  scripts/plot_mission.py plot_mission.py
+  scripts/make-certs make-certs)
 file(GLOB SKYSWARM_SCENARIOS RELATIVE ${CMAKE_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scripts/scenarios/*.yaml)
 set(SKYSWARM_SHARE_COPIES)
 set(SKYSWARM_SHARE_DIR ${CMAKE_BINARY_DIR}/share/skyswarm)

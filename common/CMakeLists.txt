@@ -18,4 +18,5 @@ skyswarm_library(swarm_dds
     dds/network.cpp
     dds/resource_limits.cpp
     dds/agent_filter.cpp
-  DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11)
+    dds/security.cpp
+  DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11 OpenSSL::Crypto)

@@ -80,9 +80,6 @@ bool latched(const std::string& topic) {
          topic == "swarm/collision";
 }
 
-// The topics the world writes per vehicle, in that agent's partition.
-bool ownData(const std::string& topic) { return topic == "swarm/ground_truth" || topic == "swarm/lidar"; }
-
 template <class T>
 class TypedStream : public Stream {
  public:
@@ -108,9 +105,7 @@ class TypedStream : public Stream {
     o.queue_capacity = 1 << 16;
     o.wakeup = wakeup;
     o.profile = history && latched(Traits::kTopic) ? "spy-latched" : "spy";
-    // Every vehicle's own data (ground truth, scans) is in its agent's partition; "*" matches those, not the
-    // default partition the other topics use.
-    if (ownData(Traits::kTopic)) o.partition = dds::kEveryPartition;
+    // A vehicle's data is read in every agent's partition (kEveryPartition: the spy knows no scenario).
     return o;
   }
   std::size_t serializedSize(T& s) {
@@ -239,7 +234,7 @@ class Spy::Listener : public fdds::DomainParticipantListener {
 Spy::Spy(const dds::DdsOptions& options)
     : options_(options),
       listener_(std::make_unique<Listener>(wakeup_)),
-      participant_(std::make_unique<dds::Participant>(options, "swarm-spy", listener_.get())) {}
+      participant_(std::make_unique<dds::Participant>(options.as(dds::kSpyIdentity), "swarm-spy", listener_.get())) {}
 
 Spy::~Spy() {
   participant_.reset();  // before the listener it reports to

@@ -46,6 +46,9 @@ skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
 # The second process of the DDS tests.
 skyswarm_executable(swarm_test_peer SOURCES common/dds_peer.cpp DEPS swarm_dds swarm_test_support)
 add_dependencies(test_dds swarm_test_peer)
+# DDS Security: credentials from scripts/make-certs, in-process participants and a secure mission.
+skyswarm_test(test_security SOURCES common/test_security.cpp DEPS swarm_dds LABELS security)
+add_dependencies(test_security swarm-launch swarm-world swarm-agent swarm_test_peer)
 
 skyswarm_test(test_physics SOURCES simulator/test_physics.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_ground_truth_log SOURCES simulator/test_ground_truth_log.cpp DEPS swarm_sim LABELS unit)

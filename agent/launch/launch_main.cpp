@@ -25,6 +25,7 @@
 #include "common/core/process.hpp"
 #include "common/dds/convert.hpp"
 #include "common/dds/options.hpp"
+#include "common/dds/security.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/shm_ports.hpp"
 #include "common/log/log.hpp"
@@ -56,9 +57,10 @@ std::string lastLine(const std::string& path) {
 }
 
 void printSummary(const nlohmann::json& r, const std::string& out_dir) {
-  std::printf("\n%s: %s  (%s clock, %.1f s sim in %.1f s wall; %s)\n", r.value("scenario", "?").c_str(),
+  std::printf("\n%s: %s  (%s clock%s, %.1f s sim in %.1f s wall; %s)\n", r.value("scenario", "?").c_str(),
               r.value("success", false) ? "SUCCESS" : "FAILED", r.value("clock", "?").c_str(),
-              r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0), r.value("end_reason", "").c_str());
+              r.value("secure", false) ? ", DDS Security" : "", r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0),
+              r.value("end_reason", "").c_str());
   std::printf("collisions: obstacle %d, inter-agent %d;  min separation %s m;  SPL %s\n",
               r["collisions"].value("obstacle", 0), r["collisions"].value("inter_agent", 0),
               fmtOr(r["min_separation_m"], "%.2f").c_str(), fmtOr(r["spl"], "%.2f").c_str());
@@ -80,6 +82,33 @@ void printSummary(const nlohmann::json& r, const std::string& out_dir) {
       "output: %s/ (report.json, ground_truth.csv, world.json, trajectories.png, map3d-agent-K.bt, grid2d-agent-K.png, "
       "logs/)\n",
       out_dir.c_str());
+}
+
+// The swarm credentials for `sc` in `dir`: made with make-certs (logged in `log`) when `dir` is missing or
+// empty, else checked to hold an identity for every process of the mission. Throws std::invalid_argument.
+void prepareCredentials(const std::string& dir, const swarm::Scenario& sc, const std::string& log) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec) || fs::is_empty(dir, ec)) {
+    std::vector<std::string> cmd = {"bash", swarm::shareDir() + "/make-certs", dir};
+    for (const std::uint32_t id : sc.agentIds()) cmd.push_back(std::to_string(id));
+    swarm::ChildProcess::Options o;
+    o.stdout_file = log;
+    swarm::ChildProcess make(cmd, o);
+    const auto status = make.wait(std::chrono::minutes(5));
+    if (status != 0) {
+      throw std::invalid_argument("--secure " + dir + ": could not make the credentials (see " + log + ")");
+    }
+    spdlog::info("made the swarm's credentials for {} agents in {}", sc.agents.size(), dir);
+    return;
+  }
+  std::vector<std::string> names = {swarm::dds::kWorldIdentity, swarm::dds::kLauncherIdentity};
+  for (const std::uint32_t id : sc.agentIds()) names.push_back(swarm::dds::agentIdentity(id));
+  for (const std::string& name : names) {
+    if (!fs::exists(dir + "/" + name + "/identity.pem", ec)) {
+      throw std::invalid_argument("--secure " + dir + ": no credentials for '" + name +
+                                  "' (made for another scenario? use an empty or new folder to make them)");
+    }
+  }
 }
 
 }  // namespace
@@ -116,6 +145,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "rotor-speeds", "setpoints"}));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   app.add_flag("--no-plot", no_plot, "do not draw trajectories.png");
+  std::string secure;
+  app.add_option("--secure", secure,
+                 "DDS Security with the swarm credentials in DIR, made there for the scenario if DIR is missing or "
+                 "empty (default: SWARM_SECURITY_DIR)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -161,6 +194,17 @@ int main(int argc, char** argv) {
     dds.resolve(domain ? domain : std::optional<int>(swarm::dds::claimFreeDomain(1, 99)), qos_profile, qos_file);
     dds.resolveNetwork(net_interface, discovery_server);
     swarm::dds::checkParticipantProfile(dds);
+    if (secure.empty() && std::getenv("SWARM_SECURITY_DIR") != nullptr) secure = std::getenv("SWARM_SECURITY_DIR");
+    if (!secure.empty()) {
+      if (!dds.discovery_server.empty()) {
+        throw std::invalid_argument("--secure with --discovery-server: Fast DDS 2.9's discovery server has no DDS "
+                                    "Security; use multicast discovery (--interface)");
+      }
+      prepareCredentials(secure, sc, out_dir + "/logs/make-certs.log");
+      dds.resolveSecurity(secure);
+      const swarm::dds::Credentials mine = swarm::dds::credentialsIn(dds.security_dir, swarm::dds::kLauncherIdentity);
+      swarm::dds::checkCredentials(mine);  // the others are each process's own to check
+    }
   } catch (const std::invalid_argument& e) {  // a bad flag: exit 2 is bad input only
     spdlog::error("{}", e.what());
     return 2;
@@ -178,6 +222,7 @@ int main(int argc, char** argv) {
       log_level};
   if (!dds.interface_address.empty()) common.insert(common.end(), {"--interface", dds.interface_address});
   if (!dds.discovery_server.empty()) common.insert(common.end(), {"--discovery-server", dds.discovery_server});
+  if (dds.secure()) common.insert(common.end(), {"--secure", dds.security_dir});
   std::map<std::string, std::string> env = {{"SWARM_LAUNCHER_PID", std::to_string(getpid())}};
   std::vector<std::string> world_cmd = {bin + "/swarm-world",
                                         "--scenario",
@@ -226,7 +271,7 @@ int main(int argc, char** argv) {
     swarm::dds::DdsOptions watch = dds.forAgents(sc.agentIds());
     // No shared memory for the watcher: nothing is left behind should the launcher be killed.
     if (watch.profile == "localhost") watch.profile = "localhost-udp";
-    participant = std::make_unique<swarm::dds::Participant>(watch, "swarm-launch");
+    participant = std::make_unique<swarm::dds::Participant>(watch.as(swarm::dds::kLauncherIdentity), "swarm-launch");
     clock_reader = std::make_unique<swarm::dds::Reader<swarm::Clock>>(*participant);
     swarm::dds::ReaderOptions every_vehicle;
     every_vehicle.partition = swarm::dds::kEveryPartition;

@@ -57,7 +57,8 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   }
   limits_ = limitsOf(scenario);
   participant_ =
-      std::make_unique<dds::Participant>(options.forAgents(scenario.agentIds()), "swarm-agent-" + std::to_string(agent_id));
+      std::make_unique<dds::Participant>(options.forAgents(scenario.agentIds()).as(dds::agentIdentity(agent_id)),
+                                         "swarm-agent-" + std::to_string(agent_id));
   // The world's topics are the first world's alone, and each peer's samples the first process's that sent a
   // valid one under that peer's id (dds::WriterPin): another process's are dropped and counted. A restarted
   // peer is heard again once its previous process's lease has expired.
@@ -72,38 +73,36 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   peers.queue_capacity = 4096;
   peers.wakeup = &wakeup_;
   peers.pin = dds::WriterPin::kPerKey;
-  peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers);
-  // Every plan sample in order (not just the newest per key): each is validated once, and a flood of bad
-  // samples on a peer's key cannot hide that peer's good ones from us.
-  peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, peers);
-  peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, peers);
-  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, peers);
   // Only a valid sample under a peer's id claims it (garbage sent before the peer started must not lock it out).
   std::set<std::uint32_t> ids;
   for (const AgentSpec& a : scenario.agents) ids.insert(a.id);
   const auto peer_id = [ids, own = agent_id](std::uint32_t id) { return id != own && ids.count(id) > 0; };
-  peer_poses_->pinOnlyWhen([peer_id](const Pose& p) {
+  peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers, [peer_id](const Pose& p) {
     PoseSample out;
     return peer_id(p.agent_id()) && checkPose(p, out).empty();
   });
-  peer_paths_->pinOnlyWhen([peer_id](const Path& p) {
+  // Every plan sample in order (not just the newest per key): each is validated once, and a flood of bad
+  // samples on a peer's key cannot hide that peer's good ones from us.
+  peer_paths_ = std::make_unique<dds::Reader<Path>>(*participant_, peers, [peer_id](const Path& p) {
     planning::SharedPath out;
     return peer_id(p.agent_id()) && checkPath(p, out).empty();
   });
-  peer_trajectories_->pinOnlyWhen([peer_id](const Trajectory& t) {
+  peer_trajectories_ = std::make_unique<dds::Reader<Trajectory>>(*participant_, peers, [peer_id](const Trajectory& t) {
     planning::SharedTrajectory out;
     return peer_id(t.agent_id()) && checkTrajectory(t, out).empty();
   });
-  peer_priorities_->pinOnlyWhen([peer_id, ids](const Priority& m) {
+  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, peers, [peer_id, ids](const Priority& m) {
     planning::PriorityMessage out;
     return peer_id(m.agent_id()) && checkPriority(m, [&](std::uint32_t id) { return ids.count(id) > 0; }, out).empty();
   });
-  control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_);
-  pose_ = std::make_unique<dds::Writer<Pose>>(*participant_);
-  status_ = std::make_unique<dds::Writer<Status>>(*participant_);
-  path_ = std::make_unique<dds::Writer<Path>>(*participant_);
-  priority_ = std::make_unique<dds::Writer<Priority>>(*participant_);
-  trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_);
+  // Everything this agent writes is in its partition, where readers take only its id (and where, in a secure
+  // swarm, only its credentials may write).
+  control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_, agent_id);
+  pose_ = std::make_unique<dds::Writer<Pose>>(*participant_, agent_id);
+  status_ = std::make_unique<dds::Writer<Status>>(*participant_, agent_id);
+  path_ = std::make_unique<dds::Writer<Path>>(*participant_, agent_id);
+  priority_ = std::make_unique<dds::Writer<Priority>>(*participant_, agent_id);
+  trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_, agent_id);
 }
 
 AgentLink::~AgentLink() = default;
@@ -130,6 +129,15 @@ void AgentLink::countDropped(const R& reader, const char* topic) {
     std::uint64_t& seen = dropped_seen_[std::string(topic) + " unknown " + std::to_string(key)];
     if (n <= seen) continue;
     if (seen == 0) spdlog::warn("{} samples for agent {}, which is not in the scenario: dropped", topic, key);
+    rejected_ += n - seen;
+    seen = n;
+  }
+  for (const auto& [key, n] : reader.foreign()) {
+    std::uint64_t& seen = dropped_seen_[std::string(topic) + " foreign " + std::to_string(key)];
+    if (n <= seen) continue;
+    if (seen == 0) {
+      spdlog::warn("{} samples under agent {}'s id written in another agent's partition: dropped", topic, key);
+    }
     rejected_ += n - seen;
     seen = n;
   }

@@ -11,10 +11,13 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 
 namespace swarm::dds {
 namespace fdds = eprosima::fastdds::dds;
@@ -81,6 +84,39 @@ std::string resolveServer(const std::string& host_port, const std::string& where
   return std::string(text) + ":" + std::to_string(port);
 }
 
+std::vector<std::string> resolvePeers(const std::vector<std::string>& hosts, const std::string& where,
+                                      double wait_s) {
+  std::vector<std::string> out;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  for (const std::string& host : hosts) {
+    if (host.empty()) throw std::invalid_argument(where + ": an empty host name");
+    while (true) {
+      addrinfo hints{};
+      hints.ai_family = AF_INET;
+      hints.ai_socktype = SOCK_DGRAM;
+      addrinfo* result = nullptr;
+      if (getaddrinfo(host.c_str(), nullptr, &hints, &result) == 0 && result != nullptr) {
+        char text[INET_ADDRSTRLEN] = "";
+        inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(result->ai_addr)->sin_addr, text, sizeof text);
+        freeaddrinfo(result);
+        out.emplace_back(text);
+        break;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) {
+        throw std::invalid_argument(where + ": cannot resolve peer host '" + host + "' to an IPv4 address");
+      }
+      static bool said = false;
+      if (!said) {
+        said = true;
+        std::fprintf(stderr, "%s: peer host '%s' does not resolve (yet); trying again for up to %.0f s\n",
+                     where.c_str(), host.c_str(), wait_s);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+  }
+  return out;
+}
+
 void applyNetwork(const DdsOptions& options, fdds::DomainParticipantQos& qos) {
   if (!options.interface_address.empty()) {
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
@@ -89,10 +125,20 @@ void applyNetwork(const DdsOptions& options, fdds::DomainParticipantQos& qos) {
     // each, so a lost packet costs one fragment, repaired alone. With the default 64 kB messages the kernel
     // cuts each message into ~45 IP fragments, and losing any of them loses the whole message: at 30 % loss no
     // scan got through, and the repairs flooded the link.
-    udp->maxMessageSize = 1400;
+    // DDS Security's authentication handshake is one message of several kB (certificates, permissions) that
+    // Fast DDS 2.9 does not fragment ("Cannot serialize ParticipantGenericMessage" with 1400): secure, the
+    // messages may be 16 kB, and a lost packet costs up to 12 IP fragments' worth.
+    udp->maxMessageSize = options.secure() ? 16000 : 1400;
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(udp);
     qos.transport().use_builtin_transports = false;  // no shared memory: hosts do not share /dev/shm
+  }
+  for (const std::string& peer : options.peers) {
+    // No port: Fast DDS announces to the well-known metatraffic ports of the first participant ids there.
+    frtps::Locator_t locator;
+    frtps::IPLocator::setIPv4(locator, peer);
+    locator.port = 0;
+    qos.wire_protocol().builtin.initialPeersList.push_back(locator);
   }
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
   if (options.serve_discovery_port > 0) {

@@ -11,7 +11,9 @@
 
 #include <cerrno>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace swarm::dds {
@@ -86,7 +88,16 @@ void DdsOptions::resolve(std::optional<int> domain_flag, const std::string& prof
   }
 }
 
-void DdsOptions::resolveNetwork(const std::string& interface_flag, const std::string& server_flag) {
+void DdsOptions::resolveNetwork(const std::string& interface_flag, const std::string& server_flag,
+                                const std::string& peers_flag) {
+  const std::string peer_list = peers_flag.empty() ? env("SWARM_PEERS") : peers_flag;
+  if (!peer_list.empty()) {
+    std::vector<std::string> hosts;
+    std::stringstream in(peer_list);
+    for (std::string host; std::getline(in, host, ',');) hosts.push_back(host);
+    // Containers of one compose file start together: a peer's name resolves once its container runs.
+    peers = resolvePeers(hosts, peers_flag.empty() ? "SWARM_PEERS" : "--peers", 60.0);
+  }
   if (!interface_flag.empty()) {
     interface_address = interfaceAddress(interface_flag, "--interface");
   } else if (const std::string name = env("SWARM_INTERFACE"); !name.empty()) {
@@ -97,6 +108,23 @@ void DdsOptions::resolveNetwork(const std::string& interface_flag, const std::st
   } else if (const std::string server = env("SWARM_DISCOVERY_SERVER"); !server.empty()) {
     discovery_server = resolveServer(server, "SWARM_DISCOVERY_SERVER");
   }
+}
+
+void DdsOptions::resolveSecurity(const std::string& secure_flag) {
+  std::string where = "--secure";
+  std::string dir = secure_flag;
+  if (dir.empty()) {
+    dir = env("SWARM_SECURITY_DIR");
+    where = "SWARM_SECURITY_DIR";
+  }
+  if (dir.empty()) return;
+  std::error_code ec;
+  const auto absolute = std::filesystem::canonical(dir, ec);
+  if (ec || !std::filesystem::is_directory(absolute)) {
+    throw std::invalid_argument(where + ": '" + dir + "' is not a directory of swarm credentials (make one with "
+                                "scripts/swarm certs SCENARIO DIR)");
+  }
+  security_dir = absolute.string();
 }
 
 void DdsFlags::addTo(CLI::App& app) {
@@ -111,13 +139,20 @@ void DdsFlags::addTo(CLI::App& app) {
   app.add_option("--discovery-server", server_,
                  "separate hosts without multicast: HOST:PORT of a discovery server (default: "
                  "SWARM_DISCOVERY_SERVER)");
+  app.add_option("--peers", peers_,
+                 "separate hosts where multicast does not carry: HOST[,HOST...] to announce this participant to "
+                 "(default: SWARM_PEERS)");
+  app.add_option("--secure", secure_,
+                 "DDS Security: authenticate, encrypt and check permissions with the swarm credentials in DIR "
+                 "(made by scripts/swarm certs; default: SWARM_SECURITY_DIR)");
 }
 
 DdsOptions DdsFlags::finish() const {
   DdsOptions o;
   o.profile = default_profile_;
   o.resolve(domain_, profile_, file_);
-  o.resolveNetwork(interface_, server_);
+  o.resolveNetwork(interface_, server_, peers_);
+  o.resolveSecurity(secure_);
   return o;
 }
 

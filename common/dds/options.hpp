@@ -23,8 +23,22 @@ struct DdsOptions {
   // Separate hosts (applied on top of the participant profile, see common/dds/network.hpp):
   std::string interface_address;  // UDP only on this IPv4 address (--interface NAME|ADDR, SWARM_INTERFACE)
   std::string discovery_server;   // "IP:PORT" of a discovery server (--discovery-server, SWARM_DISCOVERY_SERVER)
+  std::vector<std::string> peers;  // IPv4 addresses to announce to, besides multicast (--peers, SWARM_PEERS)
   int serve_discovery_port = 0;   // > 0: this participant is the discovery server, on this UDP port
   bool super_client = false;      // a tool: learns every endpoint from the server, not only its matches
+
+  // DDS Security (common/dds/security.hpp): the swarm's credentials directory (--secure DIR,
+  // SWARM_SECURITY_DIR; absolute), empty for a plain participant; and whose credentials in it this process
+  // uses (agent-K, world, launcher, spy), set by the process.
+  std::string security_dir;
+  std::string identity;
+  bool secure() const { return !security_dir.empty(); }
+  // These options with the identity `name`.
+  DdsOptions as(std::string name) const {
+    DdsOptions named = *this;
+    named.identity = std::move(name);
+    return named;
+  }
 
   // The scenario's agent ids (empty for a tool that does not know the scenario). With them, every reader
   // takes samples of these ids and of 0 (the world) only, and every reader and writer holds that many
@@ -42,7 +56,10 @@ struct DdsOptions {
   void resolve(std::optional<int> domain_flag, const std::string& profile_flag, const std::string& file_flag);
   // The same for the network settings: an interface name becomes its IPv4 address, a server's host name its
   // address.
-  void resolveNetwork(const std::string& interface_flag, const std::string& server_flag);
+  void resolveNetwork(const std::string& interface_flag, const std::string& server_flag,
+                      const std::string& peers_flag = "");
+  // The same for the security directory: it must exist.
+  void resolveSecurity(const std::string& secure_flag);
 };
 
 // Adds --domain, --qos-profile and --qos-file to `app`; after app.parse(), call finish() to resolve them.
@@ -60,6 +77,8 @@ class DdsFlags {
   std::string file_;
   std::string interface_;
   std::string server_;
+  std::string peers_;
+  std::string secure_;
 };
 
 // Claims a DDS domain id in [lo, hi] that no other process of this machine has claimed through this function

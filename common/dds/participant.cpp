@@ -15,6 +15,7 @@
 
 #include "common/dds/agent_filter.hpp"
 #include "common/dds/network.hpp"
+#include "common/dds/security.hpp"
 #include "common/dds/shm_ports.hpp"
 #include "idl/agentTypeObject.h"
 #include "idl/commonTypeObject.h"
@@ -115,6 +116,17 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
   qos.properties().properties().emplace_back(kHostProperty, host, true);
   qos.properties().properties().emplace_back(kPidProperty, std::to_string(getpid()), true);
   applyNetwork(options_, qos);
+  if (options_.secure()) {
+    if (options_.identity.empty()) throw std::invalid_argument("--secure: this process has no identity in the swarm");
+    if (!options_.discovery_server.empty() || options_.serve_discovery_port > 0) {
+      throw std::invalid_argument(
+          "--secure with a discovery server: Fast DDS 2.9's discovery server has no DDS Security (it came in 2.10); "
+          "use multicast discovery (--interface) or --peers");
+    }
+    const Credentials credentials = credentialsIn(options_.security_dir, options_.identity);
+    checkCredentials(credentials);
+    applySecurity(credentials, qos);
+  }
   if (usesSharedMemory(qos)) {
     // Never a port a killed process listened on (common/dds/shm_ports.hpp, unusedParticipantId).
     if (const auto id = unusedParticipantId(options_.domain, participantIdRange(qos))) {
@@ -125,7 +137,10 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
                                              fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("could not create a DDS participant on domain " + std::to_string(options_.domain) +
-                   " with profile '" + options_.profile + "'");
+                   " with profile '" + options_.profile + "'" +
+                   (options_.secure() ? " and the credentials of '" + options_.identity + "' in " +
+                                            options_.security_dir + " (see Fast DDS's security errors above)"
+                                      : std::string()));
   }
   try {
     if (participant_->register_content_filter_factory(kAgentFilterClass, filter_factory_.get()) !=

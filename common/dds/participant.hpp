@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/dds/options.hpp"
+#include "common/dds/security.hpp"
 
 namespace eprosima::fastdds::dds {
 class DomainParticipant;

@@ -16,6 +16,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -39,12 +40,14 @@ enum class WriterPin {
   kOneWriter,  // the first writer on the topic owns all of it (the world's topics: clock, ground truth, lidar)
 };
 
+// Where a reader reads (participant.hpp, "partitions"). By default a topic of one vehicle's data is read in
+// each scenario agent's partition, a DataReader per agent, where a sample of another key is dropped and counted
+// (foreign()); by a tool that knows no scenario, in kEveryPartition. The world's other topics: the default
+// partition.
 struct ReaderOptions {
   std::size_t queue_capacity = 0;         // samples kept in arrival order; 0 = latest-per-key only
-  std::optional<std::uint32_t> only_key;  // this agent's own data: read in agentPartition(only_key), where the
-                                          // world writes only that agent's samples; any other key there is
-                                          // dropped and counted (foreign())
-  std::string partition;                  // the partition to read in without only_key ("" = default)
+  std::optional<std::uint32_t> only_key;  // this agent's own data: read only in agentPartition(only_key)
+  std::string partition;                  // read only in this partition instead ("" = the default above)
   Wakeup* wakeup = nullptr;               // rung after every received sample
   std::string topic_name;                 // default: the type's topic
   std::string profile;                    // data_reader profile; default: the one named after the topic
@@ -52,37 +55,38 @@ struct ReaderOptions {
 };
 
 template <class T>
-class Reader : private eprosima::fastdds::dds::DataReaderListener {
+class Reader {
  public:
   using Traits = TopicTraits<T>;
 
-  explicit Reader(Participant& participant, ReaderOptions options = {})
-      : participant_(participant), options_(std::move(options)) {
+  // `pin_check` (with a pin): only a sample that passes it pins its key (or the topic) to its writer, so that
+  // a process sending garbage before the real one starts does not lock it out; other samples of an unpinned key
+  // pass on (to be refused by the caller's own validation).
+  explicit Reader(Participant& participant, ReaderOptions options = {}, std::function<bool(const T&)> pin_check = {})
+      : participant_(participant), options_(std::move(options)), pin_check_(std::move(pin_check)) {
     if (options_.topic_name.empty()) options_.topic_name = Traits::kTopic;
     auto* topic = participant.topic(options_.topic_name, Traits::kTypeName, &makeType);
-    if (options_.only_key) options_.partition = agentPartition(*options_.only_key);
-    const std::string& profile = options_.profile.empty() ? options_.topic_name : options_.profile;
-    auto* subscriber = participant.subscriber(options_.partition);
     eprosima::fastdds::dds::DataReaderQos qos;
-    if (subscriber->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-      throw DdsError("no data_reader profile '" + profile + "' in " + participant.options().qos_file);
+    if (participant.subscriber()->get_datareader_qos_from_profile(profile(), qos) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("no data_reader profile '" + profile() + "' in " + participant.options().qos_file);
     }
     sizeReader(qos, participant.options());
-    filtered_ = participant.agentFiltered(topic);
-    eprosima::fastdds::dds::TopicDescription* source = topic;
-    if (filtered_.topic != nullptr) source = filtered_.topic;
-    reader_ = subscriber->create_datareader(source, qos, this);
-    if (reader_ == nullptr) {
-      participant.deleteFiltered(filtered_);
-      throw DdsError("could not create a reader on " + options_.topic_name + " with the QoS of profile '" + profile +
-                     "' in " + participant.options().qos_file);
+    try {
+      if (options_.only_key) {
+        open(topic, qos, agentPartition(*options_.only_key), options_.only_key);
+      } else if (!options_.partition.empty() || !Traits::kPerAgent) {
+        open(topic, qos, options_.partition, std::nullopt);
+      } else if (participant.options().agent_ids.empty()) {
+        open(topic, qos, kEveryPartition, std::nullopt);
+      } else {
+        for (const std::uint32_t id : participant.options().agent_ids) open(topic, qos, agentPartition(id), id);
+      }
+    } catch (...) {  // no DataReader may outlive its listener
+      close();
+      throw;
     }
   }
-  ~Reader() override {
-    reader_->set_listener(nullptr);
-    participant_.subscriber(options_.partition)->delete_datareader(reader_);
-    participant_.deleteFiltered(filtered_);
-  }
+  ~Reader() { close(); }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
 
@@ -126,17 +130,11 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return received_;
   }
-  // Samples of another key than only_key that arrived anyway (none unless someone writes in our partition).
-  std::uint64_t foreign() const {
+  // Samples in an agent's partition under another agent's id: dropped (none unless a writer forges an id).
+  // By the id they claimed.
+  std::map<std::uint32_t, std::uint64_t> foreign() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return foreign_;
-  }
-  // With a pin: only a sample that passes `check` pins its key (or the topic) to its writer, so that a process
-  // sending garbage before the real one starts does not lock it out; other samples of an unpinned key pass on
-  // (to be refused by the caller's own validation). Set before samples arrive.
-  void pinOnlyWhen(std::function<bool(const T&)> check) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    pin_check_ = std::move(check);
   }
   // Whether a writer holds `key` (kPerKey; the topic with kOneWriter): then every sample of it that take()
   // hands over came from that writer's process.
@@ -152,7 +150,12 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   // Samples of agent ids outside the scenario, refused by the filter before they were stored, by id (none for
   // a reader of a tool, which reads every id).
   std::map<std::uint32_t, std::uint64_t> unknownIds() const {
-    return filtered_.refused ? filtered_.refused->counts() : std::map<std::uint32_t, std::uint64_t>{};
+    std::map<std::uint32_t, std::uint64_t> counts;
+    for (const auto& slot : slots_) {
+      if (!slot->filtered.refused) continue;
+      for (const auto& [id, n] : slot->filtered.refused->counts()) counts[id] += n;
+    }
+    return counts;
   }
   // Samples whose bytes did not decode as T: dropped.
   std::uint64_t malformed() const {
@@ -166,23 +169,77 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
 
   int matchedWriters() const {
-    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
-    reader_->get_subscription_matched_status(status);
-    return status.current_count;
+    int count = 0;
+    for (const auto& slot : slots_) {
+      eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+      slot->reader->get_subscription_matched_status(status);
+      count += status.current_count;
+    }
+    return count;
   }
 
   // Writers (peers) currently alive by their liveliness QoS.
   int aliveWriters() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return alive_writers_;
+    int count = 0;
+    for (const auto& slot : slots_) count += slot->alive_writers;
+    return count;
   }
 
-  eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
+  // The (first) DataReader, for its QoS.
+  eprosima::fastdds::dds::DataReader* raw() const { return slots_.front()->reader; }
 
  private:
-  static eprosima::fastdds::dds::TopicDataType* makeType() { return new CheckedType<T>(); }
+  // One DataReader in one partition with its listener; `key`: the only agent id that may be written there.
+  struct Slot : eprosima::fastdds::dds::DataReaderListener {
+    Slot(Reader& r, std::string p, std::optional<std::uint32_t> k) : owner(r), partition(std::move(p)), key(k) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* r) override { owner.onData(*this, r); }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+      owner.onMatched(status);
+    }
+    void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+      owner.onLiveliness(*this, status);
+    }
+    Reader& owner;
+    const std::string partition;
+    const std::optional<std::uint32_t> key;
+    Participant::FilteredTopic filtered;
+    eprosima::fastdds::dds::DataReader* reader = nullptr;
+    int alive_writers = 0;  // under owner.mutex_
+  };
 
-  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+  static eprosima::fastdds::dds::TopicDataType* makeType() { return new CheckedType<T>(); }
+  std::string profile() const { return options_.profile.empty() ? options_.topic_name : options_.profile; }
+
+  void open(eprosima::fastdds::dds::Topic* topic, const eprosima::fastdds::dds::DataReaderQos& qos,
+            const std::string& partition, std::optional<std::uint32_t> key) {
+    auto slot = std::make_unique<Slot>(*this, partition, key);
+    eprosima::fastdds::dds::Subscriber* subscriber = participant_.subscriber(partition);
+    slot->filtered = participant_.agentFiltered(topic);
+    eprosima::fastdds::dds::TopicDescription* source = topic;
+    if (slot->filtered.topic != nullptr) source = slot->filtered.topic;
+    slot->reader = subscriber->create_datareader(source, qos, slot.get());
+    if (slot->reader == nullptr) {
+      participant_.deleteFiltered(slot->filtered);
+      throw DdsError("could not create a reader on " + options_.topic_name + " in partition '" + partition +
+                     "' with the QoS of profile '" + profile() + "' in " + participant_.options().qos_file +
+                     (participant_.options().secure() ? " (or this participant's permissions forbid it)" : ""));
+    }
+    slots_.push_back(std::move(slot));
+  }
+
+  void close() {
+    for (auto& slot : slots_) {
+      slot->reader->set_listener(nullptr);
+      participant_.subscriber(slot->partition)->delete_datareader(slot->reader);
+      participant_.deleteFiltered(slot->filtered);
+    }
+    slots_.clear();
+  }
+
+  void onData(const Slot& slot, eprosima::fastdds::dds::DataReader* reader) {
     T sample;
     eprosima::fastdds::dds::SampleInfo info;
     bool any = false;
@@ -197,8 +254,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
         sample = T();
         continue;
       }
-      if (options_.only_key && Traits::key(sample) != *options_.only_key) {
-        ++foreign_;
+      if (slot.key && Traits::key(sample) != *slot.key) {
+        ++foreign_[Traits::key(sample)];
         continue;
       }
       if (!owns(sample, info.publication_handle)) {
@@ -244,8 +301,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
 
   // A writer that is gone (unmatched: it left, or its lease expired) gives up what it owned.
-  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+  void onMatched(const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) {
     if (status.current_count_change >= 0) return;
     const auto gone = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle).guidPrefix;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -254,31 +310,28 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
     }
   }
 
-  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
-                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+  void onLiveliness(Slot& slot, const eprosima::fastdds::dds::LivelinessChangedStatus& status) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      alive_writers_ = status.alive_count;
+      slot.alive_writers = status.alive_count;
     }
     if (options_.wakeup != nullptr) options_.wakeup->notify();
   }
 
   Participant& participant_;
   ReaderOptions options_;
-  Participant::FilteredTopic filtered_;
-  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  const std::function<bool(const T&)> pin_check_;
   mutable std::mutex mutex_;
+  std::vector<std::unique_ptr<Slot>> slots_;  // made by the constructor, fixed after it
   std::map<std::uint32_t, T> latest_;
   std::deque<Received> queue_;
   std::uint64_t received_ = 0;
   std::uint64_t overflowed_ = 0;
-  std::uint64_t foreign_ = 0;
+  std::map<std::uint32_t, std::uint64_t> foreign_;
   std::uint64_t malformed_ = 0;
   std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
   std::map<std::uint32_t, std::uint64_t> pins_;  // writers that held the key (0: topic) in turn
   std::map<std::uint32_t, std::uint64_t> intruders_;
-  std::function<bool(const T&)> pin_check_;
-  int alive_writers_ = 0;
 };
 
 }  // namespace swarm::dds

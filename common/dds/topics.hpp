@@ -17,25 +17,28 @@ namespace swarm::dds {
 template <class T>
 struct TopicTraits;
 
-#define SKYSWARM_TOPIC(Type, topic_name)                                                \
+// `per_agent`: one vehicle's data, written in that agent's partition (agentPartition(agent_id), see
+// participant.hpp); otherwise the world's, in the default partition.
+#define SKYSWARM_TOPIC(Type, topic_name, per_agent)                                     \
   template <>                                                                           \
   struct TopicTraits<::swarm::Type> {                                                   \
     using PubSubType = ::swarm::Type##PubSubType;                                       \
     static constexpr const char* kTopic = topic_name;                                   \
     static constexpr const char* kTypeName = "swarm::" #Type;                           \
+    static constexpr bool kPerAgent = per_agent;                                        \
     static std::uint32_t key(const ::swarm::Type& sample) { return sample.agent_id(); } \
   };
 
-SKYSWARM_TOPIC(Clock, "swarm/clock")
-SKYSWARM_TOPIC(GroundTruth, "swarm/ground_truth")
-SKYSWARM_TOPIC(LidarScan, "swarm/lidar")
-SKYSWARM_TOPIC(ControlCommand, "swarm/control")
-SKYSWARM_TOPIC(CollisionEvent, "swarm/collision")
-SKYSWARM_TOPIC(Pose, "swarm/pose")
-SKYSWARM_TOPIC(Path, "swarm/path")
-SKYSWARM_TOPIC(Priority, "swarm/priority")
-SKYSWARM_TOPIC(Trajectory, "swarm/trajectory")
-SKYSWARM_TOPIC(Status, "swarm/status")
+SKYSWARM_TOPIC(Clock, "swarm/clock", false)
+SKYSWARM_TOPIC(GroundTruth, "swarm/ground_truth", true)
+SKYSWARM_TOPIC(LidarScan, "swarm/lidar", true)
+SKYSWARM_TOPIC(ControlCommand, "swarm/control", true)
+SKYSWARM_TOPIC(CollisionEvent, "swarm/collision", false)
+SKYSWARM_TOPIC(Pose, "swarm/pose", true)
+SKYSWARM_TOPIC(Path, "swarm/path", true)
+SKYSWARM_TOPIC(Priority, "swarm/priority", true)
+SKYSWARM_TOPIC(Trajectory, "swarm/trajectory", true)
+SKYSWARM_TOPIC(Status, "swarm/status", true)
 
 #undef SKYSWARM_TOPIC
 

@@ -5,6 +5,7 @@
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
+#include <cstdint>
 #include <string>
 
 #include "common/dds/participant.hpp"
@@ -18,10 +19,13 @@ class Writer {
  public:
   using Traits = TopicTraits<T>;
 
-  // `partition`: "" for the default partition; agentPartition(K) for agent K's own data (participant.hpp).
+  // `partition`: "" for the default partition; agentPartition(K) for agent K's data (participant.hpp).
   explicit Writer(Participant& participant, const std::string& topic_name = Traits::kTopic,
                   const std::string& partition = "")
       : participant_(participant), partition_(partition) {
+    if (Traits::kPerAgent && partition_.empty()) {  // no reader would hear it (participant.hpp)
+      throw DdsError(topic_name + " is one vehicle's topic: its writer belongs in that agent's partition");
+    }
     auto* topic = participant.topic(topic_name, Traits::kTypeName, &makeType);
     eprosima::fastdds::dds::DataWriterQos qos;
     if (participant.publisher(partition_)->get_datawriter_qos_from_profile(profileFor(topic_name), qos) !=
@@ -31,9 +35,15 @@ class Writer {
     sizeWriter(qos, participant.options());
     writer_ = participant.publisher(partition_)->create_datawriter(topic, qos);
     if (writer_ == nullptr) {
-      throw DdsError("could not create a writer on " + topic_name + " with the QoS of profile '" +
-                     profileFor(topic_name) + "' in " + participant.options().qos_file);
+      throw DdsError("could not create a writer on " + topic_name + " in partition '" + partition_ +
+                     "' with the QoS of profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file +
+                     (participant.options().secure() ? " (or this participant's permissions forbid it)" : ""));
     }
+  }
+  // Agent `agent_id`'s writer of its own data: in its partition, where readers take only that id.
+  Writer(Participant& participant, std::uint32_t agent_id)
+      : Writer(participant, Traits::kTopic, agentPartition(agent_id)) {
+    static_assert(Traits::kPerAgent, "the world's topics are written in the default partition");
   }
   ~Writer() { participant_.publisher(partition_)->delete_datawriter(writer_); }
   Writer(const Writer&) = delete;

@@ -113,22 +113,23 @@ class WorldNode {
         options_(options),
         sim_(sc),
         recorder_(sc),
-        participant_(dds_options.forAgents(sc.agentIds()), "swarm-world"),
+        participant_(dds_options.forAgents(sc.agentIds()).as(dds::kWorldIdentity), "swarm-world"),
         clock_w_(participant_),
         collision_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
         // In realtime best effort: a lost command must not hold back the ones after it.
-        command_r_(participant_, {65536, std::nullopt, "", &wakeup_, "", options.lockstep ? "" : "swarm/control/realtime",
-                                  dds::WriterPin::kPerKey}),
+        // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
+        // must not lock the agent out). (sim_ and sc_ are made before command_r_.)
+        command_r_(participant_,
+                   {65536, std::nullopt, "", &wakeup_, "", options.lockstep ? "" : "swarm/control/realtime",
+                    dds::WriterPin::kPerKey},
+                   [this](const ControlCommand& c) {
+                     return sim_.indexOf(c.agent_id()) >= 0 &&
+                            commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
+                   }),
         status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
-    // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
-    // must not lock the agent out).
-    command_r_.pinOnlyWhen(
-        [this](const ControlCommand& c) {
-          return sim_.indexOf(c.agent_id()) >= 0 && commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
-        });
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
     // Each vehicle's ground truth and scans go to its own partition: over the wire, agent K receives only its
     // own (a scan is ~50-100 kB, 10 Hz; every agent receiving every scan cost N times the lidar bandwidth).
@@ -206,6 +207,7 @@ class WorldNode {
     clock_w_.waitForAcknowledgments(1.0);
     MissionRecorder::Context ctx;
     ctx.clock = options_.lockstep ? "lockstep" : "realtime";
+    ctx.secure = participant_.options().secure();
     ctx.sim_time_s = sim_.time();
     ctx.wall_time_s = seconds(WallClock::now() - wall_start);
     ctx.timed_out = timed_out;
@@ -357,6 +359,11 @@ class WorldNode {
     }
     for (const auto& [id, n] : command_r_.unknownIds()) {
       for (std::uint64_t& seen = command_unknown_[id]; seen < n; ++seen) reject(id, "unknown agent id");
+    }
+    for (const auto& [id, n] : command_r_.foreign()) {
+      for (std::uint64_t& seen = command_foreign_[id]; seen < n; ++seen) {
+        reject(id, "written in another agent's partition");
+      }
     }
     for (const auto& received : command_r_.takeReceived()) {
       const ControlCommand& c = received.sample;
@@ -675,6 +682,7 @@ class WorldNode {
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id
   std::map<std::uint32_t, std::uint64_t> command_unknown_;    // refused by the agent id filter, counted so far
+  std::map<std::uint32_t, std::uint64_t> command_foreign_;    // under another agent's writer, counted so far
   std::uint64_t command_malformed_ = 0;                       // counted so far
   std::uint64_t refused_writes_ = 0;
   dds::Reader<Status> status_r_;

@@ -175,6 +175,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["scenario"] = scenario_.name;
   j["success"] = success();
   j["clock"] = c.clock;
+  j["secure"] = c.secure;
   j["sim_time_s"] = c.sim_time_s;
   j["wall_time_s"] = c.wall_time_s;
   j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};

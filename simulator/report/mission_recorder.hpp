@@ -67,6 +67,7 @@ class MissionRecorder {
 
   struct Context {
     std::string clock;          // "lockstep" or "realtime"
+    bool secure = false;        // under DDS Security
     double sim_time_s = 0.0;
     double wall_time_s = 0.0;
     bool timed_out = false;

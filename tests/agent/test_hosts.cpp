@@ -317,6 +317,37 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
   expectSafeSuccess(r);
 }
 
+// DDS Security across hosts (credentials from scripts/make-certs, the same folder on every host): with
+// multicast discovery, and with announcements to named peers instead (the compose set-up, where multicast does
+// not carry and Fast DDS 2.9's discovery server has no security).
+std::string headOnCerts() {
+  static const std::string dir = [] {
+    const std::string d = test::makeTempDir("skyswarm-hosts-certs") + "/swarm";
+    std::string out;
+    EXPECT_EQ(test::runCommand({"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs", d, "1", "2"}, &out,
+                               120.0),
+              0)
+        << out;
+    return d;
+  }();
+  return dir;
+}
+
+TEST_F(Hosts, SecureWithMulticastDiscovery) {
+  const HostsRun r = fly(*net_, "head-on-2", 2, {"--secure", headOnCerts()}, {"--secure", headOnCerts()});
+  expectSafeSuccess(r);
+  EXPECT_EQ(r.report["secure"], true);
+}
+
+TEST_F(Hosts, SecureWithAnnouncementsToNamedPeers) {
+  const std::string peers =
+      PrivateNetwork::address(0) + "," + PrivateNetwork::address(1) + "," + PrivateNetwork::address(2);
+  const std::vector<std::string> extra = {"--secure", headOnCerts(), "--peers", peers};
+  const HostsRun r = fly(*net_, "head-on-2", 2, extra, extra);
+  expectSafeSuccess(r);
+  EXPECT_EQ(r.report["secure"], true);
+}
+
 // Realtime across hosts with every packet every host sends delayed, and some lost (the fault tests' link
 // faults): the loop delay is predicted (agent/control/latency_predictor), lost samples are repaired by
 // reliable DDS or superseded by the next one.

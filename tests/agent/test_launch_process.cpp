@@ -114,25 +114,26 @@ TEST(Launch, InvalidPeerSamplesAreRejectedCountedAndChangeNothing) {
     dds::DdsOptions o;
     o.resolve(test::claimDomain(), "localhost", "");
     dds::Participant p(o, "rogue");
-    dds::Writer<Pose> w(p);
-    dds::Writer<Path> pw(p);
-    dds::Writer<Trajectory> tw(p);
-    dds::Writer<Priority> qw(p);
+    // Each sample in the partition of the agent it claims to be from; the stranger's in agent 2's.
+    dds::Writer<Pose> w2(p, 2), w3(p, 3);
+    dds::Writer<Path> pw(p, 2);
+    dds::Writer<Trajectory> tw(p, 1);
+    dds::Writer<Priority> qw(p, 3);
     for (unsigned long long seq = 1u << 20; !done; ++seq) {
       Pose bad;
       bad.agent_id(2);
       bad.header().seq(seq);
       bad.position().x(std::nan(""));
-      w.write(bad);
+      w2.write(bad);
       Pose stranger;
       stranger.agent_id(77);  // not in the scenario
       stranger.header().seq(seq);
-      w.write(stranger);
+      w2.write(stranger);
       Pose negative;
       negative.agent_id(3);
       negative.header().seq(seq);
       negative.position_sigma(-1.0);
-      w.write(negative);
+      w3.write(negative);
       // Plans: a waypoint that is no number, a spline of order 0, a request about a stranger, and a valid
       // path from a stranger; with far-off versions that must neither open a barrier nor shadow real samples.
       Path path;
@@ -190,7 +191,7 @@ TEST(Launch, ASecondProcessSpeakingForTheWorldOrAnAgentIsIgnored) {
     dds::Reader<Clock> clock(p);
     dds::Writer<Clock> clock_w(p);
     dds::Writer<GroundTruth> truth_w(p, dds::TopicTraits<GroundTruth>::kTopic, dds::agentPartition(2));
-    dds::Writer<ControlCommand> command_w(p);
+    dds::Writer<ControlCommand> command_w(p, 1);
     const Scenario sc = loadScenarioFile(kScenario);
     for (unsigned long long seq = 1u << 30; !done; ++seq) {
       const auto c = clock.latest(0);

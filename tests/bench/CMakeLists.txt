@@ -16,3 +16,6 @@ skyswarm_benchmark(bench_back_end SOURCES bench_back_end.cpp DEPS swarm_back_end
 # Whole missions through seeded forests with swarm-launch (minutes; prints the path-efficiency table).
 skyswarm_benchmark(bench_forest SOURCES bench_forest.cpp DEPS swarm_common nlohmann_json::nlohmann_json)
 add_dependencies(bench_forest swarm-launch)
+# What DDS Security costs: round trips between two processes and the CPU per tick of missions, plain and secure.
+skyswarm_benchmark(bench_security SOURCES bench_security.cpp DEPS swarm_dds swarm_common nlohmann_json::nlohmann_json)
+add_dependencies(bench_security swarm-launch)

@@ -5,6 +5,11 @@
 //   publish-oversized-path
 //                  as a writer that ignores the IDL's bounds: swarm/path version 1 of agent 1 with more
 //                  waypoints than MAX_WAYPOINTS (a type that declares no bound), then a valid version 2
+//   inject         a participant that forges the swarm: every 5 ms an ended swarm/clock, agent 2's swarm/pose
+//                  and swarm/path (in its partition) and full-throttle swarm/control for agent 1; reads
+//                  swarm/clock and swarm/pose. Prints "READY", and at the end
+//                  "HEARD <participants> <endpoints> <samples> WROTE <rounds>": the other participants it
+//                  discovered, their readers and writers it discovered, and their samples it read
 // Each mode runs until SIGTERM or --seconds pass. Uses the localhost profile and the given domain.
 #include <CLI/CLI.hpp>
 
@@ -15,6 +20,10 @@
 #include <thread>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/reader/ReaderDiscoveryInfo.h>
+#include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -55,6 +64,33 @@ swarm::Path makePath(std::uint32_t version, std::size_t waypoints) {
   return p;
 }
 
+// What the participant learns of others (not of itself).
+struct DiscoveryCounter : eprosima::fastdds::dds::DomainParticipantListener {
+  using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant* p,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT &&
+        info.info.m_guid.guidPrefix != p->guid().guidPrefix) {
+      ++participants;
+    }
+  }
+  void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant* p,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER &&
+        info.info.guid().guidPrefix != p->guid().guidPrefix) {
+      ++endpoints;
+    }
+  }
+  void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant* p,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER &&
+        info.info.guid().guidPrefix != p->guid().guidPrefix) {
+      ++endpoints;
+    }
+  }
+  std::atomic<int> participants{0}, endpoints{0};
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,21 +98,22 @@ int main(int argc, char** argv) {
   std::string mode;
   double seconds = 30.0;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("mode", mode)->required()->check(CLI::IsMember({"echo", "publish-paths", "publish-scans", "publish-oversized-path"}));
+  app.add_option("mode", mode)->required()->check(CLI::IsMember({"echo", "publish-paths", "publish-scans", "publish-oversized-path", "inject"}));
   app.add_option("--seconds", seconds);
   dds_flags.addTo(app);
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
 
-  swarm::dds::Participant participant(dds_flags.finish(), "swarm_test_peer");
+  DiscoveryCounter discovery;
+  swarm::dds::Participant participant(dds_flags.finish(), "swarm_test_peer", &discovery);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   auto running = [&] { return !g_stop && std::chrono::steady_clock::now() < deadline; };
 
   if (mode == "echo") {
     swarm::Wakeup wakeup;
     swarm::dds::Reader<swarm::Pose> reader(participant, {256, std::nullopt, "", &wakeup, "", ""});
-    swarm::dds::Writer<swarm::Pose> writer(participant);
+    swarm::dds::Writer<swarm::Pose> writer(participant, 101);
     std::cout << "READY" << std::endl;
     while (running()) {
       wakeup.waitFor([&] { return reader.received() > 0 || !running(); }, std::chrono::milliseconds(100));
@@ -86,8 +123,50 @@ int main(int argc, char** argv) {
         writer.write(p);
       }
     }
+  } else if (mode == "inject") {
+    swarm::dds::ReaderOptions queued;
+    queued.queue_capacity = 1 << 16;
+    swarm::dds::Reader<swarm::Clock> clock(participant, queued);
+    swarm::dds::Reader<swarm::Pose> poses(participant, queued);
+    swarm::dds::Writer<swarm::Clock> clock_w(participant);
+    swarm::dds::Writer<swarm::Pose> pose_w(participant, 2);
+    swarm::dds::Writer<swarm::Path> path_w(participant, 2);
+    swarm::dds::Writer<swarm::ControlCommand> command_w(participant, 1);
+    std::cout << "READY" << std::endl;
+    unsigned long long rounds = 0;
+    for (unsigned long long seq = 1ull << 40; running(); ++seq, ++rounds) {
+      swarm::Clock end;
+      end.header().seq(seq);
+      end.tick(seq);
+      end.phase(swarm::PHASE_ENDED);
+      clock_w.write(end);
+      swarm::Pose pose;
+      pose.agent_id(2);
+      pose.header().seq(seq);
+      pose.orientation().w(1.0);
+      pose_w.write(pose);
+      swarm::Path path = makePath(static_cast<std::uint32_t>(seq), 2);
+      path.agent_id(2);
+      path_w.write(path);
+      swarm::ControlCommand cmd;
+      cmd.agent_id(1);
+      cmd.header().seq(seq);
+      cmd.rotor_speed({2000.0, 2000.0, 2000.0, 2000.0});
+      cmd.armed(true);
+      command_w.write(cmd);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    const auto own = participant.raw()->guid().guidPrefix;
+    int theirs = 0;
+    for (const auto& r : clock.takeReceived()) theirs += r.writer != own;
+    for (const auto& r : poses.takeReceived()) theirs += r.writer != own;
+    std::cout << "HEARD " << discovery.participants << " " << discovery.endpoints << " " << theirs << " WROTE "
+              << rounds << std::endl;
   } else if (mode == "publish-paths") {
-    swarm::dds::Writer<swarm::Path> writer(participant);
+    std::vector<std::unique_ptr<swarm::dds::Writer<swarm::Path>>> writers;  // each agent's, in its partition
+    for (std::uint32_t id = 1; id <= 3; ++id) {
+      writers.push_back(std::make_unique<swarm::dds::Writer<swarm::Path>>(participant, id));
+    }
     for (std::uint32_t version = 1; version <= 5; ++version) {
       for (std::uint32_t id = 1; id <= 3; ++id) {
         swarm::Path p;
@@ -101,7 +180,7 @@ int main(int argc, char** argv) {
           v.y(w);
           p.waypoints().push_back(v);
         }
-        writer.write(p);
+        writers[id - 1]->write(p);
       }
     }
     std::cout << "PUBLISHED" << std::endl;
@@ -113,16 +192,17 @@ int main(int argc, char** argv) {
     if (type.register_type(participant.raw()) != ReturnCode_t::RETCODE_OK) return 1;
     fdds::Topic* topic = participant.raw()->create_topic("swarm/path", type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     fdds::DataWriterQos qos;
-    participant.publisher()->get_datawriter_qos_from_profile("swarm/path", qos);
+    fdds::Publisher* publisher = participant.publisher(swarm::dds::agentPartition(1));
+    publisher->get_datawriter_qos_from_profile("swarm/path", qos);
     qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
-    fdds::DataWriter* writer = participant.publisher()->create_datawriter(topic, qos);
+    fdds::DataWriter* writer = publisher->create_datawriter(topic, qos);
     if (topic == nullptr || writer == nullptr) return 1;
     swarm::Path oversized = makePath(1, swarm::MAX_WAYPOINTS + 1000);
     swarm::Path valid = makePath(2, 3);
     if (!writer->write(&oversized) || !writer->write(&valid)) return 1;
     std::cout << "PUBLISHED" << std::endl;
     while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    participant.publisher()->delete_datawriter(writer);
+    publisher->delete_datawriter(writer);
   } else {
     // Each agent's scans in its own partition, as the world writes them; plus a forger that writes agent 3's
     // key into agent 2's partition.

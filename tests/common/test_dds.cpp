@@ -66,8 +66,8 @@ TEST(Dds, TwoProcessesExchangeKeyedSamples) {
   const dds::DdsOptions options = testOptions();
   dds::Participant participant(options, "test_dds");
   Wakeup wakeup;
-  dds::Reader<Pose> reader(participant, {0, std::nullopt, "", &wakeup, "", ""});
-  dds::Writer<Pose> writer(participant);
+  dds::Reader<Pose> reader(participant, {0, std::nullopt, "", &wakeup, "", ""});  // a tool's: every partition
+  dds::Writer<Pose> writer(participant, 1);
   auto peer = startPeer("echo", options);
   expectLine(*peer, "READY");
   // Wait for the peer's reader and writer to match ours, both directions.
@@ -149,7 +149,7 @@ TEST(Dds, OwnDataArrivesOnlyInTheAgentsPartition) {
   for (const LidarScan& s : reader.take()) EXPECT_EQ(s.agent_id(), 2u);
   // Agents 1's and 3's partitions never reach the reader; the forged key in agent 2's partition does, and is
   // dropped.
-  EXPECT_GT(reader.foreign(), 0u);
+  EXPECT_EQ(reader.foreign().count(3), 1u);
   EXPECT_EQ(reader.matchedWriters(), 2) << "agent 2's writer and the forger, nobody else's";
   EXPECT_EQ(watcher.matchedWriters(), 4);
   EXPECT_EQ(peer->stop(), 0);
@@ -191,7 +191,7 @@ std::vector<std::string> ownSocketAddresses(int* inspected) {
 TEST(Dds, LocalhostProfileOpensSocketsOnLoopbackOnly) {
   const dds::DdsOptions options = testOptions();
   dds::Participant participant(options, "test_dds_sockets");
-  dds::Writer<Pose> writer(participant);
+  dds::Writer<Pose> writer(participant, 1);
   dds::Reader<Pose> reader(participant);
   writer.write(makePose(1, 1));
   std::this_thread::sleep_for(300ms);  // let discovery open whatever it opens
@@ -266,7 +266,7 @@ TEST(Dds, ResourceLimitsComeFromTheScenariosAgents) {
   const dds::DdsOptions options = testOptions();
   dds::Participant sized(options.forAgents({1, 2, 3}), "test_dds_sized");
   const dds::Reader<Pose> pose_reader(sized);
-  const dds::Writer<Path> path_writer(sized);
+  const dds::Writer<Path> path_writer(sized, 1);
   const auto r = pose_reader.raw()->get_qos().resource_limits();
   EXPECT_EQ(r.max_instances, 4);
   EXPECT_EQ(r.max_samples_per_instance, 4);  // the profile's keep-last 4
@@ -288,11 +288,14 @@ TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
   Wakeup wakeup;
   dds::Reader<Pose> reader(participant, {1024, std::nullopt, "", &wakeup, "", ""});
   dds::Participant forger_participant(options, "test_dds_forger");
-  dds::Writer<Pose> forger(forger_participant);
-  ASSERT_TRUE(wakeup.waitFor([&] { return forger.matchedReaders() >= 1; }, 20s));
+  dds::Writer<Pose> forger(forger_participant, 1);
+  dds::Writer<Pose> forger2(forger_participant, 2);
+  ASSERT_TRUE(wakeup.waitFor([&] { return forger.matchedReaders() >= 1 && forger2.matchedReaders() >= 1; }, 20s));
   for (std::uint32_t id = 100; id < 140; ++id) forger.write(makePose(id, 1));
-  for (std::uint32_t id = 1; id <= 2; ++id) forger.write(makePose(id, 7));
-  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(1) && reader.latest(2); }, 20s))
+  forger.write(makePose(1, 7));
+  forger2.write(makePose(2, 7));
+  forger.write(makePose(2, 9));  // agent 2's id from agent 1's partition
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(1) && reader.latest(2) && !reader.foreign().empty(); }, 20s))
       << "the real agents' samples never arrived behind " << reader.latestAll().size() << " other keys";
   EXPECT_EQ(reader.latest(1)->header().seq(), 7u);
   EXPECT_EQ(reader.latest(2)->header().seq(), 7u);
@@ -301,6 +304,7 @@ TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
   EXPECT_EQ(unknown.size(), 40u);
   EXPECT_EQ(unknown.count(100), 1u);
   EXPECT_EQ(unknown.at(139), 1u);
+  EXPECT_EQ(reader.foreign(), (std::map<std::uint32_t, std::uint64_t>{{2, 1}})) << "dropped, counted, by its id";
 }
 
 std::set<std::string> shmFiles() {
@@ -325,7 +329,7 @@ TEST(Dds, AKilledParticipantsSharedMemoryIsRemovedAndALiveOnesStays) {
   Wakeup wakeup;
   auto reader_ptr =
       std::make_unique<dds::Reader<Pose>>(participant, dds::ReaderOptions{0, std::nullopt, "", &wakeup, "", ""});
-  auto writer_ptr = std::make_unique<dds::Writer<Pose>>(participant);
+  auto writer_ptr = std::make_unique<dds::Writer<Pose>>(participant, 1);
   dds::Reader<Pose>& reader = *reader_ptr;
   dds::Writer<Pose>& writer = *writer_ptr;
   // This participant's files: its domain's ports (nobody else is on it yet) and the segments this process

@@ -189,6 +189,28 @@ TEST(Docker, ComposeFliesTheDefaultMissionInContainersOnAnInternalNetwork) {
     up_log = out;
     engine.docker({"network", "inspect", "-f", "{{.Internal}}", project + "_swarm"}, &network);
   }
+  // The same swarm under DDS Security (make-compose --secure: credentials mounted, discovery by named peers).
+  const std::string secure_file = dir + "/compose-secure.yaml";
+  const std::vector<std::string> secure_compose = {"docker-compose", "--project-name", project + "-secure", "--file",
+                                                   secure_file};
+  int secure_up = -1;
+  std::string secure_log;
+  if (built == 0) {
+    EXPECT_EQ(test::runCommand({kSource + "/deploy/make-compose", "--secure", dir + "/certs", "forest-3", secure_file,
+                                dir + "/out-secure"},
+                               &out, 60.0, composeEnv(image)),
+              0)
+        << out;
+    std::vector<std::string> cmd = secure_compose;
+    cmd.insert(cmd.end(), {"up", "--no-build", "--exit-code-from", "world"});
+    const auto t0 = std::chrono::steady_clock::now();
+    secure_up = test::runCommand(cmd, &secure_log, 900.0);
+    std::printf("docker-compose up (secure): exit %d in %.0f s\n", secure_up,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    cmd = secure_compose;
+    cmd.insert(cmd.end(), {"down", "--volumes", "--remove-orphans"});
+    test::runCommand(cmd, &out, 300.0);
+  }
   // Everything the test made goes, whatever happened above.
   composeRun({"down", "--volumes", "--remove-orphans", "--rmi", "all"}, 300.0);
   for (int pass = 0; pass < 5; ++pass) {  // an image goes only after its children: leaves first, then parents
@@ -217,6 +239,17 @@ TEST(Docker, ComposeFliesTheDefaultMissionInContainersOnAnInternalNetwork) {
   std::printf("mission in containers: %s, %.1f s sim in %.1f s wall, min separation %.2f m\n",
               r.value("success", false) ? "SUCCESS" : "FAILED", r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0),
               r["min_separation_m"].is_number() ? r["min_separation_m"].get<double>() : -1.0);
+
+  const std::string secure_report = test::slurp(dir + "/out-secure/report.json");
+  ASSERT_FALSE(secure_report.empty()) << secure_log.substr(secure_log.size() > 8000 ? secure_log.size() - 8000 : 0);
+  const nlohmann::json sr = nlohmann::json::parse(secure_report);
+  EXPECT_EQ(secure_up, 0) << secure_log.substr(secure_log.size() > 8000 ? secure_log.size() - 8000 : 0);
+  test::expectSafeSuccess(sr);
+  EXPECT_EQ(sr["secure"], true);
+  EXPECT_EQ(test::slurp(dir + "/out-secure/ground_truth.csv"), test::slurp(dir + "/out/ground_truth.csv"))
+      << "the secure mission flew differently";
+  std::printf("secure mission in containers: %s, %.1f s wall\n", sr.value("success", false) ? "SUCCESS" : "FAILED",
+              sr.value("wall_time_s", 0.0));
   fs::remove_all(dir);
 }
 

@@ -8,7 +8,8 @@
  *   TRAJ <agent> <version> <order> <control points> <knot interval> <start time>
  *   STATUS <agent> <version> <state> <goal reached>
  * and writes swarm/control samples the world must decode and refuse: every 100 ms one from agent 999 (not in
- * any scenario) and one from agent 1 with a non-finite rotor speed. Prints "READY" first and "WROTE <n>" at
+ * any scenario) and one from agent 1 with a non-finite rotor speed. Agents write in their partitions
+ * ("agent-K"): the readers read in every partition ("*"), the writer in agent 1's. Prints "READY" first and "WROTE <n>" at
  * the end; exits 0 after SECONDS, 2 on a DDS error. */
 #include <math.h>
 #include <stdio.h>
@@ -31,6 +32,7 @@ static dds_entity_t reader(dds_entity_t participant, const dds_topic_descriptor_
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   if (latched) dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
   dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
+  dds_qset_partition1(qos, "*");
   const dds_entity_t r = dds_create_reader(participant, topic, qos, NULL);
   dds_delete_qos(qos);
   return r;
@@ -85,6 +87,7 @@ int main(int argc, char** argv) {
   const dds_entity_t control_topic = dds_create_topic(participant, &swarm_ControlCommand_desc, "swarm/control", NULL, NULL);
   dds_qos_t* qos = dds_create_qos();
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_partition1(qos, "agent-1");
   const dds_entity_t control = dds_create_writer(participant, control_topic, qos, NULL);
   dds_delete_qos(qos);
   if (poses < 0 || paths < 0 || trajectories < 0 || status < 0 || control < 0) return 2;

@@ -51,12 +51,12 @@ int main(int argc, char** argv) {
   // Bad commands come from a second writer of this process (they pass as this agent's and must fail the
   // world's checks); an impostor is another process that sends well-formed commands under this agent's id.
   std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> rogue_writer;
-  if (bad_commands) rogue_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(link.participant());
+  if (bad_commands) rogue_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(link.participant(), id);
   std::unique_ptr<swarm::dds::Participant> impostor_participant;
   std::unique_ptr<swarm::dds::Writer<swarm::ControlCommand>> impostor_writer;
   if (impostor) {
     impostor_participant = std::make_unique<swarm::dds::Participant>(dds, "impostor");
-    impostor_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(*impostor_participant);
+    impostor_writer = std::make_unique<swarm::dds::Writer<swarm::ControlCommand>>(*impostor_participant, id);
   }
   std::uint64_t rogue_seq = 1u << 30;
 

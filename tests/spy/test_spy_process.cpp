@@ -108,7 +108,7 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
       dds::DdsOptions o;
       o.resolve(m.domain, "localhost", "");
       dds::Participant p(o, "impostor");
-      dds::Writer<Pose> w(p);
+      dds::Writer<Pose> w(p, 2);
       Pose pose;
       pose.agent_id(2);
       pose.header().seq(1);

@@ -1,0 +1,357 @@
+// DDS Security (common/dds/security.hpp) with the credentials scripts/make-certs makes: a participant without
+// credentials hears and changes nothing, an agent's credentials write only in its own partition, bad
+// credentials are refused before Fast DDS sees them, with the file and the reason, and a secure mission flies
+// exactly as the plain one.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <csignal>
+#include <cstdio>
+
+#include "common/core/process.hpp"
+#include "common/dds/reader.hpp"
+#include "common/dds/security.hpp"
+#include "common/dds/writer.hpp"
+#include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
+#include "tests/support/test_domain.hpp"
+
+namespace swarm {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+const std::vector<std::uint32_t> kAgents = {1, 2, 3};  // open_3.yaml's
+const std::string kScenario = test::dataPath("scenarios/open_3.yaml");
+
+std::string makeCerts(const std::string& dir, const std::vector<std::string>& args) {
+  std::vector<std::string> cmd = {"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs"};
+  cmd.insert(cmd.end(), args.begin(), args.end());
+  std::string output;
+  EXPECT_EQ(test::runCommand(cmd, &output, 120.0), 0) << output;
+  return dir;
+}
+
+// One swarm's credentials for agents 1..3, made once for the test process.
+const std::string& swarmCerts() {
+  static const std::string dir = [] {
+    const std::string d = test::makeTempDir("certs") + "/swarm";
+    return makeCerts(d, {d, "1", "2", "3"});
+  }();
+  return dir;
+}
+
+// A copy of them to spoil.
+std::string copyOfCerts() {
+  const std::string copy = test::makeTempDir("certs-copy") + "/swarm";
+  fs::copy(swarmCerts(), copy, fs::copy_options::recursive);
+  return copy;
+}
+
+dds::DdsOptions plainOptions(int domain) {
+  dds::DdsOptions o;
+  o.resolve(domain, "localhost", "");
+  return o.forAgents(kAgents);
+}
+
+dds::DdsOptions secureOptions(int domain, const std::string& identity, const std::string& dir = swarmCerts()) {
+  dds::DdsOptions o = plainOptions(domain);
+  o.resolveSecurity(dir);
+  return o.as(identity);
+}
+
+Pose makePose(std::uint32_t id, unsigned long long seq) {
+  Pose p;
+  p.agent_id(id);
+  p.header().seq(seq);
+  p.orientation().w(1.0);
+  return p;
+}
+
+constexpr unsigned long long kForged = 1ull << 40;  // the intruder's first sequence number
+
+// Polls `ready` until it holds or `timeout` passes (matching rings no Wakeup).
+template <class Pred>
+bool eventually(Pred ready, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!ready()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return true;
+}
+
+// A participant without credentials in a process of its own (tests/common/dds_peer.cpp, inject: forged clocks,
+// poses, plans and commands every 5 ms, for `seconds`).
+std::unique_ptr<ChildProcess> startIntruder(int domain, double seconds) {
+  ChildProcess::Options o;
+  o.capture_stdout = true;
+  auto peer = std::make_unique<ChildProcess>(
+      std::vector<std::string>{test::binPath("swarm_test_peer"), "inject", "--domain", std::to_string(domain),
+                               "--qos-profile", "localhost", "--seconds", std::to_string(seconds)},
+      o);
+  EXPECT_EQ(peer->readLine(20s).value_or("nothing"), "READY");
+  return peer;
+}
+
+// What the intruder heard of the others: "HEARD <participants> <endpoints> <samples> WROTE <rounds>".
+struct Heard {
+  int participants = -1, endpoints = -1, samples = -1, rounds = -1;
+};
+Heard finish(ChildProcess& intruder, std::chrono::seconds timeout) {
+  Heard h;
+  const std::string line = intruder.readLine(timeout).value_or("");
+  std::sscanf(line.c_str(), "HEARD %d %d %d WROTE %d", &h.participants, &h.endpoints, &h.samples, &h.rounds);
+  EXPECT_EQ(intruder.wait(10s), 0) << line;
+  return h;
+}
+
+TEST(Security, AParticipantWithoutCredentialsDiscoversReadsAndInjectsNothing) {
+  const int domain = test::claimDomain();
+  {  // The intruder does hear a plain swarm (so that the counts below prove something).
+    dds::Participant plain(plainOptions(domain).as(dds::kWorldIdentity), "plain-world");
+    dds::Writer<Clock> clock_w(plain);
+    auto intruder = startIntruder(domain, 2.0);
+    for (unsigned long long seq = 1; intruder->poll() == std::nullopt && seq < 1000; ++seq) {
+      Clock c;
+      c.header().seq(seq);
+      clock_w.write(c);
+      std::this_thread::sleep_for(20ms);
+    }
+    const Heard heard = finish(*intruder, 10s);
+    EXPECT_GT(heard.endpoints, 0);
+    EXPECT_GT(heard.samples, 0);
+  }
+  Wakeup wakeup;
+  dds::Participant world(secureOptions(domain, dds::kWorldIdentity), "secure-world");
+  dds::Writer<Clock> clock_w(world);
+  dds::Participant agent1(secureOptions(domain, dds::agentIdentity(1)), "secure-agent-1");
+  dds::Writer<Pose> pose_w(agent1, 1);
+  dds::ReaderOptions queued;
+  queued.queue_capacity = 4096;
+  queued.wakeup = &wakeup;
+  dds::Reader<Clock> clock_r(agent1, queued);
+  dds::Participant agent2(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2");
+  dds::Reader<Pose> pose_r(agent2, queued);
+  dds::Participant observer(secureOptions(domain, dds::kWorldIdentity), "secure-observer");  // reads commands
+  dds::Reader<ControlCommand> commands(observer, queued);
+  dds::Reader<Path> paths(observer, queued);
+
+  ASSERT_TRUE(eventually([&] { return pose_r.matchedWriters() >= 1 && clock_r.matchedWriters() >= 1; }, 30s))
+      << "the secure participants never matched";
+  auto intruder = startIntruder(domain, 4.0);
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  for (unsigned long long seq = 1; std::chrono::steady_clock::now() < end; ++seq) {
+    Clock c;
+    c.header().seq(seq);
+    c.tick(seq);
+    clock_w.write(c);
+    pose_w.write(makePose(1, seq));
+    std::this_thread::sleep_for(20ms);
+  }
+  const Heard heard = finish(*intruder, 10s);
+  // The intruder ran, and found nobody and read nothing.
+  EXPECT_GT(heard.rounds, 100);
+  // (It does see that participants exist: DDS Security leaves their announcements (SPDP) in the clear, as
+  // the authentication handshake needs them. Nothing after that: no topic, no endpoint, no sample.)
+  EXPECT_EQ(heard.endpoints, 0) << "participants seen: " << heard.participants;
+  EXPECT_EQ(heard.samples, 0);
+  // The swarm heard itself, and only itself.
+  EXPECT_EQ(pose_r.matchedWriters(), 1);
+  EXPECT_EQ(clock_r.matchedWriters(), 1);
+  EXPECT_EQ(commands.matchedWriters(), 0);
+  for (const Clock& c : clock_r.take()) EXPECT_LT(c.header().seq(), kForged) << "a forged clock was accepted";
+  for (const Pose& p : pose_r.take()) EXPECT_LT(p.header().seq(), kForged) << "a forged pose was accepted";
+  EXPECT_EQ(commands.received(), 0u);
+  EXPECT_EQ(paths.received(), 0u);
+}
+
+TEST(Security, AgentTwosCredentialsCannotPublishAsAgentThree) {
+  const int domain = test::claimDomain();
+  dds::Participant agent2(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2");
+  // Its permissions: its own partition only, none of the world's topics, its own data only.
+  try {
+    dds::Writer<Pose> as_three(agent2, 3);
+    ADD_FAILURE() << "agent 2 got a writer in agent 3's partition";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("permissions"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(dds::Writer<Clock>{agent2}, dds::DdsError);
+  EXPECT_THROW(dds::Writer<ControlCommand>(agent2, 3), dds::DdsError);
+  dds::ReaderOptions theirs;
+  theirs.only_key = 3;
+  EXPECT_THROW(dds::Reader<GroundTruth>(agent2, theirs), dds::DdsError);
+
+  // In its own partition, agent 3's id is dropped (and counted) by every reader: the partition is the writer's.
+  Wakeup wakeup;
+  dds::Participant agent1(secureOptions(domain, dds::agentIdentity(1)), "secure-agent-1");
+  dds::Reader<Pose> poses(agent1, {0, std::nullopt, "", &wakeup, "", ""});
+  dds::Writer<Pose> own(agent2, 2);
+  ASSERT_TRUE(eventually([&] { return own.matchedReaders() >= 1; }, 30s));
+  for (unsigned long long seq = 1; seq <= 20; ++seq) {
+    own.write(makePose(3, seq));
+    own.write(makePose(2, seq));
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(wakeup.waitFor([&] { return poses.latest(2) && poses.latest(2)->header().seq() == 20; }, 10s));
+  EXPECT_FALSE(poses.latest(3).has_value());
+  EXPECT_EQ(poses.foreign().count(3), 1u);
+  EXPECT_GT(poses.foreign()[3], 0u);
+}
+
+// What Participant's constructor says about bad credentials (std::invalid_argument: bad input).
+std::string refusal(const dds::DdsOptions& options) {
+  try {
+    dds::Participant p(options, "refused");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    return std::string("not as bad input: ") + e.what();
+  }
+  return "accepted";
+}
+
+TEST(Security, ExpiredOrWronglySignedCredentialsAreRefusedWithAClearError) {
+  const int domain = test::claimDomain();
+  const std::string dir = copyOfCerts();
+  makeCerts(dir, {"--reissue", "agent-1", "--start", "20200101000000Z", "--end", "20200102000000Z", dir});
+  std::string why = refusal(secureOptions(domain, dds::agentIdentity(1), dir));
+  EXPECT_NE(why.find(dir + "/agent-1/identity.pem"), std::string::npos) << why;
+  EXPECT_NE(why.find("expired"), std::string::npos) << why;
+  EXPECT_NE(why.find("2020"), std::string::npos) << why;
+
+  // Agent 2's certificate and key from another swarm's authority.
+  const std::string other = test::makeTempDir("certs-other") + "/swarm";
+  makeCerts(other, {other, "2"});
+  for (const char* f : {"identity.pem", "key.pem"}) {
+    fs::copy_file(other + "/agent-2/" + f, dir + "/agent-2/" + f, fs::copy_options::overwrite_existing);
+  }
+  why = refusal(secureOptions(domain, dds::agentIdentity(2), dir));
+  EXPECT_NE(why.find(dir + "/agent-2/identity.pem"), std::string::npos) << why;
+  EXPECT_NE(why.find("not accepted by the swarm's identity CA"), std::string::npos) << why;
+
+  // Agent 3 granting itself every agent's partition: edited, the signature no longer holds; signed anew with
+  // its own identity (a certificate of the swarm's), it is not the permissions CA's.
+  const std::string permissions = dir + "/agent-3/permissions.smime";
+  {
+    std::string text = test::slurp(permissions);
+    const std::size_t at = text.find("agent-3</partition>");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 7, "agent-*");
+    std::ofstream(permissions) << text;
+  }
+  why = refusal(secureOptions(domain, dds::agentIdentity(3), dir));
+  EXPECT_NE(why.find(permissions), std::string::npos) << why;
+  EXPECT_NE(why.find("not signed by the swarm's permissions CA"), std::string::npos) << why;
+  {
+    const std::string xml = dir + "/agent-3/permissions.xml";
+    std::string text = test::slurp(xml);
+    const std::size_t at = text.find("agent-3</partition>");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 7, "agent-*");
+    std::ofstream(xml) << text;
+    std::string out;
+    ASSERT_EQ(test::runCommand({"openssl", "smime", "-sign", "-text", "-in", xml, "-out", permissions, "-signer",
+                                dir + "/agent-3/identity.pem", "-inkey", dir + "/agent-3/key.pem"},
+                               &out),
+              0)
+        << out;
+  }
+  why = refusal(secureOptions(domain, dds::agentIdentity(3), dir));
+  EXPECT_NE(why.find(permissions), std::string::npos) << why;
+  EXPECT_NE(why.find("not signed by the swarm's permissions CA"), std::string::npos) << why;
+  std::printf("refused: %s\n", why.c_str());
+
+  // No such identity; no such folder.
+  why = refusal(secureOptions(domain, dds::agentIdentity(9), dir));
+  EXPECT_NE(why.find(dir + "/agent-9/identity.pem"), std::string::npos) << why;
+  dds::DdsOptions o;
+  EXPECT_THROW(o.resolveSecurity("/nonexistent/certs"), std::invalid_argument);
+
+  // A process says so and exits 2 (bad input).
+  std::string output;
+  EXPECT_EQ(test::runCommand({test::binPath("swarm-agent"), "--scenario", kScenario, "--id", "1", "--domain",
+                              std::to_string(domain), "--qos-profile", "localhost", "--secure", dir},
+                             &output, 60.0),
+            2)
+      << output;
+  EXPECT_NE(output.find("expired"), std::string::npos) << output;
+}
+
+TEST(Security, MakeCertsRefusesBadArgumentsAndNeverOverwrites) {
+  const std::string script = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs";
+  const std::string dir = test::makeTempDir("certs-args");
+  std::string out;
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {dir + "/a", "0"}, {dir + "/a", "1", "1"}, {dir + "/a", "x"}, {dir + "/a", "01"}, {dir + "/a"}}) {
+    std::vector<std::string> cmd = {"bash", script};
+    cmd.insert(cmd.end(), args.begin(), args.end());
+    EXPECT_EQ(test::runCommand(cmd, &out), 2) << ::testing::PrintToString(args) << out;
+    EXPECT_FALSE(fs::exists(dir + "/a/ca.pem")) << out;
+  }
+  // A swarm's folder is never made over: its CA would no longer be the one the identities were signed by.
+  const std::string ca = test::slurp(swarmCerts() + "/ca.pem");
+  EXPECT_EQ(test::runCommand({"bash", script, swarmCerts(), "1"}, &out), 2) << out;
+  EXPECT_NE(out.find(swarmCerts()), std::string::npos) << out;
+  EXPECT_EQ(test::slurp(swarmCerts() + "/ca.pem"), ca);
+}
+
+// A secure mission (credentials made by the launcher) with an intruder injecting clocks, poses, plans and
+// commands all along: it succeeds, nothing of the intruder's arrives anywhere, and the flight is the plain
+// mission's, bit for bit (lockstep does not depend on the transport). The spy reads it with its credentials
+// only.
+TEST(Security, ASecureMissionFliesAsThePlainOneAndHearsNoIntruder) {
+  const test::Launch plain = test::runLaunch(kScenario, {"--no-plot"});
+  ASSERT_EQ(plain.exit, 0) << plain.output;
+
+  const int domain = test::claimDomain();
+  const std::string certs = test::makeTempDir("certs-mission");
+  auto intruder = startIntruder(domain, 300.0);
+  test::Launch secure;
+  std::thread launch([&] { secure = test::runLaunch(kScenario, {"--no-plot", "--secure", certs}, 240.0, domain); });
+  // The spy with its credentials reads the swarm (without them it is one more intruder).
+  const auto made = std::chrono::steady_clock::now() + 120s;
+  while (!fs::exists(certs + "/spy/permissions.smime") && std::chrono::steady_clock::now() < made) {
+    std::this_thread::sleep_for(50ms);
+  }
+  std::string spied;
+  const auto spy = [&](const std::vector<std::string>& flags, const std::vector<std::string>& verb, std::string* out) {
+    std::vector<std::string> cmd = {test::binPath("swarm-spy"), "--domain", std::to_string(domain)};
+    cmd.insert(cmd.end(), flags.begin(), flags.end());
+    cmd.insert(cmd.end(), verb.begin(), verb.end());
+    return test::runCommand(cmd, out, 120.0);
+  };
+  const int spy_exit = spy({"--secure", certs}, {"echo", "swarm/pose", "--agent", "2", "--count", "3", "--timeout", "60"},
+                           &spied);
+  launch.join();
+  intruder->signal(SIGTERM);
+  const Heard heard = finish(*intruder, 20s);
+  EXPECT_EQ(spy_exit, 0) << spied;
+  EXPECT_NE(spied.find("agent_id: 2"), std::string::npos) << spied;
+  ASSERT_EQ(secure.exit, 0) << secure.output;
+  test::expectSafeSuccess(secure.report);
+  EXPECT_EQ(secure.report["secure"], true);
+  for (const char* f : {"ca.pem", "permissions-ca.pem", "governance.smime", "agent-3/identity.pem"}) {
+    EXPECT_TRUE(fs::exists(certs + "/" + f)) << f;
+  }
+  EXPECT_EQ(plain.report["secure"], false);
+  EXPECT_GT(heard.rounds, 100);
+  // (It does see that participants exist: DDS Security leaves their announcements (SPDP) in the clear, as
+  // the authentication handshake needs them. Nothing after that: no topic, no endpoint, no sample.)
+  EXPECT_EQ(heard.endpoints, 0) << "participants seen: " << heard.participants;
+  EXPECT_EQ(heard.samples, 0);
+  EXPECT_EQ(secure.report["rejected_commands"].value("total", 0), 0) << secure.report["rejected_commands"].dump();
+  for (const auto& a : secure.report["agents"]) EXPECT_EQ(a.value("agent_rejected_samples", -1), 0) << a.dump();
+  const std::string a = test::slurp(plain.out + "/ground_truth.csv"), b = test::slurp(secure.out + "/ground_truth.csv");
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "the secure mission flew differently";
+}
+
+}  // namespace
+}  // namespace swarm
