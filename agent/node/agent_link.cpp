@@ -424,9 +424,9 @@ void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
 // A sample the middleware refused is not announced in the next command (peers would wait for it forever in
 // lockstep): the topic's announced version goes back to the last one sent. Returns 0.
 template <class V>
-std::uint32_t AgentLink::unsent(const char* topic, V& announced, V previous) {
+std::uint32_t AgentLink::unsent(const char* topic, const std::string& why, V& announced, V previous) {
   ++refused_;
-  spdlog::warn("{}: a sample was refused (past an IDL bound, or by the middleware); it is not announced", topic);
+  spdlog::warn("{}: a sample was refused ({}); it is not announced", topic, why);
   announced = previous;
   return 0;
 }
@@ -477,7 +477,7 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   c.pose_seq(pose_seq_);
   if (!control_->write(c)) {
     ++refused_;
-    spdlog::warn("swarm/control: the middleware refused the command for tick {}", tick.tick);
+    spdlog::warn("swarm/control: the command for tick {} was refused ({})", tick.tick, control_->lastRefusal());
   }
 }
 
@@ -491,7 +491,7 @@ void AgentLink::publishPose(double stamp, const OwnState& e, double position_sig
   p.velocity(toIdl(e.velocity));
   p.orientation(toIdl(e.orientation));
   p.position_sigma(position_sigma);
-  if (!pose_->write(p)) unsent("swarm/pose", pose_seq_, previous);
+  if (!pose_->write(p)) unsent("swarm/pose", pose_->lastRefusal(), pose_seq_, previous);
 }
 
 void AgentLink::publishStatus(double stamp, const StatusReport& r) {
@@ -514,7 +514,7 @@ void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   s.refused_writes(static_cast<std::uint32_t>(refused_));
   s.replans(static_cast<std::uint32_t>(r.replans));
   if (!status_->write(s)) {
-    unsent("swarm/status", status_version_, status_version_ - 1);
+    unsent("swarm/status", status_->lastRefusal(), status_version_, status_version_ - 1);
     --status_seq_;
   }
 }
@@ -532,7 +532,7 @@ std::uint32_t AgentLink::publishPath(double stamp, const planning::SharedPath& p
   p.waypoints(toIdl(path.waypoints));
   p.goal(dds::toIdl(path.goal));
   p.reaches_goal(path.reaches_goal);
-  if (!path_->write(p)) return unsent("swarm/path", path_version_, previous);
+  if (!path_->write(p)) return unsent("swarm/path", path_->lastRefusal(), path_version_, previous);
   return path_version_;
 }
 
@@ -549,7 +549,7 @@ std::uint32_t AgentLink::publishPriority(double stamp, const planning::PriorityM
   p.conflict_path_version(m.conflict_path_version);
   p.escalation(m.escalation);
   p.reason(m.reason.substr(0, 128));
-  if (!priority_->write(p)) return unsent("swarm/priority", priority_version_, previous);
+  if (!priority_->write(p)) return unsent("swarm/priority", priority_->lastRefusal(), priority_version_, previous);
   return priority_version_;
 }
 
@@ -567,7 +567,7 @@ std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedT
   p.knot_interval(t.spline.knotInterval());
   p.control_points(toIdl(t.spline.controlPoints()));
   p.emergency(t.emergency);
-  if (!trajectory_->write(p)) return unsent("swarm/trajectory", trajectory_version_, previous);
+  if (!trajectory_->write(p)) return unsent("swarm/trajectory", trajectory_->lastRefusal(), trajectory_version_, previous);
   return trajectory_version_;
 }
 

@@ -98,7 +98,7 @@ class AgentLink {
   void reject(const std::string& what);
   void continueAfterPreviousProcess(const ListedVersions& own);
   template <class V>
-  std::uint32_t unsent(const char* topic, V& announced, V previous);
+  std::uint32_t unsent(const char* topic, const std::string& why, V& announced, V previous);
 
   std::uint32_t id_;
   SampleLimits limits_;

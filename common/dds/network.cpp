@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -49,6 +50,19 @@ int parsePort(const std::string& text, const std::string& where) {
   return static_cast<int>(port);
 }
 
+// `host`'s IPv4 address, if it resolves.
+std::optional<std::string> resolveIpv4(const std::string& host) {
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* result = nullptr;
+  if (getaddrinfo(host.c_str(), nullptr, &hints, &result) != 0 || result == nullptr) return std::nullopt;
+  char text[INET_ADDRSTRLEN] = "";
+  inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(result->ai_addr)->sin_addr, text, sizeof text);
+  freeaddrinfo(result);
+  return std::string(text);
+}
+
 }  // namespace
 
 std::string interfaceAddress(const std::string& name_or_address, const std::string& where) {
@@ -71,17 +85,9 @@ std::string resolveServer(const std::string& host_port, const std::string& where
   }
   const std::string host = host_port.substr(0, colon);
   const int port = parsePort(host_port.substr(colon + 1), where);
-  addrinfo hints{};
-  hints.ai_family = AF_INET;
-  hints.ai_socktype = SOCK_DGRAM;
-  addrinfo* result = nullptr;
-  if (getaddrinfo(host.c_str(), nullptr, &hints, &result) != 0 || result == nullptr) {
-    throw std::invalid_argument(where + ": cannot resolve host '" + host + "' to an IPv4 address");
-  }
-  char text[INET_ADDRSTRLEN] = "";
-  inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(result->ai_addr)->sin_addr, text, sizeof text);
-  freeaddrinfo(result);
-  return std::string(text) + ":" + std::to_string(port);
+  const auto address = resolveIpv4(host);
+  if (!address) throw std::invalid_argument(where + ": cannot resolve host '" + host + "' to an IPv4 address");
+  return *address + ":" + std::to_string(port);
 }
 
 std::vector<std::string> resolvePeers(const std::vector<std::string>& hosts, const std::string& where,
@@ -91,15 +97,8 @@ std::vector<std::string> resolvePeers(const std::vector<std::string>& hosts, con
   for (const std::string& host : hosts) {
     if (host.empty()) throw std::invalid_argument(where + ": an empty host name");
     while (true) {
-      addrinfo hints{};
-      hints.ai_family = AF_INET;
-      hints.ai_socktype = SOCK_DGRAM;
-      addrinfo* result = nullptr;
-      if (getaddrinfo(host.c_str(), nullptr, &hints, &result) == 0 && result != nullptr) {
-        char text[INET_ADDRSTRLEN] = "";
-        inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(result->ai_addr)->sin_addr, text, sizeof text);
-        freeaddrinfo(result);
-        out.emplace_back(text);
+      if (const auto address = resolveIpv4(host)) {
+        out.push_back(*address);
         break;
       }
       if (std::chrono::steady_clock::now() >= deadline) {

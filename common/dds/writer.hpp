@@ -50,8 +50,21 @@ class Writer {
   Writer& operator=(const Writer&) = delete;
 
   // Returns false when the sample is past an IDL bound (readers would drop it) or the middleware refused it
-  // (history full past its blocking time).
-  bool write(const T& sample) { return withinBounds(sample) && writer_->write(const_cast<T*>(&sample)); }
+  // (history full past its blocking time); lastRefusal() then says which.
+  bool write(const T& sample) {
+    if (!withinBounds(sample)) {
+      last_refusal_ = "past an IDL bound";
+      return false;
+    }
+    const ReturnCode_t rc = writer_->write(const_cast<T*>(&sample), eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+    if (rc == ReturnCode_t::RETCODE_OK) return true;
+    last_refusal_ = rc == ReturnCode_t::RETCODE_TIMEOUT            ? "the middleware timed out (max_blocking_time)"
+                    : rc == ReturnCode_t::RETCODE_OUT_OF_RESOURCES ? "the middleware is out of resources"
+                                                                   : "the middleware refused it (code " +
+                                                                         std::to_string(rc()) + ")";
+    return false;
+  }
+  const std::string& lastRefusal() const { return last_refusal_; }
 
   // Readers currently matched (for start-up barriers and tests).
   int matchedReaders() const {
@@ -74,6 +87,7 @@ class Writer {
   Participant& participant_;
   std::string partition_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  std::string last_refusal_;
 };
 
 }  // namespace swarm::dds

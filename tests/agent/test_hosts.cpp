@@ -281,13 +281,13 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   return r;
 }
 
-void expectSafeSuccess(const HostsRun& r) {
+void expectSafeSuccess(const HostsRun& r, bool refused_writes_allowed = false) {
   ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
   auto num = [&](const char* key) { return r.report[key].is_number() ? r.report[key].get<double>() : -1.0; };
   std::printf("%s: %s, %.1f s sim in %.1f s wall, min separation %.2f m, SPL %.2f\n",
               r.report.value("scenario", "?").c_str(), r.report.value("success", false) ? "success" : "FAILED",
               num("sim_time_s"), num("wall_time_s"), num("min_separation_m"), num("spl"));
-  test::expectSafeSuccess(r.report);
+  test::expectSafeSuccess(r.report, refused_writes_allowed);
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
 
@@ -320,11 +320,11 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
 // DDS Security across hosts (credentials from scripts/make-certs, the same folder on every host): with
 // multicast discovery, and with announcements to named peers instead (the compose set-up, where multicast does
 // not carry and Fast DDS 2.9's discovery server has no security).
-std::string headOnCerts() {
+std::string swarmCerts() {
   static const std::string dir = [] {
     const std::string d = test::makeTempDir("skyswarm-hosts-certs") + "/swarm";
     std::string out;
-    EXPECT_EQ(test::runCommand({"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs", d, "1", "2"}, &out,
+    EXPECT_EQ(test::runCommand({"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs", d, "1", "2", "3"}, &out,
                                120.0),
               0)
         << out;
@@ -333,18 +333,28 @@ std::string headOnCerts() {
   return dir;
 }
 
+// Over UDP alone a few agent writes a mission are refused by Fast DDS (a pose in a thousand, at once, as
+// "timeout"); they are not announced, and the flight is unchanged (the compose test compares it).
+void printRefusedWrites(const HostsRun& r) {
+  for (const auto& a : r.report["agents"]) {
+    std::printf("agent %d: %d writes refused\n", a.value("id", 0), a.value("agent_refused_writes", 0));
+  }
+}
+
 TEST_F(Hosts, SecureWithMulticastDiscovery) {
-  const HostsRun r = fly(*net_, "head-on-2", 2, {"--secure", headOnCerts()}, {"--secure", headOnCerts()});
-  expectSafeSuccess(r);
+  const HostsRun r = fly(*net_, "forest-3", 3, {"--secure", swarmCerts()}, {"--secure", swarmCerts()});
+  expectSafeSuccess(r, true);
+  printRefusedWrites(r);
   EXPECT_EQ(r.report["secure"], true);
 }
 
 TEST_F(Hosts, SecureWithAnnouncementsToNamedPeers) {
   const std::string peers =
       PrivateNetwork::address(0) + "," + PrivateNetwork::address(1) + "," + PrivateNetwork::address(2);
-  const std::vector<std::string> extra = {"--secure", headOnCerts(), "--peers", peers};
+  const std::vector<std::string> extra = {"--secure", swarmCerts(), "--peers", peers};
   const HostsRun r = fly(*net_, "head-on-2", 2, extra, extra);
-  expectSafeSuccess(r);
+  expectSafeSuccess(r, true);
+  printRefusedWrites(r);
   EXPECT_EQ(r.report["secure"], true);
 }
 

@@ -239,23 +239,20 @@ TEST(Security, ExpiredOrWronglySignedCredentialsAreRefusedWithAClearError) {
   // Agent 3 granting itself every agent's partition: edited, the signature no longer holds; signed anew with
   // its own identity (a certificate of the swarm's), it is not the permissions CA's.
   const std::string permissions = dir + "/agent-3/permissions.smime";
-  {
-    std::string text = test::slurp(permissions);
+  const auto every_partition = [](const std::string& file) {  // agent-3's partition -> agent-*
+    std::string text = test::slurp(file);
     const std::size_t at = text.find("agent-3</partition>");
-    ASSERT_NE(at, std::string::npos);
+    ASSERT_NE(at, std::string::npos) << file;
     text.replace(at, 7, "agent-*");
-    std::ofstream(permissions) << text;
-  }
+    std::ofstream(file) << text;
+  };
+  every_partition(permissions);
   why = refusal(secureOptions(domain, dds::agentIdentity(3), dir));
   EXPECT_NE(why.find(permissions), std::string::npos) << why;
   EXPECT_NE(why.find("not signed by the swarm's permissions CA"), std::string::npos) << why;
   {
     const std::string xml = dir + "/agent-3/permissions.xml";
-    std::string text = test::slurp(xml);
-    const std::size_t at = text.find("agent-3</partition>");
-    ASSERT_NE(at, std::string::npos);
-    text.replace(at, 7, "agent-*");
-    std::ofstream(xml) << text;
+    every_partition(xml);
     std::string out;
     ASSERT_EQ(test::runCommand({"openssl", "smime", "-sign", "-text", "-in", xml, "-out", permissions, "-signer",
                                 dir + "/agent-3/identity.pem", "-inkey", dir + "/agent-3/key.pem"},
