@@ -32,10 +32,12 @@ class RefusedIds;
 inline constexpr const char* kHostProperty = "skyswarm.host";  // the host name
 inline constexpr const char* kPidProperty = "skyswarm.pid";    // the process id
 
-// Own data (a vehicle's ground truth and lidar scans) travels in a partition of its own, so that over the
-// wire each agent receives only its own: the world writes agent K's in agentPartition(K), agent K reads
-// there. Tools that watch every vehicle read those topics in kEveryPartition (it matches every agent's
-// partition, but not the default partition that the other topics use).
+// Partitions. Everything about one vehicle travels in its agent's partition, agentPartition(K) = "agent-K"
+// (TopicTraits<T>::kPerAgent): the world's ground truth and scans for agent K, so that over the wire each
+// agent receives only its own, and everything agent K writes, so that the partition a sample arrives in
+// names its writer (a reader drops a sample there under another id; with DDS Security only agent K's
+// credentials may write there). Tools that watch every vehicle read in kEveryPartition (it matches every
+// agent's partition, but not the default partition of the world's clock and collisions).
 std::string agentPartition(std::uint32_t agent_id);
 inline constexpr const char* kEveryPartition = "*";
 
