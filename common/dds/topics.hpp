@@ -5,6 +5,7 @@
 #include <fastcdr/exceptions/Exception.h>
 
 #include <cstdint>
+#include <mutex>
 
 #include "common/types/wire_limits.hpp"
 #include "idl/agent.h"
@@ -83,6 +84,17 @@ class CheckedType : public TopicTraits<T>::PubSubType {
     if (!ok) ++d.failed;
     return ok;
   }
+  // The generated getKey() serialises the key into a buffer of the type object, and one type object serves
+  // every reader and writer of T in the participant: the application's thread computes the key of each sample
+  // it writes, and with DDS Security a receive thread computes the key of each sample it takes into a reader's
+  // history. Unguarded, two keys computed at once mix: a writer then files its own sample under another
+  // agent's instance, where KEEP_LAST never replaces it, and from then on sends, with every heartbeat, a GAP
+  // from that old sample to the newest one, which every reader walks one sequence number at a time. An
+  // eight-vehicle secure mission (circle-8, lockstep) slowed from 0.6x to 0.1x real time and lost agents.
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5 = false) override {
+    std::lock_guard<std::mutex> lock(key_mutex_);
+    return TopicTraits<T>::PubSubType::getKey(data, handle, force_md5);
+  }
   // The decodes of T on this thread: how many failed, and whether the last one did.
   struct Decodes {
     std::uint64_t failed = 0;
@@ -92,6 +104,9 @@ class CheckedType : public TopicTraits<T>::PubSubType {
     thread_local Decodes d;
     return d;
   }
+
+ private:
+  std::mutex key_mutex_;
 };
 
 }  // namespace swarm::dds

@@ -3,8 +3,10 @@
 // corpus of the fuzz targets must decode and pass, so that fuzzing starts from samples the agent accepts.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <limits>
+#include <thread>
 
 #include "agent/node/sample_checks.hpp"
 #include "common/core/paths.hpp"
@@ -149,6 +151,31 @@ TEST(SampleChecks, BytesThatDoNotDecodeAreAFailureNotAnExceptionOrAHalfSample) {
   EXPECT_FALSE(test::deserialize(bytes.data(), bytes.size() / 2, out));
   EXPECT_TRUE(test::deserialize(bytes.data(), bytes.size(), out));
   EXPECT_FALSE(dds::CheckedType<Pose>::decodes().last_failed);
+}
+
+// One type object serves every reader and writer of a topic in a participant, on several threads at once (with
+// DDS Security each reader computes the key of every sample it decodes). A key computed while another thread
+// computes one must still be its own sample's: mixed keys filed a writer's samples under another agent's
+// instance (common/dds/topics.hpp, getKey).
+TEST(SampleChecks, KeysComputedOnSeveralThreadsAtOnceStayTheirSamples) {
+  dds::CheckedType<Pose> type;
+  const std::array<Pose, 2> poses{test::samplePose(2, 5), test::samplePose(3, 5)};
+  std::array<eprosima::fastrtps::rtps::InstanceHandle_t, 2> expected;
+  for (std::size_t i = 0; i < 2; ++i) ASSERT_TRUE(type.getKey(const_cast<Pose*>(&poses[i]), &expected[i]));
+  ASSERT_FALSE(expected[0] == expected[1]);
+  std::atomic<int> wrong{0};
+  auto compute = [&](std::size_t i) {
+    for (int n = 0; n < 1000000; ++n) {
+      eprosima::fastrtps::rtps::InstanceHandle_t handle;
+      type.getKey(const_cast<Pose*>(&poses[i]), &handle);
+      if (!(handle == expected[i])) ++wrong;
+    }
+  };
+  std::thread a(compute, 0);
+  std::thread b(compute, 1);
+  a.join();
+  b.join();
+  EXPECT_EQ(wrong.load(), 0);
 }
 
 template <class T>
