@@ -36,6 +36,14 @@
   may hold while it waits for repairs (common/dds/resource_limits.cpp). The 256 written here hold for
   a tool that loads this file without a scenario; Fast DDS's own default of 10 instances refused the 11th
   vehicle's key on every keyed topic.
+
+  Writer durability: every reliable writer is TRANSIENT_LOCAL, also on the streams whose readers are VOLATILE
+  (clock, lidar, control: a VOLATILE reader gets no old samples from it). A VOLATILE writer of Fast DDS 2.9.1
+  drops each sample once every reader has acknowledged it, so its history never fills and KEEP_LAST never
+  replaces anything; a sample that missed that notice (one written while the readers were still matching)
+  stays for good, and the writer sends, with every heartbeat, a GAP from it to the newest sample, which each
+  reader walks one sequence number at a time. Over a mission that grew to milliseconds per tick in every agent:
+  circle-8 in lockstep took 52-60 s of wall time with VOLATILE writers and takes 34 s without them.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -121,7 +129,7 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos><resourceLimitsQos><max_samples>16384</max_samples><max_instances>256</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
@@ -172,7 +180,7 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
@@ -191,7 +199,7 @@
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
