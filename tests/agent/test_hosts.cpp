@@ -281,13 +281,13 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   return r;
 }
 
-void expectSafeSuccess(const HostsRun& r, bool refused_writes_allowed = false) {
+void expectSafeSuccess(const HostsRun& r) {
   ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
   auto num = [&](const char* key) { return r.report[key].is_number() ? r.report[key].get<double>() : -1.0; };
   std::printf("%s: %s, %.1f s sim in %.1f s wall, min separation %.2f m, SPL %.2f\n",
               r.report.value("scenario", "?").c_str(), r.report.value("success", false) ? "success" : "FAILED",
               num("sim_time_s"), num("wall_time_s"), num("min_separation_m"), num("spl"));
-  test::expectSafeSuccess(r.report, refused_writes_allowed);
+  test::expectSafeSuccess(r.report);
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
 
@@ -333,18 +333,9 @@ std::string swarmCerts() {
   return dir;
 }
 
-// Over UDP alone a few agent writes a mission are refused by Fast DDS (a pose in a thousand, at once, as
-// "timeout"); they are not announced, and the flight is unchanged (the compose test compares it).
-void printRefusedWrites(const HostsRun& r) {
-  for (const auto& a : r.report["agents"]) {
-    std::printf("agent %d: %d writes refused\n", a.value("id", 0), a.value("agent_refused_writes", 0));
-  }
-}
-
 TEST_F(Hosts, SecureWithMulticastDiscovery) {
   const HostsRun r = fly(*net_, "forest-3", 3, {"--secure", swarmCerts()}, {"--secure", swarmCerts()});
-  expectSafeSuccess(r, true);
-  printRefusedWrites(r);
+  expectSafeSuccess(r);
   EXPECT_EQ(r.report["secure"], true);
 }
 
@@ -353,8 +344,7 @@ TEST_F(Hosts, SecureWithAnnouncementsToNamedPeers) {
       PrivateNetwork::address(0) + "," + PrivateNetwork::address(1) + "," + PrivateNetwork::address(2);
   const std::vector<std::string> extra = {"--secure", swarmCerts(), "--peers", peers};
   const HostsRun r = fly(*net_, "head-on-2", 2, extra, extra);
-  expectSafeSuccess(r, true);
-  printRefusedWrites(r);
+  expectSafeSuccess(r);
   EXPECT_EQ(r.report["secure"], true);
 }
 

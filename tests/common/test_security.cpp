@@ -350,5 +350,23 @@ TEST(Security, ASecureMissionFliesAsThePlainOneAndHearsNoIntruder) {
   EXPECT_TRUE(a == b) << "the secure mission flew differently";
 }
 
+// Eight vehicles secure in lockstep, against the same mission plain: both succeed and fly the same flight,
+// byte for byte. Until two traps below the swarm's code were closed (a key buffer shared between threads,
+// VOLATILE writers that kept a stale sample: docs/design.md, "Security") the secure one slowed to a tenth of
+// real time and lost agents.
+TEST(Security, EightVehiclesFlySecureAsTheyFlyPlain) {
+  const test::Launch plain = test::runLaunch("circle-8", {"--no-plot"}, 300.0);
+  ASSERT_EQ(plain.exit, 0) << plain.output;
+  const test::Launch secure =
+      test::runLaunch("circle-8", {"--no-plot", "--secure", test::makeTempDir("certs-circle")}, 300.0);
+  ASSERT_EQ(secure.exit, 0) << secure.output;
+  test::expectSafeSuccess(plain.report);
+  test::expectSafeSuccess(secure.report);
+  EXPECT_EQ(secure.report["secure"], true);
+  const std::string a = test::slurp(plain.out + "/ground_truth.csv"), b = test::slurp(secure.out + "/ground_truth.csv");
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "the secure mission flew differently";
+}
+
 }  // namespace
 }  // namespace swarm

@@ -244,10 +244,7 @@ TEST(Docker, ComposeFliesTheDefaultMissionInContainersOnAnInternalNetwork) {
   ASSERT_FALSE(secure_report.empty()) << secure_log.substr(secure_log.size() > 8000 ? secure_log.size() - 8000 : 0);
   const nlohmann::json sr = nlohmann::json::parse(secure_report);
   EXPECT_EQ(secure_up, 0) << secure_log.substr(secure_log.size() > 8000 ? secure_log.size() - 8000 : 0);
-  test::expectSafeSuccess(sr, true);  // a few refused writes over UDP (docs/design.md, "Security")
-  for (const auto& a : sr["agents"]) {
-    std::printf("secure, agent %d: %d writes refused\n", a.value("id", 0), a.value("agent_refused_writes", 0));
-  }
+  test::expectSafeSuccess(sr);
   EXPECT_EQ(sr["secure"], true);
   EXPECT_EQ(test::slurp(dir + "/out-secure/ground_truth.csv"), test::slurp(dir + "/out/ground_truth.csv"))
       << "the secure mission flew differently";

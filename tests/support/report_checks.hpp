@@ -14,9 +14,7 @@
 
 namespace swarm::test {
 
-// `refused_writes_allowed`: writes the middleware refused are counted, not failed on (DDS Security over UDP:
-// docs/design.md, "Security").
-inline void expectSafeSuccess(const nlohmann::json& report, bool refused_writes_allowed = false) {
+inline void expectSafeSuccess(const nlohmann::json& report) {
   ASSERT_TRUE(report.is_object()) << "no report";
   EXPECT_TRUE(report.value("success", false)) << report.dump(1);
   EXPECT_EQ(report["collisions"]["obstacle"], 0) << report.dump(1);
@@ -26,9 +24,7 @@ inline void expectSafeSuccess(const nlohmann::json& report, bool refused_writes_
   EXPECT_EQ(report["world_drops"]["refused_writes"], 0) << report.dump(1);
   for (const auto& a : report["agents"]) {
     EXPECT_EQ(a.value("agent_overflowed_samples", 0), 0) << a.dump(1);
-    if (!refused_writes_allowed) {
-      EXPECT_EQ(a.value("agent_refused_writes", 0), 0) << a.dump(1);
-    }
+    EXPECT_EQ(a.value("agent_refused_writes", 0), 0) << a.dump(1);
   }
   if (report["agents"].size() < 2 && report["min_separation_m"].is_null()) return;
   ASSERT_TRUE(report["min_separation_m"].is_number()) << report.dump(1);
