@@ -3,6 +3,7 @@
 // corpus of the fuzz targets must decode and pass, so that fuzzing starts from samples the agent accepts.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <limits>

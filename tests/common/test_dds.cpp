@@ -280,6 +280,21 @@ TEST(Dds, ResourceLimitsComeFromTheScenariosAgents) {
   EXPECT_EQ(tool_reader.raw()->get_qos().resource_limits().max_instances, static_cast<int>(MAX_AGENTS));
 }
 
+// A VOLATILE writer of Fast DDS 2.9.1 keeps, for good, a sample that missed the "acknowledged by all" notice,
+// and sends a GAP from it to the newest sample with every heartbeat (deploy/qos/skyswarm_qos.xml): every
+// reliable writer profile is transient-local.
+TEST(Dds, EveryReliableWriterProfileIsTransientLocal) {
+  dds::Participant participant(testOptions(), "test_dds_durability");
+  for (const char* profile : {"swarm/clock", "swarm/ground_truth", "swarm/lidar", "swarm/control", "swarm/pose",
+                              "swarm/path", "swarm/trajectory", "swarm/status", "swarm/priority", "swarm/collision"}) {
+    eprosima::fastdds::dds::DataWriterQos qos;
+    ASSERT_EQ(participant.publisher("")->get_datawriter_qos_from_profile(profile, qos), ReturnCode_t::RETCODE_OK)
+        << profile;
+    EXPECT_EQ(qos.reliability().kind, eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS) << profile;
+    EXPECT_EQ(qos.durability().kind, eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS) << profile;
+  }
+}
+
 // Fast DDS keeps an instance while its writer lives, so a writer of ids beyond the scenario would fill a
 // reader sized for 2 agents. The agent id filter refuses them before they are stored, and counts them.
 TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
