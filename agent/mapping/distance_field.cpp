@@ -114,7 +114,7 @@ void DistanceField::update(const RollingVoxelMap& map, const Eigen::Vector3d& ce
   for (int x = 0; x < dims_.x(); ++x) {
     for (int y = 0; y < dims_.y(); ++y) {
       float* out = &outside_[(static_cast<std::size_t>(x) * dims_.y() + y) * dims_.z()];
-      const std::int8_t* col = map.column(box_min_.x() + x, box_min_.y() + y);
+      const RollingVoxelMap::VoxelSlot* col = map.column(box_min_.x() + x, box_min_.y() + y);
       for (int z = 0; z < dims_.z(); ++z) {
         const bool occ = col != nullptr && RollingVoxelMap::occupied(col[z]);
         out[z] = occ ? 0.0f : kInf;

@@ -70,17 +70,16 @@ ScanUpdate Perception::integrate(const LidarScanData& scan, const std::vector<Ei
 // the window and is only partly observed does not erase a remembered obstacle).
 void Perception::project(const std::vector<Eigen::Vector2i>& columns) {
   const double v = params_.voxel, c = grid_.cellSize();
-  std::vector<Eigen::Vector2i> cells;
-  cells.reserve(columns.size());
-  for (const Eigen::Vector2i& col : columns) {
-    cells.push_back(grid_.cellOf((col.cast<double>().array() + 0.5).matrix() * v));
-  }
-  std::sort(cells.begin(), cells.end(), [](const Eigen::Vector2i& a, const Eigen::Vector2i& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-  for (const Eigen::Vector2i& cell : cells) {
+  // Each cell once (many columns share a cell): a per-cell stamp of the last projection that did it.
+  const std::size_t width = static_cast<std::size_t>(grid_.width());
+  projected_.resize(width * static_cast<std::size_t>(grid_.height()), 0);
+  ++projection_;
+  for (const Eigen::Vector2i& column : columns) {
+    const Eigen::Vector2i cell = grid_.cellOf((column.cast<double>().array() + 0.5).matrix() * v);
     if (!grid_.inside(cell)) continue;
+    std::uint32_t& stamp = projected_[static_cast<std::size_t>(cell.y()) * width + static_cast<std::size_t>(cell.x())];
+    if (stamp == projection_) continue;
+    stamp = projection_;
     const Eigen::Vector2d lo = grid_.centerOf(cell) - Eigen::Vector2d::Constant(0.5 * c);
     // Voxel columns whose centres lie in the cell.
     const int x0 = static_cast<int>(std::ceil(lo.x() / v - 0.5)), x1 = static_cast<int>(std::ceil((lo.x() + c) / v - 0.5));
@@ -90,7 +89,7 @@ void Perception::project(const std::vector<Eigen::Vector2i>& columns) {
     const int z1 = std::min(band_z1_ - local_.windowMin().z(), local_.windowSize().z());
     for (int x = x0; x < x1 && occupied == 0; ++x) {
       for (int y = y0; y < y1 && occupied == 0; ++y) {
-        const std::int8_t* col = local_.column(x, y);
+        const RollingVoxelMap::VoxelSlot* col = local_.column(x, y);
         if (col == nullptr) continue;
         for (int z = z0; z < z1; ++z) {
           ++total;

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -71,6 +72,8 @@ class Perception {
   Clearance clearance_;
   FilteredScan filtered_;
   int band_z0_, band_z1_;  // voxel z indices [z0, z1) of the projection band
+  std::vector<std::uint32_t> projected_;  // per 2-D cell: the projection (count) that last re-derived it
+  std::uint32_t projection_ = 0;
   int scans_ = 0;
 };
 

@@ -33,8 +33,7 @@ RollingVoxelMap::RollingVoxelMap(const config::MappingParams& params, double z_m
   if (hit_ == 0) hit_ = 1;
   if (miss_ == 0) miss_ = -1;
   const std::size_t n = static_cast<std::size_t>(size_.x()) * size_.y() * size_.z();
-  log_odds_.assign(n, kUnknownValue);
-  stamp_.assign(n, 0);
+  voxels_.assign(n, VoxelSlot{kUnknownValue, 0});
   column_seen_.assign(static_cast<std::size_t>(size_.x()) * size_.y(), 0);
 }
 
@@ -55,11 +54,11 @@ std::size_t RollingVoxelMap::slot(const VoxelIndex& v) const {
   return columnSlot(v.x(), v.y()) * size_.z() + static_cast<std::size_t>(v.z() - origin_.z());
 }
 
-const std::int8_t* RollingVoxelMap::column(int x, int y) const {
+const RollingVoxelMap::VoxelSlot* RollingVoxelMap::column(int x, int y) const {
   if (x < origin_.x() || y < origin_.y() || x >= origin_.x() + size_.x() || y >= origin_.y() + size_.y()) {
     return nullptr;
   }
-  return &log_odds_[columnSlot(x, y) * size_.z()];
+  return &voxels_[columnSlot(x, y) * size_.z()];
 }
 
 VoxelIndex RollingVoxelMap::indexOf(const Eigen::Vector3d& p) const {
@@ -72,20 +71,20 @@ Eigen::Vector3d RollingVoxelMap::centerOf(const VoxelIndex& v) const {
 
 Occupancy RollingVoxelMap::state(const VoxelIndex& v) const {
   if (!inWindow(v)) return Occupancy::kUnknown;
-  const std::int8_t lo = log_odds_[slot(v)];
+  const std::int8_t lo = voxels_[slot(v)].log_odds;
   if (lo == kUnknownValue) return Occupancy::kUnknown;
   return lo > 0 ? Occupancy::kOccupied : Occupancy::kFree;
 }
 
 double RollingVoxelMap::logOdds(const VoxelIndex& v) const {
   if (!inWindow(v)) return 0.0;
-  const std::int8_t lo = log_odds_[slot(v)];
+  const std::int8_t lo = voxels_[slot(v)].log_odds;
   return lo == kUnknownValue ? 0.0 : lo * kQuantum;
 }
 
 void RollingVoxelMap::seed(const VoxelIndex& v, double log_odds) {
   if (!inWindow(v)) return;
-  log_odds_[slot(v)] = std::clamp(quantize(log_odds, kQuantum), min_, max_);
+  voxels_[slot(v)].log_odds = std::clamp(quantize(log_odds, kQuantum), min_, max_);
 }
 
 bool RollingVoxelMap::follow(const Eigen::Vector3d& p, std::vector<std::pair<VoxelIndex, VoxelIndex>>* entered) {
@@ -128,7 +127,8 @@ void RollingVoxelMap::clearSlab(const VoxelIndex& min, const VoxelIndex& max) {
   for (int x = min.x(); x < max.x(); ++x) {
     for (int y = min.y(); y < max.y(); ++y) {
       const std::size_t c = columnSlot(x, y);
-      std::fill_n(log_odds_.begin() + static_cast<std::ptrdiff_t>(c * size_.z()), size_.z(), kUnknownValue);
+      auto first = voxels_.begin() + static_cast<std::ptrdiff_t>(c * size_.z());
+      std::for_each(first, first + size_.z(), [](VoxelSlot& v) { v.log_odds = kUnknownValue; });
       column_seen_[c] = 0;
     }
   }
@@ -139,9 +139,10 @@ void RollingVoxelMap::update(const VoxelIndex& v, std::int8_t delta, bool hit) {
 }
 
 void RollingVoxelMap::updateSlot(std::size_t s, const VoxelIndex& v, std::int8_t delta, bool hit) {
-  if (stamp_[s] == scan_) return;  // once per scan; the returns went first
-  stamp_[s] = scan_;
-  std::int8_t& lo = log_odds_[s];
+  VoxelSlot& voxel = voxels_[s];
+  if (voxel.stamp == scan_) return;  // once per scan; the returns went first
+  voxel.stamp = scan_;
+  std::int8_t& lo = voxel.log_odds;
   const bool was_occupied = lo != kUnknownValue && lo > 0;
   const int base = lo == kUnknownValue ? 0 : lo;
   lo = static_cast<std::int8_t>(std::clamp<int>(base + delta, min_, max_));
@@ -204,7 +205,9 @@ void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector
   if (ry >= ny) ry -= ny;
   const int steps = (last - v).cwiseAbs().sum();
   for (int i = 0; i < steps; ++i) {
-    updateSlot((static_cast<std::size_t>(rx) * ny + ry) * nz + rz, v, miss_, false);
+    // Most steps near the sensor meet a voxel another ray of this scan carved already: test that here.
+    const std::size_t at = (static_cast<std::size_t>(rx) * ny + ry) * nz + rz;
+    if (voxels_[at].stamp != scan_) updateSlot(at, v, miss_, false);
     int k = 0;
     if (t_max[1] < t_max[k]) k = 1;
     if (t_max[2] < t_max[k]) k = 2;
@@ -228,7 +231,7 @@ void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector
 void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
                                 const std::vector<Eigen::Vector3f>& free_ends) {
   if (++scan_ == 0) {  // the stamp wrapped: forget old stamps so that none collides with this scan's
-    std::fill(stamp_.begin(), stamp_.end(), 0);
+    for (VoxelSlot& v : voxels_) v.stamp = 0;
     scan_ = 1;
   }
   for (const Eigen::Vector3f& p : hits) {
@@ -253,7 +256,7 @@ std::vector<Eigen::Vector2i> RollingVoxelMap::takeTouchedColumns() {
 }
 
 std::size_t RollingVoxelMap::memoryBytes() const {
-  return log_odds_.capacity() + stamp_.capacity() + column_seen_.capacity() +
+  return voxels_.capacity() * sizeof(VoxelSlot) + column_seen_.capacity() +
          (flips_.capacity() + touched_.capacity()) * sizeof(VoxelIndex) + sizeof(*this);
 }
 

@@ -25,6 +25,12 @@ using VoxelIndex = Eigen::Vector3i;
 
 class RollingVoxelMap {
  public:
+  // One voxel's storage: its log-odds and the scan that last updated it, side by side, so that a ray's step
+  // touches one cache line, not two.
+  struct VoxelSlot {
+    std::int8_t log_odds;
+    std::uint8_t stamp;  // scan counter (mod 256) of the last update
+  };
   // The window spans z in [z_min, z_max] (the flight volume, ground included) and local_size_xy around the
   // vehicle horizontally.
   RollingVoxelMap(const config::MappingParams& params, double z_min, double z_max);
@@ -41,9 +47,9 @@ class RollingVoxelMap {
   Occupancy state(const VoxelIndex& v) const;       // kUnknown outside the window
   // The stored values of the voxel column (x, y) from windowMin().z() up, windowSize().z() of them, or nullptr
   // outside the window; read them with occupied()/unknown(). For loops that scan many voxels.
-  const std::int8_t* column(int x, int y) const;
-  static bool occupied(std::int8_t value) { return value > 0; }
-  static bool unknown(std::int8_t value) { return value == kUnknownValue; }
+  const VoxelSlot* column(int x, int y) const;
+  static bool occupied(const VoxelSlot& v) { return v.log_odds > 0; }
+  static bool unknown(const VoxelSlot& v) { return v.log_odds == kUnknownValue; }
   double logOdds(const VoxelIndex& v) const;        // 0 for unknown
   // Sets a voxel from outside (OctoMap re-seeding a slab that re-enters the window); no change is recorded.
   void seed(const VoxelIndex& v, double log_odds);
@@ -79,8 +85,7 @@ class RollingVoxelMap {
   VoxelIndex origin_ = VoxelIndex::Zero();
   Eigen::Vector2i phase_ = Eigen::Vector2i::Zero();  // ring position of origin_ (origin_ modulo the size)
   std::int8_t hit_, miss_, min_, max_;
-  std::vector<std::int8_t> log_odds_;
-  std::vector<std::uint8_t> stamp_;       // scan counter (mod 256) of the last update, per voxel
+  std::vector<VoxelSlot> voxels_;
   std::vector<std::uint8_t> column_seen_;  // per column slot: touched since the last takeTouchedColumns
   std::uint8_t scan_ = 0;
   std::vector<VoxelIndex> flips_;
