@@ -39,6 +39,7 @@ skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common L
 skyswarm_test(test_config SOURCES common/test_config.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_idl_roundtrip SOURCES common/test_idl_roundtrip.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_timing_stats SOURCES common/test_timing_stats.cpp DEPS swarm_common LABELS unit)
+skyswarm_test(test_wakeup SOURCES common/test_wakeup.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_bspline SOURCES common/test_bspline.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_shm_ports SOURCES common/test_shm_ports.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -18,6 +19,7 @@ constexpr std::uint64_t kNoiseStream = 0x4E0'0000'0000ULL;    // localisation no
 constexpr std::uint64_t kPlannerStream = 0x9F0'0000'0000ULL;  // the front end's sampler
 constexpr double kStatusPeriod = 1.0;                         // swarm/status at least this often [s]
 constexpr int kFlownMarkEvery = 5;                            // scans between two marks of the flown path
+constexpr double kPoseExtrapolation = 0.2;                    // a peer's pose is carried on at most this long [s]
 
 double yawOf(const Eigen::Quaterniond& q) {
   const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
@@ -78,6 +80,11 @@ TickOutput AgentCore::step(const TickInput& in) {
     est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
   }
   out.estimate = est;
+  // Shared at pose_rate_hz on the tick count (so that runs replay), at every waiting tick (peers learn where
+  // this vehicle stands before the mission starts).
+  const auto pose_every = std::max<std::uint64_t>(
+      1, static_cast<std::uint64_t>(std::lround(1.0 / (in.dt * scenario_.planner.pose_rate_hz))));
+  out.share_pose = !in.running || in.tick % pose_every == 0;
   out.position_sigma = sigma;
 
   MissionInputs mi;
@@ -101,8 +108,11 @@ TickOutput AgentCore::step(const TickInput& in) {
     std::vector<Eigen::Vector3d> live_peers;
     for (const PeerState& p : in.peers) {
       if (p.live && p.stamp >= 0) {
-        nearest = std::min(nearest, (p.position - est.position).norm());
-        live_peers.push_back(p.position);
+        // Where it is now: its last pose (up to 1 / pose_rate_hz old) carried on at its velocity.
+        const double age = std::clamp(in.time - p.stamp, 0.0, kPoseExtrapolation);
+        const Eigen::Vector3d now = p.position + p.velocity * age;
+        nearest = std::min(nearest, (now - est.position).norm());
+        live_peers.push_back(now);
       }
     }
     mi.nearest_peer = nearest;

@@ -88,7 +88,8 @@ struct TickOutput {
   // for the controller next to the vehicle, instead of rotor speeds (which are then zero).
   std::optional<control::Reference> setpoint;
   bool armed = false;
-  OwnState estimate;                                     // the own pose estimate to share (swarm/pose)
+  OwnState estimate;                                     // the own pose estimate
+  bool share_pose = true;                                // ... to share on swarm/pose this tick (pose_rate_hz)
   double position_sigma = 0.0;                           // its 1-sigma position uncertainty [m]
   std::optional<planning::SharedPath> path;              // a new path (swarm/path)
   std::vector<planning::PriorityMessage> messages;       // swarm/priority

@@ -40,10 +40,17 @@ void fillTiming(StageTiming& out, const TimingStats& s) {
 }
 
 // A reader of the world's clock with the data_reader profile `profile` ("" for the topic's own).
+// The barrier's Wakeup channels: waitTick sleeps until what it lacks can have come.
+constexpr int kClockChannel = 1;
+constexpr int kGroundTruthChannel = 2;
+constexpr int kLidarChannel = 3;
+constexpr int kPeerChannel = 4;
+
 dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
   dds::ReaderOptions o;
   o.queue_capacity = 1024;
   o.wakeup = wakeup;
+  o.wake_channel = kClockChannel;
   o.pin = dds::WriterPin::kOneWriter;
   o.profile = profile;
   return o;
@@ -67,11 +74,14 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   own.only_key = agent_id;
   own.wakeup = &wakeup_;
   own.pin = dds::WriterPin::kOneWriter;
+  own.wake_channel = kGroundTruthChannel;
   ground_truth_ = std::make_unique<dds::Reader<GroundTruth>>(*participant_, own);
+  own.wake_channel = kLidarChannel;
   lidar_ = std::make_unique<dds::Reader<LidarScan>>(*participant_, own);
   dds::ReaderOptions peers;
   peers.queue_capacity = 4096;
   peers.wakeup = &wakeup_;
+  peers.wake_channel = kPeerChannel;
   peers.pin = dds::WriterPin::kPerKey;
   // Only a valid sample under a peer's id claims it (garbage sent before the peer started must not lock it out).
   std::set<std::uint32_t> ids;
@@ -222,8 +232,11 @@ void AgentLink::takePeerSamples() {
 TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out) {
   TickStatus result = TickStatus::kTimeout;
   std::string waiting_for;  // what the barrier lacks, for the log
-  auto ready = [&]() {
+  // `channel`, `samples`: on returning false, what the barrier lacks first and how many samples that takes at least.
+  auto ready = [&](int& channel, std::uint64_t& samples) {
     waiting_for.clear();
+    channel = kClockChannel;
+    samples = 1;
     std::vector<Clock> clocks = clock_->take();
     if (clock_realtime_) {
       for (Clock& c : clock_realtime_->take()) clocks.push_back(std::move(c));
@@ -284,6 +297,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     if (!first_tick_seen_) continueAfterPreviousProcess(p.own);
     // The barrier: the own ground truth of this tick, and the scan the world listed for it.
     const auto g = ground_truth_->latest(id_);
+    channel = kGroundTruthChannel;
     if (!g) {
       waiting_for = "the own ground truth";
       return false;
@@ -302,14 +316,19 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     // Lockstep: every live peer's pose, path, trajectory and priority sample the world listed for this tick.
     takePeerSamples();
     if (p.lockstep) {
+      std::uint64_t lacking = 0;  // peers with something missing: each has at least one sample to come
       for (const PeerTick& pt : p.peers) {
         const PeerSamples* ps = peer(pt.id);
         if (ps == nullptr || !pt.listed.live) continue;
         const std::string missing = ps->missing(pt.listed);
         if (!missing.empty()) {
-          waiting_for = "agent " + std::to_string(pt.id) + ": " + missing;
-          return false;
+          if (lacking++ == 0) waiting_for = "agent " + std::to_string(pt.id) + ": " + missing;
         }
+      }
+      if (lacking > 0) {
+        channel = kPeerChannel;
+        samples = lacking;
+        return false;
       }
     }
     // The own scan of this tick. While the world waits for agents to join, the scan cast at tick 0 must have
@@ -324,6 +343,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       // goes on, and the scan is taken at the first tick after it has arrived.
       if ((!s || s->header().seq() < p.scan_seq) && (p.lockstep || !running)) {
         waiting_for = "the own scan " + std::to_string(p.scan_seq);
+        channel = kLidarChannel;
         return false;
       }
       if (running && s && s->header().seq() > last_scan_seq_) {
@@ -413,7 +433,7 @@ void AgentLink::continueAfterPreviousProcess(const ListedVersions& own) {
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
   // A pose is stamped with the time of the state it describes: in realtime the own ground truth can be newer
   // than the tick being answered (in lockstep the two are the same).
-  publishPose(o.estimate.stamp, o.estimate, o.position_sigma);
+  if (o.share_pose) publishPose(o.estimate.stamp, o.estimate, o.position_sigma);
   if (o.path) publishPath(tick.time, *o.path);
   for (const planning::PriorityMessage& m : o.messages) publishPriority(tick.time, m);
   if (o.trajectory) publishTrajectory(tick.time, *o.trajectory);

@@ -30,6 +30,8 @@ struct PlannerParams {
   double frontend_budget_ms = 50.0;     // front-end time budget per search [ms of CPU time]
   double emergency_distance = 0.6;      // a peer closer than this (centre to centre) makes the agent brake [m]
   double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
+  double pose_rate_hz = 25.0;           // the own estimate goes out on swarm/pose at this rate, on control ticks
+                                        // (every round(1 / (rate dt))-th), and at every tick while waiting [Hz]
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
@@ -52,6 +54,7 @@ struct PlannerParams {
     v.number("frontend_budget_ms", s.frontend_budget_ms, "ms", 0.1, 10000.0);
     v.number("emergency_distance_m", s.emergency_distance, "m", 0.0, 10.0);
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
+    v.number("pose_rate_hz", s.pose_rate_hz, "Hz", 1.0, 1000.0);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);

@@ -52,6 +52,7 @@ struct ReaderOptions {
   std::string topic_name;                 // default: the type's topic
   std::string profile;                    // data_reader profile; default: the one named after the topic
   WriterPin pin = WriterPin::kAny;        // samples of any other writer are dropped and counted (intruders())
+  int wake_channel = 0;                   // the Wakeup channel rung (a loop can wait for one kind of input)
 };
 
 template <class T>
@@ -242,7 +243,7 @@ class Reader {
   void onData(const Slot& slot, eprosima::fastdds::dds::DataReader* reader) {
     T sample;
     eprosima::fastdds::dds::SampleInfo info;
-    bool any = false;
+    std::uint64_t taken = 0;
     auto& decodes = CheckedType<T>::decodes();
     const std::uint64_t failed_before = decodes.failed;
     decodes.last_failed = false;
@@ -275,13 +276,13 @@ class Reader {
                           eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix});
       }
       latest_[Traits::key(sample)] = std::move(sample);
-      any = true;
+      ++taken;
     }
     if (const std::uint64_t failed = decodes.failed - failed_before; failed > 0) {
       std::lock_guard<std::mutex> lock(mutex_);
       malformed_ += failed;
     }
-    if (any && options_.wakeup != nullptr) options_.wakeup->notify();
+    if (taken > 0 && options_.wakeup != nullptr) options_.wakeup->notify(options_.wake_channel, taken);
   }
 
   // Whether `writer` may speak for `key`; the first writer to do so is pinned (caller holds mutex_).
@@ -315,7 +316,7 @@ class Reader {
       std::lock_guard<std::mutex> lock(mutex_);
       slot.alive_writers = status.alive_count;
     }
-    if (options_.wakeup != nullptr) options_.wakeup->notify();
+    if (options_.wakeup != nullptr) options_.wakeup->notify(options_.wake_channel, 1);
   }
 
   Participant& participant_;

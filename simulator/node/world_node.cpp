@@ -23,6 +23,10 @@
 namespace swarm::sim {
 namespace {
 
+// The loop's Wakeup channels: what a waiting loop sleeps for.
+constexpr int kCommandChannel = 1;
+constexpr int kStatusChannel = 2;
+
 using WallClock = std::chrono::steady_clock;
 
 using dds::toIdl;
@@ -122,12 +126,12 @@ class WorldNode {
         // must not lock the agent out). (sim_ and sc_ are made before command_r_.)
         command_r_(participant_,
                    {65536, std::nullopt, "", &wakeup_, "", options.lockstep ? "" : "swarm/control/realtime",
-                    dds::WriterPin::kPerKey},
+                    dds::WriterPin::kPerKey, kCommandChannel},
                    [this](const ControlCommand& c) {
                      return sim_.indexOf(c.agent_id()) >= 0 &&
                             commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
                    }),
-        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", ""}),
+        status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kAny, kStatusChannel}),
         slots_(sc.agents.size()),
         scans_(sc.agents.size()) {
     timeout_s_ = options.timeout_s > 0 ? options.timeout_s : sc.mission.timeout_s;
@@ -313,17 +317,23 @@ class WorldNode {
   void waitForCommands(const std::atomic<bool>& stop) {
     const auto timeout = std::chrono::duration<double>(sc_.world.lost_agent_timeout_s);
     const auto start = WallClock::now();
-    auto all = [&] {
+    // Sleeps until as many commands (or statuses) have come as are missing: one wake-up per tick, not one per agent.
+    auto all = [&](int& channel, std::uint64_t& samples) {
       collectCommands();
       readStatus();
+      std::uint64_t commands = 0, statuses = 0;
       for (std::size_t i = 0; i < slots_.size(); ++i) {
-        if (waitingOn(i) && (!slots_[i].has_command || slots_[i].status_seen < slots_[i].status_version)) {
-          return false;
-        }
+        if (!waitingOn(i)) continue;
+        commands += !slots_[i].has_command;
+        statuses += slots_[i].has_command && slots_[i].status_seen < slots_[i].status_version;
       }
-      return true;
+      channel = commands > 0 ? kCommandChannel : kStatusChannel;
+      samples = commands > 0 ? commands : statuses;
+      return commands == 0 && statuses == 0;
     };
-    while (!all()) {
+    int channel = 0;
+    std::uint64_t samples = 0;
+    while (!all(channel, samples)) {
       if (stop) return;
       wakeup_.waitFor(all, std::chrono::milliseconds(100));
       if (WallClock::now() - start > timeout) {

@@ -94,11 +94,13 @@ InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObs
       commands[i].rotor_speed = out.rotor_speed;
       commands[i].armed = out.armed;
       planning::PeerState& p = next[i].peer;
-      p.stamp = in.time;
-      p.position = out.estimate.position;
-      p.velocity = out.estimate.velocity;
-      p.position_sigma = out.position_sigma;
-      ++p.seq;
+      if (out.share_pose) {
+        p.stamp = in.time;
+        p.position = out.estimate.position;
+        p.velocity = out.estimate.velocity;
+        p.position_sigma = out.position_sigma;
+        ++p.seq;
+      }
       if (out.path) {
         p.path = *out.path;
         p.priority = out.path->priority;
