@@ -563,7 +563,14 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
     result.message = "no free control points";
   }
   eval.minDistances(result.spline.controlPoints(), &result.min_obstacle_distance, &result.min_peer_distance);
-  return finish(result);
+  finish(result);
+  for (CostTerm t : {CostTerm::kEndpoint, CostTerm::kObstacle, CostTerm::kReciprocal, CostTerm::kQuadratic,
+                     CostTerm::kLimits}) {
+    if (t != CostTerm::kReciprocal || limits_.reciprocal) {
+      result.terms[static_cast<std::size_t>(t)] = eval.term(t, result.spline.controlPoints().data(), nullptr, 0);
+    }
+  }
+  return result;
 }
 
 }  // namespace swarm::back_end

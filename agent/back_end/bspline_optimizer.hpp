@@ -15,6 +15,7 @@
 // No DDS and no map classes: the distance field comes in as a function.
 
 #include <Eigen/Core>
+#include <array>
 
 #include <cstdint>
 #include <functional>
@@ -60,11 +61,11 @@ struct OptimizationProblem {
   std::vector<PeerTrajectory> peers;
 };
 
-enum class CostTerm { kEndpoint, kObstacle, kReciprocal, kQuadratic, kLimits };
-
 // The NLopt algorithm optimize() uses. L-BFGS is the default (faster than MMA here, see the .cpp); MMA is what
 // ewok (Usenko et al.'s implementation) uses, kept for comparison in bench_back_end.
 enum class Solver { kLbfgs, kMma };
+
+enum class CostTerm { kEndpoint, kObstacle, kReciprocal, kQuadratic, kLimits };
 
 struct OptimizationResult {
   UniformBSpline spline;
@@ -76,6 +77,8 @@ struct OptimizationResult {
   double min_obstacle_distance = 0.0;     // over the result, from `distance` [m] (inf without it)
   double min_peer_distance = 0.0;         // over the result, to any peer [m] (inf without peers)
   // (both on a grid 4x finer than the cost's samples)
+  std::array<double, 5> terms{};          // the cost of each term at the result, weighted, in CostTerm order
+                                          // (Q_c is 0 without the reciprocal term; not in time_ms)
   std::string message;                    // why it stopped, or what went wrong
 };
 

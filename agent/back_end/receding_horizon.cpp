@@ -267,7 +267,7 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation. Already inside a
   // keep-out (it grew, or a peer went down next to us), a trajectory may stay but not get closer: otherwise
   // every trajectory, the ones leaving too, would be refused. Never closer than d_uav + separation_margin.
-  for (const PeerTrajectory& peer : in.peers) {
+  for (const PeerTrajectory& peer : params_.optimizer.peer_check ? in.peers : std::vector<PeerTrajectory>{}) {
     const double closest = closestApproach(o.spline, peer, in.time, o.spline.endTime());
     const double now = (o.spline.evaluate(in.time) - peer.spline.evaluate(in.time)).norm();
     const double floor = params_.d_uav + params_.optimizer.separation_margin;

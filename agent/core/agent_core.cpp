@@ -134,6 +134,12 @@ TickOutput AgentCore::step(const TickInput& in) {
                                                           planning::AgentGoal{id_, me_.priority, me_.goal, phase},
                                                           Rng::seedOf(scenario_.seed, kPlannerStream + id_),
                                                           planning::PeerFailsafe{scenario_.world.failsafe_timeout_s});
+      if (me_.guidance) {
+        front_end::Path2D frozen = {me_.start.head<2>()};
+        frozen.insert(frozen.end(), me_.guidance->begin(), me_.guidance->end());
+        frozen.push_back(me_.goal.head<2>());
+        planner_->freezeGuidance(std::move(frozen));
+      }
       planner_->continueVersionsAfter(in.continue_after.path_version, in.continue_after.trajectory_version);
     }
     const double p0 = threadCpuMs();

@@ -8,7 +8,8 @@ namespace swarm::front_end {
 double exemptRadius(const config::PlannerParams& params) { return 2.0 * params.rrt.crossing_clearance; }
 
 PriorityPlanner::PriorityPlanner(const config::PlannerParams& params, std::uint64_t seed)
-    : params_(params), rrt_(params.rrt, seed) {}
+    : params_(params),
+      rrt_(params.rrt, seed, params.front_end == "plain" ? RrtStar::Variant::kRrt : RrtStar::Variant::kRrtStar) {}
 
 bool PriorityPlanner::relevant(std::uint32_t own_id, int own_priority, const Eigen::Vector2d& position,
                                const PeerPath& p) const {

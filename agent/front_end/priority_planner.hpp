@@ -7,7 +7,8 @@
 // When that fails it asks the higher-priority vehicle in conflict to re-generate its path (swarm/priority),
 // at most `max_escalations` times per peer and once per `escalation_interval`; after that it yields: it
 // keeps its crossing path and leaves the timing to the back end's reciprocal term, and says so. Plain mode
-// (scenario planner.front_end: plain) skips all path checks (Fig. 7's comparison).
+// (scenario planner.front_end: plain) is the paper's baseline: a plain RRT (no rewiring, the tree's first path,
+// unshortened) with no path checks (Fig. 7's comparison).
 //
 // No DDS here: peers' paths come in as PeerPath, requests go out as decisions the node publishes.
 

@@ -52,7 +52,8 @@ const char* statusName(PlanStatus s) {
   return "?";
 }
 
-RrtStar::RrtStar(const config::RrtParams& params, std::uint64_t seed) : params_(params), rng_(seed) {}
+RrtStar::RrtStar(const config::RrtParams& params, std::uint64_t seed, Variant variant)
+    : params_(params), rng_(seed), variant_(variant) {}
 
 bool RrtStar::edgeValid(const mapping::Clearance& map, const PlanRequest& request, const Eigen::Vector2d& a,
                         const Eigen::Vector2d& b) {
@@ -139,6 +140,7 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
   double goal_cost = std::numeric_limits<double>::infinity();
   int after_solution = 0;
   std::size_t hint_next = req.hint != nullptr ? 1 : 0;  // the hint's first point is (near) the start
+  const bool star = variant_ == Variant::kRrtStar;
   std::vector<std::pair<std::size_t, double>> near;
   // Propagates a cost change down the subtree of `root`.
   auto propagate = [&](int subtree) {
@@ -180,7 +182,7 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
     if (!map.free2D(to)) continue;
     // Choose the cheapest valid parent among the near nodes.
     const double n = static_cast<double>(nodes.size());
-    const double r = std::min(params_.rewire_radius, gamma * std::sqrt(std::log(n + 1) / (n + 1)));
+    const double r = star ? std::min(params_.rewire_radius, gamma * std::sqrt(std::log(n + 1) / (n + 1))) : 0.0;
     near.clear();
     if (r > 0) {
       nanoflann::RadiusResultSet<double, std::size_t> rs(r * r, near);
@@ -225,7 +227,7 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
       goal_parent = id;
       goal_cost = cost + to_goal;
     }
-    if (goal_parent >= 0 && after_solution++ >= params_.refine_iterations) break;
+    if (goal_parent >= 0 && (!star || after_solution++ >= params_.refine_iterations)) break;
   }
   result.nodes = static_cast<int>(nodes.size());
   if (goal_parent < 0) return finish(PlanStatus::kTimedOut);
@@ -233,7 +235,7 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
   for (int i = goal_parent; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent)
     raw.push_back(nodes[static_cast<std::size_t>(i)].p);
   std::reverse(raw.begin(), raw.end());
-  result.path = withEscape(shorten(map, req, raw));
+  result.path = withEscape(star ? shorten(map, req, raw) : raw);
   result.tree_length = pathLength(withEscape(raw));
   return finish(PlanStatus::kSolved);
 }

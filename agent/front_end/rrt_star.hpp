@@ -2,7 +2,9 @@
 // RRT* (Karaman & Frazzoli 2011) on the 2-D global grid, through the shared validity interface
 // (mapping::Clearance; unknown space counts as free): seeded sampler with goal bias, nanoflann k-d tree for
 // nearest and near neighbours, choose-parent and rewiring with the shrinking radius min(gamma sqrt(log n / n),
-// rewire_radius), and greedy path shortening. An edge is valid when the inflated grid is free along it and it
+// rewire_radius), and greedy path shortening. The plain RRT it grew from (LaValle 1998; Variant::kRrt, the paper's
+// Fig. 7 baseline) only extends the nearest node towards each sample and returns the tree's path to the first
+// connection with the goal, unshortened. An edge is valid when the inflated grid is free along it and it
 // crosses none of the request's forbidden segments (the priority rules' higher-priority path pieces).
 // Budgets: an iteration count (deterministic: the same seed and map give the same path) and a wall-clock
 // deadline (a safety net; a search that hits it reports kTimedOut).
@@ -46,7 +48,8 @@ struct PlanResult {
 
 class RrtStar {
  public:
-  RrtStar(const config::RrtParams& params, std::uint64_t seed);
+  enum class Variant { kRrtStar, kRrt };
+  RrtStar(const config::RrtParams& params, std::uint64_t seed, Variant variant = Variant::kRrtStar);
 
   PlanResult plan(const mapping::Clearance& map, const PlanRequest& request);
 
@@ -59,6 +62,7 @@ class RrtStar {
  private:
   config::RrtParams params_;
   Rng rng_;
+  Variant variant_;
 };
 
 }  // namespace swarm::front_end

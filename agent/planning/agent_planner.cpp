@@ -169,6 +169,7 @@ std::string AgentPlanner::frontEndTrigger(const PlanningInput& in, const std::ve
   const double period = 1.0 / params_.replan_rate_hz;
   // A search that failed is tried again at the replan rate, not at every tick.
   if (path2d_.empty()) return since >= period ? "first path" : std::string();
+  if (frozen_path_) return {};  // a frozen front end takes its path once and never again
   if (!requests_.empty() && (fresh_request_ || since >= period)) {
     return "agent " + std::to_string(requests_.front()) + " asked us to re-plan";
   }
@@ -210,9 +211,15 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
     if (!requests_.empty() && p.id == requests_.front()) avoid = &p;
   }
   fresh_request_ = false;
-  const front_end::PriorityDecision d =
-      front_end_.plan(*in.map, me_.id, me_.priority, xy(in.position), xy(me_.goal), peers, in.time,
-                      fresh || path2d_.empty() ? nullptr : &path2d_, avoid);
+  front_end::PriorityDecision d;
+  if (frozen_path_) {
+    d.plan.status = front_end::PlanStatus::kSolved;
+    d.plan.path = *frozen_path_;
+    d.reason = "frozen guidance";
+  } else {
+    d = front_end_.plan(*in.map, me_.id, me_.priority, xy(in.position), xy(me_.goal), peers, in.time,
+                        fresh || path2d_.empty() ? nullptr : &path2d_, avoid);
+  }
   ++replans_;
   if (fresh) best_distance_time_ = in.time;
   std::ostringstream log;
@@ -323,6 +330,7 @@ void AgentPlanner::runBackEnd(const PlanningInput& in, const std::vector<back_en
   }
   out.trajectory = std::move(t);
   out.backend_ms = threadCpuMs() - c0;
+  last_backend_ = {in.time, out.backend_ms, r};
 }
 
 PlanningOutput AgentPlanner::step(const PlanningInput& in) {
@@ -392,7 +400,8 @@ PlanningOutput AgentPlanner::step(const PlanningInput& in) {
   if (in.plan_trajectory) {
     const std::vector<back_end::PeerTrajectory> near = peerTrajectories(in, out.log);
     // Checked only while following (braking, the next run starts over against every peer anyway).
-    const std::string conflict = in.following ? newPeerConflict(in, near, out.log) : std::string();
+    const std::string conflict =
+        in.following && params_.optimizer.peer_check ? newPeerConflict(in, near, out.log) : std::string();
     if (!conflict.empty()) {
       out.log += (out.log.empty() ? "" : "; ") + conflict + ": re-planning now";
       need_backend_ = true;

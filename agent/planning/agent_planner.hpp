@@ -69,6 +69,13 @@ struct AgentGoal {
   double replan_offset = 0.0;  // periodic back-end runs at replan_offset + k / replan_rate_hz [s]
 };
 
+// The newest run of the back end, for tests and the results harness (what the optimiser did and cost).
+struct BackEndRun {
+  double time = -1.0;   // sim time it ran at (-1: never) [s]
+  double cpu_ms = 0.0;  // CPU time of the whole replan (min-snap, optimisation, checks) [ms]
+  back_end::HorizonResult result;
+};
+
 class AgentPlanner {
  public:
   AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed,
@@ -82,12 +89,16 @@ class AgentPlanner {
     trajectory_version_ = std::max(trajectory_version_, trajectory_version);
   }
 
+  // A frozen front end (the scenario's `guidance:`): `path`, start to goal, is the guidance once and for all; the
+  // front end never searches. Before the first step.
+  void freezeGuidance(front_end::Path2D path) { frozen_path_ = std::move(path); }
   // What the controller should track (null until the first safe trajectory).
   const UniformBSpline* trajectory() const { return horizon_.hasTrajectory() ? &horizon_.trajectory() : nullptr; }
   const SharedPath& path() const { return path_; }
   // Why the front end is where it is ("waiting for agent 2 to re-plan", "yielding to agent 1", ...).
   const std::string& detail() const { return detail_; }
   std::uint64_t replans() const { return replans_; }
+  const BackEndRun& lastBackEnd() const { return last_backend_; }
 
  private:
   std::string frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers);
@@ -106,6 +117,8 @@ class AgentPlanner {
 
   config::PlannerParams params_;
   AgentGoal me_;
+  std::optional<front_end::Path2D> frozen_path_;
+  BackEndRun last_backend_;
   PeerFailsafe failsafe_;
   front_end::PriorityPlanner front_end_;
   back_end::RecedingHorizon horizon_;

@@ -28,6 +28,9 @@ struct BackEndParams {
                                        // on, so the optimum sits on it [m]
   double separation_margin = 0.05;     // a trajectory must keep d_uav plus this from every peer's (the hard
                                        // check; the controller's tracking error) [m]
+  bool peer_check = true;              // refuse a trajectory that breaks the separation from a peer's, and re-plan
+                                       // at once on a peer's conflicting new one (false: Q_c alone keeps vehicles
+                                       // apart; the clean baseline of the back-end comparison)
   double peer_timeout = 1.0;           // a peer silent (no pose) for longer than this is stale: its keep-out grows [s]
   double stale_growth = 0.5;           // keep-out growth per second of silence beyond peer_timeout, up to 3 m [m/s]
   double trajectory_timeout = 1.5;     // a peer's trajectory older than this, with the peer's pose off it (0.5 m
@@ -54,6 +57,7 @@ struct BackEndParams {
     v.number("safe_clearance_m", s.safe_clearance, "m", 0.0, 10.0);
     v.number("peer_margin_m", s.peer_margin, "m", 0.0, 10.0);
     v.number("separation_margin_m", s.separation_margin, "m", 0.0, 10.0);
+    v.flag("peer_check", s.peer_check);
     v.number("peer_timeout_s", s.peer_timeout, "s", 0.0, 100.0);
     v.number("stale_growth_mps", s.stale_growth, "m/s", 0.0, 100.0);
     v.number("peer_trajectory_timeout_s", s.trajectory_timeout, "s", 0.0, 100.0);

@@ -14,7 +14,7 @@
 namespace swarm::config {
 
 struct PlannerParams {
-  std::string front_end = "priority";   // "priority" (Alg. 1) or "plain" (RRT without path checks, Fig. 7)
+  std::string front_end = "priority";   // "priority" (Alg. 1) or "plain" (plain RRT, no path checks, Fig. 7)
   std::string back_end = "proposed";    // "proposed" (with Q_c, eq. 11) or "usenko" (Usenko et al. 2017)
   double v_max = 1.5;                   // [m/s]
   double a_max = 3.0;                   // [m/s^2]

@@ -468,6 +468,22 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
     spec.priority = static_cast<int>(priority);
     spec.start = a.vector("start", 3);
     spec.goal = a.vector("goal", 3);
+    if (a.has("guidance")) {
+      const YAML::Node g = a.get("guidance");
+      if (!g.IsSequence()) a.fail("guidance", g, "must be a list of [x, y] waypoints (may be empty)");
+      if (g.size() > wire::kMaxWaypoints - 2) {
+        a.fail("guidance", g, "at most " + std::to_string(wire::kMaxWaypoints - 2) + " waypoints");
+      }
+      spec.guidance.emplace();
+      for (std::size_t k = 0; k < g.size(); ++k) {
+        const std::string key = "guidance[" + std::to_string(k) + "]";
+        const Eigen::Vector2d w = a.vector(key, g[k], 2);
+        if (!sc.bounds.contains(Eigen::Vector3d(w.x(), w.y(), spec.goal.z()), 0.0)) {
+          a.fail(key, g[k], formatVec(Eigen::Vector3d(w.x(), w.y(), spec.goal.z())) + " is out of world.bounds");
+        }
+        spec.guidance->push_back(w);
+      }
+    }
     a.finish();
     sc.agents.push_back(spec);
     agent_lines.push_back(lineOf(agents[i]));

@@ -71,6 +71,10 @@ struct AgentSpec {
   int priority = 0;                                // smaller number = higher priority
   Eigen::Vector3d start = Eigen::Vector3d::Zero(); // take-off point below it, flight starts here [m]
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();  // [m]
+  // A frozen front end (`guidance:`, optional): the agent flies start -> these waypoints -> goal (x, y at the
+  // goal's height) as its guidance path and never searches one; [] freezes the straight line. For comparing
+  // back ends on the same problem (Table 1 of the paper); the priority rules do not apply to it [m].
+  std::optional<std::vector<Eigen::Vector2d>> guidance;
 };
 
 struct Scenario {

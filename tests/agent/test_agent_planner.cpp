@@ -510,6 +510,26 @@ TEST(AgentPlanner, ANewlySeenObstacleOnThePathTriggersAPathAroundIt) {
   EXPECT_GT(clearance, 0.25) << "the new path keeps clear of the wall";
 }
 
+TEST(AgentPlanner, AFrozenGuidanceIsThePathOnceAndForAll) {
+  const config::PlannerParams params = deterministic();
+  KnownMap walled({-4, -8}, {20, 8}, 0.5, 0.5, {box({6, 0, 2}, {1, 4, 4})});
+  const Eigen::Vector3d start(0, 0, 1.5), goal(12, 0, 1.5);
+  const front_end::Path2D frozen = {{0, 0}, {6, 5}, {12, 0}};
+  Flyer f(params, {2, 2, goal}, start, 11);
+  f.planner.freezeGuidance(frozen);
+  f.peers = {peerWithPath(1, 1, {Eigen::Vector3d(6, -4, 1.5), Eigen::Vector3d(6, 6, 1.5)}, 1)};  // crosses it
+  const PlanningOutput first = f.step(0.0, walled.clearance, true);
+  ASSERT_TRUE(first.path.has_value());
+  EXPECT_EQ(xy(first.path->waypoints), frozen);
+  EXPECT_EQ(first.path->waypoints.back(), goal);
+  EXPECT_EQ(count(first, PriorityKind::kReplanRequest), 0) << "the priority rules do not apply to it";
+  for (int i = 1; i < 300; ++i) {
+    EXPECT_FALSE(f.step(0.01 * i, walled.clearance, i % 10 == 0).path.has_value()) << "t = " << 0.01 * i;
+  }
+  EXPECT_EQ(f.planner.replans(), 1u);
+  EXPECT_GE(f.planner.lastBackEnd().time, 0.0) << "the back end flies it";
+}
+
 TEST(AgentPlanner, PlainModeIgnoresThePeersPaths) {
   KnownMap m({-6, -8}, {14, 8}, 0.5, 0.5, {});
   config::PlannerParams params = deterministic();
@@ -519,7 +539,7 @@ TEST(AgentPlanner, PlainModeIgnoresThePeersPaths) {
   two.peers = {one};
   const PlanningOutput out = two.step(0.0, m.clearance, true);
   ASSERT_TRUE(out.path.has_value());
-  // On an open map the plain search shortens to the straight line, right across agent 1's path.
+  // On an open map the plain search takes the straight line, right across agent 1's path.
   EXPECT_EQ(out.path->waypoints.size(), 2u);
   EXPECT_TRUE(crossesInside(xy(out.path->waypoints), kCrossStart[1].head<2>(), xy(one.path.waypoints), params.r_thr));
   EXPECT_EQ(count(out, PriorityKind::kReplanRequest) + count(out, PriorityKind::kYield), 0);

@@ -203,6 +203,30 @@ TEST(FrontEnd, PriorityModeUncrossesHigherPriorityPathsInsideRthrWherePlainRrtCr
   EXPECT_TRUE(crossesHigherInside(params, plain, 1) || crossesHigherInside(params, plain, 2)) << "plain RRT crosses";
 }
 
+TEST(FrontEnd, PlainRrtReturnsTheTreesFirstPathUnshortenedWhereRrtStarShortensIt) {
+  int shorter = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const auto m = test::paperForest(seed, 40);
+    if (!m->reachable({0, 0}, {40, 0})) continue;
+    config::RrtParams params;
+    RrtStar plain(params, seed, RrtStar::Variant::kRrt), star(params, seed);
+    PlanRequest req;
+    req.start = {0, 0};
+    req.goal = {40, 0};
+    req.budget_ms = 1000;
+    const PlanResult p = plain.plan(m->clearance, req), s = star.plan(m->clearance, req);
+    ASSERT_EQ(p.status, PlanStatus::kSolved) << "seed " << seed;
+    ASSERT_EQ(s.status, PlanStatus::kSolved) << "seed " << seed;
+    EXPECT_DOUBLE_EQ(pathLength(p.path), p.tree_length) << "the tree's own path, seed " << seed;
+    for (std::size_t i = 1; i < p.path.size(); ++i) {
+      EXPECT_LE((p.path[i] - p.path[i - 1]).norm(), params.step + 1e-9) << "tree edges, seed " << seed;
+      EXPECT_TRUE(m->clearance.segmentFree2D(p.path[i - 1], p.path[i])) << "seed " << seed;
+    }
+    shorter += pathLength(s.path) < pathLength(p.path);
+  }
+  EXPECT_GE(shorter, 5) << "rewiring and shortening make RRT*'s paths shorter on most forests";
+}
+
 TEST(FrontEnd, AnUnresolvableConflictEscalatesABoundedNumberOfTimesThenYields) {
   // A corridor 3 m wide along x; the higher-priority vehicle's path cuts across it 3 m ahead.
   KnownMap m({-4, -6}, {16, 6}, 0.5, 0.25, {box({6, 2.5, 2}, {20, 1, 4}), box({6, -2.5, 2}, {20, 1, 4})});

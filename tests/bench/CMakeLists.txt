@@ -9,9 +9,7 @@ endfunction()
 
 skyswarm_benchmark(bench_world SOURCES bench_world.cpp DEPS swarm_sim)
 skyswarm_benchmark(bench_mapping SOURCES bench_mapping.cpp DEPS swarm_mapping swarm_sim)
-find_package(ompl REQUIRED)
-skyswarm_benchmark(bench_front_end SOURCES bench_front_end.cpp DEPS swarm_front_end ${OMPL_LIBRARIES})
-target_include_directories(bench_front_end SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+skyswarm_benchmark(bench_front_end SOURCES bench_front_end.cpp DEPS swarm_front_end swarm_test_ompl)
 skyswarm_benchmark(bench_back_end SOURCES bench_back_end.cpp DEPS swarm_back_end)
 # Whole missions through seeded forests with swarm-launch (minutes; prints the path-efficiency table).
 skyswarm_benchmark(bench_forest SOURCES bench_forest.cpp DEPS swarm_common nlohmann_json::nlohmann_json)

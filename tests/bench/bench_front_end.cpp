@@ -6,24 +6,15 @@
 // path length within 5 % of OMPL RRT* given the same time.
 #include <benchmark/benchmark.h>
 
-#include <ompl/base/MotionValidator.h>
-#include <ompl/base/spaces/RealVectorStateSpace.h>
-#include <ompl/geometric/SimpleSetup.h>
-#include <ompl/geometric/planners/rrt/RRT.h>
-#include <ompl/geometric/planners/rrt/RRTConnect.h>
-#include <ompl/geometric/planners/rrt/RRTstar.h>
-#include <ompl/util/Console.h>
-
 #include <algorithm>
 #include <chrono>
 
 #include "agent/front_end/priority_planner.hpp"
 #include "tests/agent/front_end_maps.hpp"
+#include "tests/support/ompl_reference.hpp"
 
 namespace {
 
-namespace ob = ompl::base;
-namespace og = ompl::geometric;
 using swarm::front_end::Path2D;
 
 const std::vector<std::unique_ptr<swarm::test::KnownMap>>& maps() {
@@ -54,87 +45,22 @@ struct Tally {
   }
 };
 
-class GridMotionValidator : public ob::MotionValidator {
- public:
-  GridMotionValidator(const ob::SpaceInformationPtr& si, const swarm::mapping::Clearance& c)
-      : ob::MotionValidator(si), c_(c) {}
-  bool checkMotion(const ob::State* a, const ob::State* b) const override {
-    const auto* x = a->as<ob::RealVectorStateSpace::StateType>();
-    const auto* y = b->as<ob::RealVectorStateSpace::StateType>();
-    return c_.segmentFree2D({x->values[0], x->values[1]}, {y->values[0], y->values[1]});
-  }
-  bool checkMotion(const ob::State* a, const ob::State* b, std::pair<ob::State*, double>&) const override {
-    return checkMotion(a, b);
-  }
-
- private:
-  const swarm::mapping::Clearance& c_;
-};
-
-// One OMPL planning problem on `map`; `kind` 0 = RRT, 1 = RRTConnect, 2 = RRT* (first solution), 3 = RRT* for
-// `seconds`. Returns the time [ms] and the path length, or a negative length when unsolved.
-std::pair<double, double> solveOmpl(const swarm::test::KnownMap& map, int kind, double seconds) {
-  auto space = std::make_shared<ob::RealVectorStateSpace>(2);
-  ob::RealVectorBounds b(2);
-  b.setLow(0, -2);
-  b.setHigh(0, 42);
-  b.setLow(1, -12);
-  b.setHigh(1, 12);
-  space->setBounds(b);
-  og::SimpleSetup ss(space);
-  const swarm::mapping::Clearance& c = map.clearance;
-  ss.setStateValidityChecker([&c](const ob::State* s) {
-    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
-    return c.free2D({v->values[0], v->values[1]});
-  });
-  ss.getSpaceInformation()->setMotionValidator(std::make_shared<GridMotionValidator>(ss.getSpaceInformation(), c));
-  ob::ScopedState<> start(space), goal(space);
-  start[0] = 0;
-  start[1] = 0;
-  goal[0] = 40;
-  goal[1] = 0;
-  ss.setStartAndGoalStates(start, goal, 0.5);
-  if (kind == 0) {
-    auto p = std::make_shared<og::RRT>(ss.getSpaceInformation());
-    p->setRange(3.0);
-    p->setGoalBias(0.15);
-    ss.setPlanner(p);
-  } else if (kind == 1) {
-    auto p = std::make_shared<og::RRTConnect>(ss.getSpaceInformation());
-    p->setRange(3.0);
-    ss.setPlanner(p);
-  } else {
-    auto p = std::make_shared<og::RRTstar>(ss.getSpaceInformation());
-    p->setRange(3.0);
-    p->setGoalBias(0.15);
-    ss.setPlanner(p);
-  }
-  ss.setup();
-  const auto t0 = std::chrono::steady_clock::now();
-  ob::PlannerStatus st;
-  if (kind == 2) {
-    st = ss.solve(ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(0.2),
-                                                    ob::exactSolnPlannerTerminationCondition(ss.getProblemDefinition())));
-  } else {
-    st = ss.solve(kind == 3 ? seconds : 1.0);
-  }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (st != ob::PlannerStatus::EXACT_SOLUTION) return {ms, -1};
-  return {ms, ss.getSolutionPath().length()};
-}
-
 void BM_Ompl(benchmark::State& state) {
-  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   const int kind = static_cast<int>(state.range(0));
+  const swarm::test::OmplPlanner planner = kind == 0   ? swarm::test::OmplPlanner::kRrt
+                                           : kind == 1 ? swarm::test::OmplPlanner::kRrtConnect
+                                                       : swarm::test::OmplPlanner::kRrtStar;
   Tally t;
   std::size_t i = 0;
   for (auto _ : state) {
-    const auto [ms, len] = solveOmpl(*maps()[i++ % maps().size()], kind, 0.02);
+    const swarm::test::KnownMap& m = *maps()[i % maps().size()];
+    const swarm::test::OmplResult r = swarm::test::solveOmpl(m.clearance, {-2, -12}, {42, 12}, {0, 0}, {40, 0}, planner,
+                                                             kind == 3 ? 0.02 : 1.0, static_cast<unsigned>(++i));
     ++t.runs;
-    t.ms.push_back(ms);
-    if (len >= 0) {
+    t.ms.push_back(r.time_ms);
+    if (r.solved) {
       ++t.solved;
-      t.length.push_back(len);
+      t.length.push_back(swarm::front_end::pathLength(r.path));
     }
   }
   t.report(state);

@@ -148,6 +148,15 @@ const BadCase kBadCases[] = {
      replaced(kBase, "world:\n", "world:\n  forest: {count: 5, min: [0, 0], max: [9, 9], radius: [0.7, 0.3], "
                                  "height: [3, 4]}\n"),
      "world.forest.radius", "lo <= hi"},
+    // a frozen front end's waypoints
+    {"guidance_scalar", replaced(kBase, "goal: [19, 8, 1]}", "goal: [19, 8, 1], guidance: 3}"), "agents[0].guidance",
+     "list of [x, y] waypoints"},
+    {"guidance_point_3d", replaced(kBase, "goal: [19, 8, 1]}", "goal: [19, 8, 1], guidance: [[5, 5], [6, 6, 1]]}"),
+     "agents[0].guidance[1]", "list of 2 numbers"},
+    {"guidance_nan", replaced(kBase, "goal: [19, 8, 1]}", "goal: [19, 8, 1], guidance: [[5, .nan]]}"),
+     "agents[0].guidance[0][1]", "finite"},
+    {"guidance_out_of_bounds", replaced(kBase, "goal: [19, 8, 1]}", "goal: [19, 8, 1], guidance: [[5, 5], [25, 5]]}"),
+     "agents[0].guidance[1]", "out of world.bounds"},
     // not YAML / empty
     {"not_yaml", "name: [unclosed\n", "(file)", "not valid YAML"},
     {"empty", "", "(file)", "empty"},
@@ -155,6 +164,19 @@ const BadCase kBadCases[] = {
 
 INSTANTIATE_TEST_SUITE_P(EveryClass, BadScenario, ::testing::ValuesIn(kBadCases),
                          [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.label); });
+
+TEST(Scenario, GuidanceFreezesTheWaypointsAndAnEmptyListTheStraightLine) {
+  const Scenario sc = parseScenario(
+      replaced(replaced(kBase, "goal: [19, 8, 1]}", "goal: [19, 8, 1], guidance: [[5, 2], [12, 8.5]]}"),
+               "goal: [19, 2, 1]}", "goal: [19, 2, 1], guidance: []}"),
+      "guided.yaml");
+  ASSERT_TRUE(sc.agents[0].guidance.has_value());
+  ASSERT_EQ(sc.agents[0].guidance->size(), 2u);
+  EXPECT_EQ((*sc.agents[0].guidance)[1], Eigen::Vector2d(12, 8.5));
+  ASSERT_TRUE(sc.agents[1].guidance.has_value());
+  EXPECT_TRUE(sc.agents[1].guidance->empty());
+  EXPECT_FALSE(parseScenario(kBase, "base.yaml").agents[0].guidance.has_value());
+}
 
 TEST(Scenario, ErrorCarriesTheLineOfTheKey) {
   try {
