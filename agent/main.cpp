@@ -7,6 +7,7 @@
 #include <sys/resource.h>
 
 #include <atomic>
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -102,15 +103,19 @@ int main(int argc, char** argv) {
 
     swarm::agent::TickInput in;
     std::uint64_t ticks = 0;
+    // Before the first tick an agent waits for the world as long as the world waits for its agents (a large
+    // swarm takes a while to discover itself); after it, 30 s of silence mean the world is gone.
+    const auto first_wait = std::chrono::seconds(static_cast<long>(std::ceil(std::max(30.0, sc.world.start_timeout_s))));
     while (!g_stop) {
-      const auto got = link.waitTick(std::chrono::seconds(30), in);
+      const auto got = link.waitTick(ticks == 0 ? first_wait : std::chrono::seconds(30), in);
       if (got == swarm::agent::TickStatus::kEnded) {
         spdlog::info("the world ended the mission; exiting");
         break;
       }
       if (got == swarm::agent::TickStatus::kTimeout) {
         if (g_stop) break;
-        spdlog::error("no clock from the world for 30 s; giving up");
+        spdlog::error("no clock from the world for {} s; giving up",
+                      ticks == 0 ? static_cast<long>(first_wait.count()) : 30L);
         return 1;
       }
       swarm::agent::TickOutput out = core.step(in);
