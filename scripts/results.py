@@ -655,10 +655,13 @@ def plots(results, out):
     if scale:
         fig, axes = plt.subplots(1, 2, figsize=(12, 4))
         for clock in ("lockstep", "realtime"):
-            rs = [r for r in scale["runs"] if r["clock"] == clock and r["wall_per_sim_s"]]
+            rs = [r for r in scale["runs"] if r["clock"] == clock and r["wall_per_sim_s"] and r["success"]]
             if rs:
                 axes[0].plot([r["vehicles"] for r in rs], [r["wall_per_sim_s"] for r in rs], marker="o",
                              label=clock)
+        failed = ["%s %s" % (r["vehicles"] or r["scenario"], r["clock"]) for r in scale["runs"] if not r["success"]]
+        axes[0].set_title("failed (not drawn): " + ", ".join(failed) if failed else "every run succeeded",
+                          fontsize=9)
         axes[0].axhline(1.0, color="k", linestyle=":", label="real time")
         axes[0].set_xlabel("vehicles")
         axes[0].set_ylabel("wall s per sim s")
