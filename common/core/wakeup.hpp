@@ -53,9 +53,11 @@ class Wakeup {
       lock.lock();
       if (channel < 0 || channel >= kChannels) channel = kAnyChannel;
       want_channel_ = channel;
-      want_count_ = channel == kAnyChannel ? 0 : seen[static_cast<std::size_t>(channel)] + std::max<std::uint64_t>(samples, 1);
+      want_count_ =
+          channel == kAnyChannel ? 0 : seen[static_cast<std::size_t>(channel)] + std::max<std::uint64_t>(samples, 1);
       const bool rung = cv_.wait_until(lock, deadline, [&] {
-        return channel == kAnyChannel ? total_ != seen_total : counts_[static_cast<std::size_t>(channel)] >= want_count_;
+        return channel == kAnyChannel ? total_ != seen_total
+                                      : counts_[static_cast<std::size_t>(channel)] >= want_count_;
       });
       want_channel_ = kAnyChannel;
       if (!rung) {

@@ -30,7 +30,10 @@ nlohmann::json stats(std::vector<double> v) {
   double sum = 0;
   for (double x : v) sum += x;
   const auto at = [&](double q) { return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)]; };
-  return {{"count", v.size()}, {"mean", sum / static_cast<double>(v.size())}, {"median", at(0.5)}, {"p99", at(0.99)},
+  return {{"count", v.size()},
+          {"mean", sum / static_cast<double>(v.size())},
+          {"median", at(0.5)},
+          {"p99", at(0.99)},
           {"max", v.back()}};
 }
 
@@ -70,7 +73,8 @@ nlohmann::json fly(swarm::Scenario sc, const std::string& mode, const std::strin
   sc.planner.emergency_distance = 0.0;
   sc.planner.optimizer.peer_check = false;
   sc.planner.optimizer.peer_margin = 0.0;
-  const auto waypoints = guidance == "priority" ? priorityGuidance(sc) : std::vector<std::vector<Eigen::Vector2d>>(sc.agents.size());
+  const auto waypoints =
+      guidance == "priority" ? priorityGuidance(sc) : std::vector<std::vector<Eigen::Vector2d>>(sc.agents.size());
   for (std::size_t i = 0; i < sc.agents.size(); ++i) sc.agents[i].guidance = waypoints[i];
 
   struct PerAgent {
@@ -81,9 +85,9 @@ nlohmann::json fly(swarm::Scenario sc, const std::string& mode, const std::strin
   std::array<std::vector<double>, 5> terms;
   std::vector<double> total;
   nlohmann::json tracks = nlohmann::json::object();
-  const swarm::test::InProcessResult r =
-      swarm::test::flyInProcess(sc, timeout, [&](const swarm::agent::AgentCore& core, const swarm::agent::TickInput& in,
-                                                 const swarm::agent::TickOutput&) {
+  const swarm::test::InProcessResult r = swarm::test::flyInProcess(
+      sc, timeout,
+      [&](const swarm::agent::AgentCore& core, const swarm::agent::TickInput& in, const swarm::agent::TickOutput&) {
         PerAgent& a = per[core.id()];
         if (core.state() == swarm::agent::MissionState::kFlying) a.speed.push_back(in.own.velocity.norm());
         if (in.tick % 10 == 0) {
@@ -125,10 +129,19 @@ nlohmann::json fly(swarm::Scenario sc, const std::string& mode, const std::strin
   for (const swarm::Obstacle& o : sc.obstacles) {
     obstacles.push_back({{"x", o.center.x()}, {"y", o.center.y()}, {"radius", o.radius}});
   }
-  return {{"scenario", sc.name}, {"mode", mode}, {"guidance", guidance}, {"success", r.all_reached && r.collisions == 0},
-          {"collisions", r.collisions}, {"min_separation_m", r.min_separation}, {"sim_time_s", r.sim_time},
-          {"d_uav_m", sc.planner.d_uav}, {"cost_terms", term_stats}, {"total_cost", stats(total)},
-          {"agents", agents}, {"obstacles", obstacles}, {"tracks", tracks}};
+  return {{"scenario", sc.name},
+          {"mode", mode},
+          {"guidance", guidance},
+          {"success", r.all_reached && r.collisions == 0},
+          {"collisions", r.collisions},
+          {"min_separation_m", r.min_separation},
+          {"sim_time_s", r.sim_time},
+          {"d_uav_m", sc.planner.d_uav},
+          {"cost_terms", term_stats},
+          {"total_cost", stats(total)},
+          {"agents", agents},
+          {"obstacles", obstacles},
+          {"tracks", tracks}};
 }
 
 }  // namespace

@@ -7,7 +7,8 @@
 //             own: the outside reference for search time and path length.
 // Per vehicle: search time, path length, solved. Per seed and mode: crossings with higher-priority paths inside
 // the r_thr circle around the vehicle (what Alg. 1 rules out), crossings anywhere, and the smallest distance
-// between a vehicle's path and a higher-priority path inside that circle. Writes JSON (--out); scripts/results.py makes the tables and the figure from it.
+// between a vehicle's path and a higher-priority path inside that circle. Writes JSON (--out); scripts/results.py makes
+// the tables and the figure from it.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -133,8 +134,9 @@ int main(int argc, char** argv) {
       }
       run[mode] = judge(v, params.r_thr);
     }
-    for (const auto& [name, planner] : {std::pair<const char*, swarm::test::OmplPlanner>{"ompl_rrt", swarm::test::OmplPlanner::kRrt},
-                                        {"ompl_rrtstar", swarm::test::OmplPlanner::kRrtStar}}) {
+    for (const auto& [name, planner] :
+         {std::pair<const char*, swarm::test::OmplPlanner>{"ompl_rrt", swarm::test::OmplPlanner::kRrt},
+          {"ompl_rrtstar", swarm::test::OmplPlanner::kRrtStar}}) {
       std::vector<Vehicle> v;
       for (std::size_t i = 0; i < kStarts.size(); ++i) {
         const bool star = planner == swarm::test::OmplPlanner::kRrtStar;
@@ -159,8 +161,12 @@ int main(int argc, char** argv) {
     starts.push_back({kStarts[i].x(), kStarts[i].y()});
     goals.push_back({kGoals[i].x(), kGoals[i].y()});
   }
-  const nlohmann::json doc = {{"map", {{"min", {kLo.x(), kLo.y()}}, {"max", {kHi.x(), kHi.y()}}, {"cell_m", 1.0},
-                                       {"inflation_m", 0.5}, {"trees", trees}}},
+  const nlohmann::json doc = {{"map",
+                               {{"min", {kLo.x(), kLo.y()}},
+                                {"max", {kHi.x(), kHi.y()}},
+                                {"cell_m", 1.0},
+                                {"inflation_m", 0.5},
+                                {"trees", trees}}},
                               {"starts", starts},
                               {"goals", goals},
                               {"r_thr_m", params.r_thr},

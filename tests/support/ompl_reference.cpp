@@ -25,7 +25,8 @@ Eigen::Vector2d point(const ob::State* s) {
 
 class GridMotionValidator : public ob::MotionValidator {
  public:
-  GridMotionValidator(const ob::SpaceInformationPtr& si, const mapping::Clearance& c) : ob::MotionValidator(si), c_(c) {}
+  GridMotionValidator(const ob::SpaceInformationPtr& si, const mapping::Clearance& c)
+      : ob::MotionValidator(si), c_(c) {}
   bool checkMotion(const ob::State* a, const ob::State* b) const override {
     return c_.segmentFree2D(point(a), point(b));
   }

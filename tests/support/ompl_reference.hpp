@@ -12,9 +12,9 @@ namespace swarm::test {
 enum class OmplPlanner { kRrt, kRrtConnect, kRrtStar };
 
 struct OmplResult {
-  bool solved = false;      // an exact solution
-  double time_ms = 0.0;     // wall time of the solve [ms]
-  front_end::Path2D path;   // start to goal, as OMPL returns it (not simplified); empty unless solved
+  bool solved = false;     // an exact solution
+  double time_ms = 0.0;    // wall time of the solve [ms]
+  front_end::Path2D path;  // start to goal, as OMPL returns it (not simplified); empty unless solved
 };
 
 // One problem from `start` to `goal` (goal region radius 0.5 m) inside [lo, hi]; range 3 m and goal bias 0.15
