@@ -30,7 +30,7 @@ planner: {localization_noise_m: )" +
 
 bool sameOutput(const agent::TickOutput& a, const agent::TickOutput& b) {
   if (std::memcmp(a.rotor_speed.data(), b.rotor_speed.data(), sizeof a.rotor_speed) != 0) return false;
-  if (a.armed != b.armed || a.estimate.position != b.estimate.position) return false;
+  if (a.armed != b.armed || a.estimate.position != b.estimate.position || a.share_pose != b.share_pose) return false;
   if (a.path.has_value() != b.path.has_value() || a.trajectory.has_value() != b.trajectory.has_value()) return false;
   if (a.path && a.path->waypoints != b.path->waypoints) return false;
   if (a.trajectory && a.trajectory->spline.controlPoints() != b.trajectory->spline.controlPoints()) return false;
@@ -178,6 +178,26 @@ TEST(AgentCore, NeverCommitsToATrajectoryThatCannotStopInObservedSpace) {
   EXPECT_GT(checked, 500);
   EXPECT_GT(fastest, 0.9 * sc.planner.v_max);  // it does fly at v_max on the way
   EXPECT_EQ(violations, 0) << "first at " << first;
+}
+
+// swarm/pose goes out at planner.pose_rate_hz on the tick count (25 Hz: every 4th 100 Hz tick) while running,
+// and at every waiting tick.
+TEST(AgentCore, SharesItsPoseAtThePoseRateOnTheTickCount) {
+  int waiting = 0, running = 0, shared = 0;
+  test::flyInProcess(pillar(), 5.0,
+                     [&](const agent::AgentCore&, const agent::TickInput& in, const agent::TickOutput& out) {
+                       if (!in.running) {
+                         ++waiting;
+                         EXPECT_TRUE(out.share_pose) << "waiting tick " << in.tick;
+                         return;
+                       }
+                       ++running;
+                       shared += out.share_pose;
+                       EXPECT_EQ(out.share_pose, in.tick % 4 == 0) << "tick " << in.tick;
+                     });
+  EXPECT_GT(waiting, 0);
+  EXPECT_GT(running, 400);
+  EXPECT_NEAR(shared, running / 4, 1);
 }
 
 TEST(AgentCore, RefusesAnUnknownId) { EXPECT_THROW(agent::AgentCore(pillar(), 9), std::invalid_argument); }
