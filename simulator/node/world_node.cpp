@@ -29,8 +29,8 @@ constexpr int kStatusChannel = 2;
 
 using WallClock = std::chrono::steady_clock;
 
-using dds::toIdl;
 using dds::toEigen;
+using dds::toIdl;
 
 ::swarm::VehicleState toIdl(VehicleMode m) {
   switch (m) {
@@ -128,8 +128,7 @@ class WorldNode {
                    {65536, std::nullopt, "", &wakeup_, "", options.lockstep ? "" : "swarm/control/realtime",
                     dds::WriterPin::kPerKey, kCommandChannel},
                    [this](const ControlCommand& c) {
-                     return sim_.indexOf(c.agent_id()) >= 0 &&
-                            commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
+                     return sim_.indexOf(c.agent_id()) >= 0 && commandProblem(c, sc_.vehicle.rotor_speed_max).empty();
                    }),
         status_r_(participant_, {4096, std::nullopt, "", &wakeup_, "", "", dds::WriterPin::kAny, kStatusChannel}),
         slots_(sc.agents.size()),
@@ -252,8 +251,9 @@ class WorldNode {
       const std::string kind = j.value("kind", "");
       if (kind == "obstacle" || kind == "ground" || kind == "inter_agent") {
         ContactEpisode e;
-        e.kind = kind == "inter_agent" ? ContactEpisode::Kind::kVehicle
-                                       : (kind == "ground" ? ContactEpisode::Kind::kGround : ContactEpisode::Kind::kObstacle);
+        e.kind = kind == "inter_agent"
+                     ? ContactEpisode::Kind::kVehicle
+                     : (kind == "ground" ? ContactEpisode::Kind::kGround : ContactEpisode::Kind::kObstacle);
         e.vehicle = j.value("agent", 0u);
         e.other_vehicle = j.value("other_agent", 0u);
         recorder_.collision(e);
@@ -298,6 +298,16 @@ class WorldNode {
           if (!slots_[i].joined) missing += (missing.empty() ? "" : ", ") + std::to_string(sc_.agents[i].id);
         }
         spdlog::error("agents {} did not join within {} s (world.start_timeout_s)", missing, sc_.world.start_timeout_s);
+        // How far discovery got, to tell a process that never came from one that is not matched.
+        for (std::size_t i = 0; i < slots_.size(); ++i) {
+          if (slots_[i].joined) continue;
+          spdlog::error(
+              "agent {}: its ground truth has {} reader(s) matched, its scans {}; commands from it: {}",
+              sc_.agents[i].id, own_[i]->ground_truth.matchedReaders(), own_[i]->lidar.matchedReaders(),
+              slots_[i].last_seq == 0 ? std::string("none") : "up to seq " + std::to_string(slots_[i].last_seq));
+        }
+        spdlog::error("the command reader has {} writer(s) matched, the status reader {}", command_r_.matchedWriters(),
+                      status_r_.matchedWriters());
         return false;
       }
     }

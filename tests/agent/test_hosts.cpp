@@ -272,17 +272,19 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   r.world_sent = net.sentBy(0);
   r.logs = slurp(out + "/world.log");
   const std::string report = slurp(out + "/world/report.json");
-  if (!report.empty()) r.report = nlohmann::json::parse(report);
-  if (r.report.value("success", false)) {
+  r.report = nlohmann::json::parse(report, nullptr, false);  // discarded (not an object) when absent or torn
+  if (r.report.is_object() && r.report.value("success", false)) {
     fs::remove_all(out);
-  } else {
+  } else {  // what each process said, so that a failure far away (CI) tells why
+    for (int k = 1; k <= agents; ++k)
+      r.logs += "\n--- agent " + std::to_string(k) + "\n" + slurp(out + "/agent-" + std::to_string(k) + ".log");
     std::printf("the failed run's logs are kept in %s\n", out.c_str());
   }
   return r;
 }
 
 void expectSafeSuccess(const HostsRun& r) {
-  ASSERT_FALSE(r.report.is_null()) << "no report\n" << r.logs;
+  ASSERT_TRUE(r.report.is_object()) << "no report\n" << r.logs;
   auto num = [&](const char* key) { return r.report[key].is_number() ? r.report[key].get<double>() : -1.0; };
   std::printf("%s: %s, %.1f s sim in %.1f s wall, min separation %.2f m, SPL %.2f\n",
               r.report.value("scenario", "?").c_str(), r.report.value("success", false) ? "success" : "FAILED",
@@ -324,8 +326,8 @@ std::string swarmCerts() {
   static const std::string dir = [] {
     const std::string d = test::makeTempDir("skyswarm-hosts-certs") + "/swarm";
     std::string out;
-    EXPECT_EQ(test::runCommand({"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs", d, "1", "2", "3"}, &out,
-                               120.0),
+    EXPECT_EQ(test::runCommand({"bash", std::string(SKYSWARM_SOURCE_DIR) + "/scripts/make-certs", d, "1", "2", "3"},
+                               &out, 120.0),
               0)
         << out;
     return d;
