@@ -243,7 +243,11 @@ std::vector<std::string> AgentCore::summary() const {
     << " MB, OctoMap " << perception_.persistent().occupiedLeaves() << " occupied leaves, 2-D grid "
     << perception_.grid().count(mapping::Cell::kOccupied) << " occupied / "
     << perception_.grid().count(mapping::Cell::kFree) << " free / " << perception_.grid().count(mapping::Cell::kUnknown)
-    << " unknown cells";
+    << " unknown cells; distance field computed for " << perception_.field().computed() << " of them (on demand), mean "
+    << (perception_.field().computed() > 0
+            ? perception_.field().computeMs() / static_cast<double>(perception_.field().computed())
+            : 0.0)
+    << " ms";
   lines.push_back(m.str());
   std::ostringstream p;
   p.precision(3);

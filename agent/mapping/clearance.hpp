@@ -32,6 +32,8 @@ class Clearance {
     return field_->distance(p, gradient);
   }
   double maxDistance() const { return field_->maxDistance(); }
+  // Computes the distance field of the last scan now (it is computed on demand: else the first distance()).
+  void refreshField() const { field_->refresh(); }
   // 3-D: the lidar has seen the vehicle's place at p free: among the voxels of p's column from
   // seen_half_height below p to as far above it, at least one was observed free and none is occupied (false
   // for unknown space and outside the local window). The column, not p's voxel alone: with channels 2 degrees

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "common/core/timing_stats.hpp"
+
 namespace swarm::mapping {
 
 namespace {
@@ -64,7 +66,7 @@ DistanceField::DistanceField(const config::MappingParams& params, double floor_z
   half_xy_ = static_cast<int>(std::ceil((0.5 * params.esdf_size_xy + params.esdf_max_distance) / voxel_));
 }
 
-void DistanceField::transform(std::vector<float>& f) {
+void DistanceField::transform(std::vector<float>& f) const {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const int n_max = std::max({nx, ny, nz});
   line_f_.resize(static_cast<std::size_t>(n_max));
@@ -99,7 +101,15 @@ void DistanceField::transform(std::vector<float>& f) {
 }
 
 void DistanceField::update(const RollingVoxelMap& map, const Eigen::Vector3d& centre) {
-  const VoxelIndex c = map.indexOf(centre);
+  pending_ = &map;
+  centre_ = centre;
+}
+
+void DistanceField::compute() const {
+  const double t0 = threadCpuMs();
+  const RollingVoxelMap& map = *pending_;
+  pending_ = nullptr;
+  const VoxelIndex c = map.indexOf(centre_);
   const VoxelIndex wmin = map.windowMin(), wsize = map.windowSize();
   box_min_ = VoxelIndex(c.x() - half_xy_, c.y() - half_xy_, wmin.z());
   dims_ = VoxelIndex(2 * half_xy_, 2 * half_xy_, wsize.z());
@@ -126,13 +136,15 @@ void DistanceField::update(const RollingVoxelMap& map, const Eigen::Vector3d& ce
   const float vmax = static_cast<float>(max_distance_);
   if (!any_occupied) {
     std::fill(values_.begin(), values_.end(), vmax);
-    return;
+  } else {
+    transform(outside_);
+    const float h = static_cast<float>(voxel_);
+    for (std::size_t j = 0; j < n; ++j) {
+      values_[j] = outside_[j] > 0.0f ? std::min(std::sqrt(outside_[j]) * h, vmax) : -h;
+    }
   }
-  transform(outside_);
-  const float h = static_cast<float>(voxel_);
-  for (std::size_t j = 0; j < n; ++j) {
-    values_[j] = outside_[j] > 0.0f ? std::min(std::sqrt(outside_[j]) * h, vmax) : -h;
-  }
+  ++computed_;
+  compute_ms_ += threadCpuMs() - t0;
 }
 
 double DistanceField::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const {
@@ -146,6 +158,7 @@ double DistanceField::distance(const Eigen::Vector3d& p, Eigen::Vector3d* gradie
 }
 
 double DistanceField::obstacleDistance(const Eigen::Vector3d& p, Eigen::Vector3d* gradient) const {
+  refresh();
   if (gradient != nullptr) gradient->setZero();
   if (values_.empty()) return max_distance_;
   // Continuous coordinates of p with voxel centres at integers.

@@ -53,8 +53,7 @@ ScanUpdate Perception::integrate(const LidarScanData& scan, const std::vector<Ei
   persistent_.apply(local_, flips);
   u.octomap_ms = msSince(t);
 
-  field_.update(local_, scan.sensor_position);
-  u.field_ms = msSince(t);
+  field_.update(local_, scan.sensor_position);  // computed when the planner first asks
 
   const std::vector<Eigen::Vector2i> columns = local_.takeTouchedColumns();
   u.columns = static_cast<int>(columns.size());

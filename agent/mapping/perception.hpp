@@ -1,12 +1,13 @@
 #pragma once
 // The agent's perception (paper section 3.1), one object per agent, no DDS: every scan goes through the PCL
 // filter into the rolling occupancy buffer; the buffer's occupancy flips go to OctoMap (the persistent 3-D
-// map); the distance field around the vehicle is recomputed; the band of voxel columns the scan touched is
+// map); the distance field around the vehicle is marked for recomputing (done when the planner next asks for a
+// distance: a few times a second, not at every scan); the band of voxel columns the scan touched is
 // re-projected onto the 2-D global grid. Planning reads the result through clearance().
 //
 // Which structure does what, and why:
 //  - RollingVoxelMap: carving (hits and free rays) in bounded time per scan; forgets what leaves its window.
-//  - DistanceField: exact signed EDT over a box around the vehicle, recomputed per scan (bounded time).
+//  - DistanceField: exact signed EDT over a box around the vehicle, of the last scan, on demand (bounded time).
 //  - PersistentMap (OctoMap): keeps everything the buffer learned, re-seeds it, saved as .bt.
 //  - GlobalGrid2D: the front end's map over the whole flight area, kept and growing.
 
@@ -30,9 +31,9 @@ namespace swarm::mapping {
 // What one scan cost and changed (CPU wall time of this thread per stage, milliseconds).
 struct ScanUpdate {
   int returns = 0, hits = 0, free_rays = 0, dropped_peer = 0, flips = 0, columns = 0;
-  double filter_ms = 0, carve_ms = 0, octomap_ms = 0, field_ms = 0, grid_ms = 0;
-  double localMs() const { return filter_ms + carve_ms + field_ms; }  // local map + distance field
-  double totalMs() const { return filter_ms + carve_ms + octomap_ms + field_ms + grid_ms; }
+  double filter_ms = 0, carve_ms = 0, octomap_ms = 0, grid_ms = 0;  // (the distance field is computed on demand)
+  double localMs() const { return filter_ms + carve_ms; }  // the local map
+  double totalMs() const { return filter_ms + carve_ms + octomap_ms + grid_ms; }
 };
 
 class Perception {

@@ -291,6 +291,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
 
 void AgentPlanner::runBackEnd(const PlanningInput& in, const std::vector<back_end::PeerTrajectory>& peers,
                               PlanningOutput& out) {
+  in.map->refreshField();  // the last scan's mapping work, not the back end's: outside its timing
   const double c0 = threadCpuMs();
   next_backend_ = nextSlot(in.time);
   need_backend_ = false;

@@ -1,10 +1,12 @@
 // Perception benchmarks (run, never asserted): the per-scan map update of one agent flying through the default
 // forest at 1.5 m/s, on scans cast by the world's own lidar (16 x 360 rays, 30 m range). One iteration = one
-// scan; the counters are medians over the flight of each stage and the maps' memory at the end.
+// scan; the counters are medians over the flight of each stage and the maps' memory at the end. scan_ms is a
+// scan's own cost; the distance field (esdf_ms) is computed when the planner asks, here after every scan.
 // Target (issue [4]): local map + distance field <= 10 ms median per scan.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 
 #include "agent/mapping/perception.hpp"
 #include "common/scenario/scenario.hpp"
@@ -32,7 +34,7 @@ void BM_PerceptionScanForest(benchmark::State& state) {
   }
   auto perception = std::make_unique<swarm::mapping::Perception>(sc.planner.mapping, sc.planner.grid_cell,
                                                                   sc.bounds.min, sc.bounds.max, sc.vehicle.radius);
-  std::vector<double> filter, carve, field, local, octomap, grid, total, returns;
+  std::vector<double> filter, carve, field, local, octomap, grid, scan, total, returns;
   std::size_t i = 0;
   for (auto _ : state) {
     if (i == scans.size()) {  // the flight is over: start a new agent
@@ -43,13 +45,19 @@ void BM_PerceptionScanForest(benchmark::State& state) {
       state.ResumeTiming();
     }
     const swarm::mapping::ScanUpdate u = perception->integrate(scans[i++], {});
+    // The distance field is computed on demand (a replan asks for it); here after every scan, as if each
+    // were followed by a replan: the worst case.
+    const auto f0 = std::chrono::steady_clock::now();
+    perception->clearance().refreshField();
+    const double field_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count();
     filter.push_back(u.filter_ms);
     carve.push_back(u.carve_ms);
-    field.push_back(u.field_ms);
-    local.push_back(u.localMs());
+    field.push_back(field_ms);
+    local.push_back(u.localMs() + field_ms);
     octomap.push_back(u.octomap_ms);
     grid.push_back(u.grid_ms);
-    total.push_back(u.totalMs());
+    scan.push_back(u.totalMs());
+    total.push_back(u.totalMs() + field_ms);
     returns.push_back(u.returns);
   }
   state.counters["filter_ms"] = median(filter);
@@ -58,6 +66,7 @@ void BM_PerceptionScanForest(benchmark::State& state) {
   state.counters["local+esdf_ms"] = median(local);
   state.counters["octomap_ms"] = median(octomap);
   state.counters["grid2d_ms"] = median(grid);
+  state.counters["scan_ms"] = median(scan);  // without the distance field
   state.counters["total_ms"] = median(total);
   state.counters["returns"] = median(returns);
   state.counters["memory_MB"] = static_cast<double>(perception->memoryBytes()) / 1e6;
