@@ -61,9 +61,7 @@ const RollingVoxelMap::VoxelSlot* RollingVoxelMap::column(int x, int y) const {
   return &voxels_[columnSlot(x, y) * size_.z()];
 }
 
-VoxelIndex RollingVoxelMap::indexOf(const Eigen::Vector3d& p) const {
-  return (p / voxel_).array().floor().cast<int>();
-}
+VoxelIndex RollingVoxelMap::indexOf(const Eigen::Vector3d& p) const { return (p / voxel_).array().floor().cast<int>(); }
 
 Eigen::Vector3d RollingVoxelMap::centerOf(const VoxelIndex& v) const {
   return (v.cast<double>().array() + 0.5) * voxel_;
@@ -135,10 +133,11 @@ void RollingVoxelMap::clearSlab(const VoxelIndex& min, const VoxelIndex& max) {
 }
 
 void RollingVoxelMap::update(const VoxelIndex& v, std::int8_t delta, bool hit) {
-  updateSlot(slot(v), v, delta, hit);
+  const std::size_t column = columnSlot(v.x(), v.y());
+  updateSlot(column, column * size_.z() + static_cast<std::size_t>(v.z() - origin_.z()), v, delta, hit);
 }
 
-void RollingVoxelMap::updateSlot(std::size_t s, const VoxelIndex& v, std::int8_t delta, bool hit) {
+void RollingVoxelMap::updateSlot(std::size_t column, std::size_t s, const VoxelIndex& v, std::int8_t delta, bool hit) {
   VoxelSlot& voxel = voxels_[s];
   if (voxel.stamp == scan_) return;  // once per scan; the returns went first
   voxel.stamp = scan_;
@@ -148,17 +147,26 @@ void RollingVoxelMap::updateSlot(std::size_t s, const VoxelIndex& v, std::int8_t
   lo = static_cast<std::int8_t>(std::clamp<int>(base + delta, min_, max_));
   if (hit && lo <= 0) lo = 1;  // a return always leaves its voxel occupied
   if ((lo > 0) != was_occupied) flips_.push_back(v);
-  std::uint8_t& seen = column_seen_[s / static_cast<std::size_t>(size_.z())];
+  std::uint8_t& seen = column_seen_[column];
   if (seen == 0) {
     seen = 1;
     touched_.emplace_back(v.x(), v.y());
   }
 }
 
-// 3-D digital differential analyser (Amanatides & Woo) over the voxels from origin to end, clipped to the
-// window; the end voxel gets the hit, every voxel before it a miss. The clipped segment's voxel count is known
-// up front, and the ring slot is advanced with the voxel, so a step costs no bounds check and no division.
-void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit) {
+// One ray's 3-D digital differential analyser (Amanatides & Woo) over the voxels from origin to end, clipped to
+// the window: the end voxel gets the hit, every voxel before it a miss. The clipped segment's voxel count is
+// known up front, and the ring slot is advanced with the voxel, so a step costs no bounds check and no division.
+struct RollingVoxelMap::RayWalk {
+  double t_max[3], t_delta[3];
+  int ring[3];   // ring coordinates of the voxel (z: from the window's floor)
+  int voxel[3];  // global coordinates of the voxel
+  int step[3];
+  int left;       // steps to the last voxel
+  bool miss_end;  // the last voxel gets a miss too (a free ray, or a return outside the window)
+};
+
+bool RollingVoxelMap::startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, RayWalk& w) const {
   const Eigen::Vector3d lo = origin_.cast<double>() * voxel_;
   const Eigen::Vector3d hi = (origin_ + size_).cast<double>() * voxel_;
   const Eigen::Vector3d d = end - origin;
@@ -166,7 +174,7 @@ void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector
   double t0 = 0.0, t1 = 1.0;
   for (int a = 0; a < 3; ++a) {
     if (std::abs(d[a]) < 1e-12) {
-      if (origin[a] < lo[a] || origin[a] >= hi[a]) return;
+      if (origin[a] < lo[a] || origin[a] >= hi[a]) return false;
       continue;
     }
     double ta = (lo[a] - origin[a]) / d[a], tb = (hi[a] - origin[a]) / d[a];
@@ -174,58 +182,94 @@ void RollingVoxelMap::castRay(const Eigen::Vector3d& origin, const Eigen::Vector
     t0 = std::max(t0, ta);
     t1 = std::min(t1, tb);
   }
-  if (t0 >= t1) return;
-  const bool end_inside = t1 >= 1.0;
+  if (t0 >= t1) return false;
+  w.miss_end = !(hit && t1 >= 1.0);  // a return inside the window was applied before the rays
   const Eigen::Vector3d a = origin + d * t0;
   const Eigen::Vector3d b = origin + d * std::min(t1, 1.0);
   const VoxelIndex top = origin_ + size_ - VoxelIndex::Ones();
-  VoxelIndex v = indexOf(a).cwiseMax(origin_).cwiseMin(top);
+  const VoxelIndex v = indexOf(a).cwiseMax(origin_).cwiseMin(top);
   const VoxelIndex last = indexOf(b).cwiseMax(origin_).cwiseMin(top);
-  VoxelIndex step;
-  Eigen::Vector3d t_max, t_delta;
   const Eigen::Vector3d dir = d.normalized();
   for (int k = 0; k < 3; ++k) {
     if (dir[k] > 0) {
-      step[k] = 1;
-      t_delta[k] = voxel_ / dir[k];
-      t_max[k] = ((v[k] + 1) * voxel_ - a[k]) / dir[k];
+      w.step[k] = 1;
+      w.t_delta[k] = voxel_ / dir[k];
+      w.t_max[k] = ((v[k] + 1) * voxel_ - a[k]) / dir[k];
     } else if (dir[k] < 0) {
-      step[k] = -1;
-      t_delta[k] = -voxel_ / dir[k];
-      t_max[k] = (v[k] * voxel_ - a[k]) / dir[k];
+      w.step[k] = -1;
+      w.t_delta[k] = -voxel_ / dir[k];
+      w.t_max[k] = (v[k] * voxel_ - a[k]) / dir[k];
     } else {
-      step[k] = 0;
-      t_delta[k] = t_max[k] = std::numeric_limits<double>::infinity();
+      w.step[k] = 0;
+      w.t_delta[k] = w.t_max[k] = std::numeric_limits<double>::infinity();
     }
+    w.voxel[k] = v[k];
   }
-  // Ring coordinates of v, advanced with it.
+  w.ring[0] = v.x() - origin_.x() + phase_.x();
+  w.ring[1] = v.y() - origin_.y() + phase_.y();
+  w.ring[2] = v.z() - origin_.z();
+  if (w.ring[0] >= size_.x()) w.ring[0] -= size_.x();
+  if (w.ring[1] >= size_.y()) w.ring[1] -= size_.y();
+  w.left = (last - v).cwiseAbs().sum();
+  return true;
+}
+
+// Walks several rays at once, one step of each in turn: a single walk is a chain of dependent steps (which
+// axis next depends on the last step), and independent walks side by side let the processor overlap them.
+// The updates are the same whatever the order (a miss per voxel per scan, returns first), so the map is too;
+// only the order of the flip and touched-column lists differs from walking the rays one by one.
+void RollingVoxelMap::castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit) {
+  constexpr int kLanes = 4;
+  RayWalk lanes[kLanes];
+  int active = 0;
+  std::size_t next = 0;
+  auto refill = [&](int lane) {
+    while (next < ends.size()) {
+      if (startRay(origin, ends[next++].cast<double>(), hit, lanes[lane])) return true;
+    }
+    return false;
+  };
+  for (; active < kLanes && refill(active); ++active) {
+  }
   const int nx = size_.x(), ny = size_.y(), nz = size_.z();
-  int rx = v.x() - origin_.x() + phase_.x(), ry = v.y() - origin_.y() + phase_.y(), rz = v.z() - origin_.z();
-  if (rx >= nx) rx -= nx;
-  if (ry >= ny) ry -= ny;
-  const int steps = (last - v).cwiseAbs().sum();
-  for (int i = 0; i < steps; ++i) {
-    // Most steps near the sensor meet a voxel another ray of this scan carved already: test that here.
-    const std::size_t at = (static_cast<std::size_t>(rx) * ny + ry) * nz + rz;
-    if (voxels_[at].stamp != scan_) updateSlot(at, v, miss_, false);
-    int k = 0;
-    if (t_max[1] < t_max[k]) k = 1;
-    if (t_max[2] < t_max[k]) k = 2;
-    v[k] += step[k];
-    t_max[k] += t_delta[k];
-    if (k == 0) {
-      rx += step[0];
-      rx = rx < 0 ? rx + nx : (rx >= nx ? rx - nx : rx);
-    } else if (k == 1) {
-      ry += step[1];
-      ry = ry < 0 ? ry + ny : (ry >= ny ? ry - ny : ry);
-    } else {
-      rz += step[2];
+  const int wrap[3] = {nx, ny, std::numeric_limits<int>::max() / 2};  // z never wraps
+  // One turn of lane w: a step (the voxel it leaves gets its miss), or at the end the last voxel's miss;
+  // false when the ray is finished.
+  auto turn = [&](RayWalk& w) {
+    const std::size_t column = static_cast<std::size_t>(w.ring[0]) * ny + w.ring[1];
+    const std::size_t at = column * nz + w.ring[2];
+    if (w.left == 0) {
+      const VoxelIndex v(w.voxel[0], w.voxel[1], w.voxel[2]);
+      if (w.miss_end && inWindow(v) && voxels_[at].stamp != scan_) updateSlot(column, at, v, miss_, false);
+      return false;
     }
-    if (rz < 0 || rz >= nz) return;  // numerical drift at the window's floor or ceiling
+    // Most steps near the sensor meet a voxel another ray of this scan carved already: test that here.
+    if (voxels_[at].stamp != scan_) {
+      updateSlot(column, at, VoxelIndex(w.voxel[0], w.voxel[1], w.voxel[2]), miss_, false);
+    }
+    // The axis of the smallest t_max (ties to the lower axis), without a branch.
+    const int c01 = w.t_max[1] < w.t_max[0], c02 = w.t_max[2] < w.t_max[0], c12 = w.t_max[2] < w.t_max[1];
+    const int z = (c01 & c12) | ((1 - c01) & c02);
+    const int k = 2 * z + (1 - z) * c01;
+    w.voxel[k] += w.step[k];
+    w.t_max[k] += w.t_delta[k];
+    --w.left;
+    int rk = w.ring[k] + w.step[k];
+    rk += (rk < 0) * wrap[k] - (rk >= wrap[k]) * wrap[k];
+    w.ring[k] = rk;
+    // A step out of the window's height is numerical drift at its floor or ceiling: the walk ends there.
+    return static_cast<unsigned>(w.ring[2]) < static_cast<unsigned>(nz);
+  };
+  while (active > 0) {
+    for (int j = 0; j < active; ++j) {
+      if (turn(lanes[j])) continue;
+      // This lane's ray is done: take the next one, or close the gap.
+      if (!refill(j)) {
+        lanes[j] = lanes[--active];
+        --j;
+      }
+    }
   }
-  if (hit && end_inside) return;  // the hit itself was applied before the rays
-  if (inWindow(v)) update(v, miss_, false);
 }
 
 void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
@@ -238,8 +282,8 @@ void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector
     const VoxelIndex v = indexOf(p.cast<double>());
     if (inWindow(v)) update(v, hit_, true);
   }
-  for (const Eigen::Vector3f& p : hits) castRay(origin, p.cast<double>(), true);
-  for (const Eigen::Vector3f& p : free_ends) castRay(origin, p.cast<double>(), false);
+  castRays(origin, hits, true);
+  castRays(origin, free_ends, false);
 }
 
 std::vector<VoxelIndex> RollingVoxelMap::takeFlips() {

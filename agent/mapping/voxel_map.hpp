@@ -44,13 +44,13 @@ class RollingVoxelMap {
   void integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
                  const std::vector<Eigen::Vector3f>& free_ends);
 
-  Occupancy state(const VoxelIndex& v) const;       // kUnknown outside the window
+  Occupancy state(const VoxelIndex& v) const;  // kUnknown outside the window
   // The stored values of the voxel column (x, y) from windowMin().z() up, windowSize().z() of them, or nullptr
   // outside the window; read them with occupied()/unknown(). For loops that scan many voxels.
   const VoxelSlot* column(int x, int y) const;
   static bool occupied(const VoxelSlot& v) { return v.log_odds > 0; }
   static bool unknown(const VoxelSlot& v) { return v.log_odds == kUnknownValue; }
-  double logOdds(const VoxelIndex& v) const;        // 0 for unknown
+  double logOdds(const VoxelIndex& v) const;  // 0 for unknown
   // Sets a voxel from outside (OctoMap re-seeding a slab that re-enters the window); no change is recorded.
   void seed(const VoxelIndex& v, double log_odds);
   bool inWindow(const VoxelIndex& v) const;
@@ -75,8 +75,11 @@ class RollingVoxelMap {
   std::size_t slot(const VoxelIndex& v) const;  // v must be in the window
   std::size_t columnSlot(int x, int y) const;
   void update(const VoxelIndex& v, std::int8_t delta, bool hit);
-  void updateSlot(std::size_t slot, const VoxelIndex& v, std::int8_t delta, bool hit);
-  void castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit);
+  void updateSlot(std::size_t column, std::size_t slot, const VoxelIndex& v, std::int8_t delta, bool hit);
+  struct RayWalk;
+  // Sets `w` up for the ray origin-end clipped to the window; false when it misses the window.
+  bool startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, RayWalk& w) const;
+  void castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit);
   void clearSlab(const VoxelIndex& min, const VoxelIndex& max);
 
   double voxel_;
