@@ -537,12 +537,22 @@ class WorldNode {
 
   bool missionComplete(std::string& reason) const {
     bool any_in_mission = false;
+    std::size_t left = 0;  // vehicles out of the mission (failsafe, lost)
     for (std::size_t i = 0; i < slots_.size(); ++i) {
-      if (!sim_.inMission(i)) continue;
+      if (!sim_.inMission(i)) {
+        ++left;
+        continue;
+      }
       any_in_mission = true;
       if (!recorder_.reached(sc_.agents[i].id) || !slots_[i].done) return false;
     }
-    reason = any_in_mission ? "every vehicle reached its goal" : "no vehicle is left in the mission";
+    if (!any_in_mission) {
+      reason = "no vehicle is left in the mission";
+    } else if (left == 0) {
+      reason = "every vehicle reached its goal";
+    } else {
+      reason = "every vehicle still in the mission reached its goal; " + std::to_string(left) + " left it";
+    }
     return true;
   }
 

@@ -102,6 +102,9 @@ TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
   const test::MissionRun run = test::finishMission(m);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "failsafe") << run.report.dump(1);
   test::expectSafeDespite(run.report, {1});
+  // The mission ends when the others are at their goals, and says that one vehicle left it.
+  EXPECT_EQ(run.report["end_reason"], "every vehicle still in the mission reached its goal; 1 left it");
+  EXPECT_EQ(run.report["success"], false);
   expectPeersNoticed(run, 1);
   expectLanded(run, 1);
 }
@@ -219,8 +222,8 @@ TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {
 
 TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
   std::string out;
-  EXPECT_EQ(test::runCommand({std::string(SKYSWARM_BIN_DIR) + "/swarm-agent", "--scenario", "transition-4", "--id",
-                              "1", "--inject-fault", "motors-off@3"},
+  EXPECT_EQ(test::runCommand({std::string(SKYSWARM_BIN_DIR) + "/swarm-agent", "--scenario", "transition-4", "--id", "1",
+                              "--inject-fault", "motors-off@3"},
                              &out),
             2);
   EXPECT_NE(out.find("--inject-fault motors-off@3"), std::string::npos) << out;

@@ -76,8 +76,8 @@ TEST(WorldProcess, ScriptedMissionSucceedsAndTheReportMatchesGroundTruth) {
     EXPECT_EQ(a["reached_goal"], true);
     EXPECT_NEAR(a["min_obstacle_clearance_m"].get<double>(), clearance[id], 1e-9);
     // Climb from the ground to the start altitude, then the straight line, stopping at the tolerance.
-    const double nominal = (spec->start.z() - sc.vehicle.radius) + (spec->goal - spec->start).norm() -
-                           sc.mission.goal_tolerance_m;
+    const double nominal =
+        (spec->start.z() - sc.vehicle.radius) + (spec->goal - spec->start).norm() - sc.mission.goal_tolerance_m;
     EXPECT_NEAR(a["path_length_m"].get<double>(), nominal, 0.1) << id;
     EXPECT_GT(a["time_to_goal_s"].get<double>(), 10.0);
     EXPECT_LT(a["max_speed_mps"].get<double>(), 1.1);
@@ -106,9 +106,8 @@ TEST(WorldProcess, BadCommandsAreRejectedCountedAndNeverApplied) {
   ASSERT_EQ(bad.world_exit, 0) << bad.world_log;
   const nlohmann::json& rej = bad.report["rejected_commands"];
   EXPECT_GT(rej["total"].get<int>(), 3 * 5 * 1000);
-  for (const char* reason :
-       {"negative rotor speed", "rotor speed above the maximum", "unknown agent id",
-        "answers a tick that has not happened", "a second process speaking for the agent id"}) {
+  for (const char* reason : {"negative rotor speed", "rotor speed above the maximum", "unknown agent id",
+                             "answers a tick that has not happened", "a second process speaking for the agent id"}) {
     EXPECT_GT(rej["by_reason"].value(reason, 0), 1000) << reason;
   }
   EXPECT_GT(rej["unknown_agent"].get<int>(), 1000);
@@ -136,7 +135,7 @@ TEST(WorldProcess, SilentAgentIsDeclaredLostAndTheMissionGoesOn) {
   const nlohmann::json& r = run.report;
   EXPECT_EQ(r["success"], false);
   EXPECT_EQ(r["lost_agents"], nlohmann::json::array({2}));
-  EXPECT_EQ(r["end_reason"], "every vehicle reached its goal");
+  EXPECT_EQ(r["end_reason"], "every vehicle still in the mission reached its goal; 1 left it");
   EXPECT_EQ(r["collisions"]["obstacle"], 0);  // the failsafe landing is no collision
   EXPECT_EQ(r["agents"][0]["reached_goal"], true);
   EXPECT_EQ(r["agents"][1]["reached_goal"], false);
@@ -166,7 +165,9 @@ TEST(WorldProcess, NonFiniteCommandIsAFaultAndTheVehicleFailsSafe) {
   EXPECT_EQ(r["agents"][0]["reached_goal"], true);
   EXPECT_EQ(r["agents"][1]["final_state"], "lost");
   EXPECT_EQ(r["agents"][2]["reached_goal"], true);
-  EXPECT_EQ(r["rejected_commands"]["by_reason"].value("non-finite rotor speed (a fault: the vehicle went to failsafe)", 0), 1);
+  EXPECT_EQ(
+      r["rejected_commands"]["by_reason"].value("non-finite rotor speed (a fault: the vehicle went to failsafe)", 0),
+      1);
   EXPECT_NE(run.world_log.find("agent 2 commanded a non-finite rotor speed"), std::string::npos) << run.world_log;
   // It hovered where it was at 3 s, then came down there under the world's autopilot.
   const auto rows = test::parseGroundTruth(run.ground_truth_csv);
