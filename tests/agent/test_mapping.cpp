@@ -121,6 +121,30 @@ TEST(Mapping, OwnBodyAndOutOfRangeReturnsAreDropped) {
   EXPECT_NE(voxelAt(m, {0.2, 0.0, 1.0}), Occupancy::kOccupied);    // own body
 }
 
+// The distance field is computed when first asked, for the last scan, once per scan at most.
+TEST(Mapping, TheDistanceFieldIsComputedOnDemandForTheLastScan) {
+  const std::vector<Obstacle> near_wall = {box({2.0, 0, 2}, {1, 4, 4})};  // its face at x = 1.5
+  const std::vector<Obstacle> far_wall = {box({4.0, 0, 2}, {1, 4, 4})};   // at x = 3.5
+  Perception m = makePerception();
+  SyntheticLidar lidar;
+  std::uint64_t seq = 0;
+  m.integrate(lidar.scan({0, 0, 1}, near_wall, {}, ++seq), {});
+  EXPECT_EQ(m.field().computed(), 0u) << "a scan alone computes no field";
+  // 1 m in front of the wall, 1.5 m above the floor.
+  const double d_near = m.clearance().distance({0.5, 0, 1.5});
+  EXPECT_EQ(m.field().computed(), 1u);
+  EXPECT_NEAR(d_near, 1.0, 0.25);
+  EXPECT_EQ(m.clearance().distance({0.5, 0, 1.5}), d_near);
+  EXPECT_EQ(m.field().computed(), 1u) << "a second query reuses the field";
+  // The near wall moves away: the first scans after it are never asked about, the query sees the last one.
+  for (int i = 0; i < 12; ++i) m.integrate(lidar.scan({0, 0, 1}, far_wall, {}, ++seq), {});
+  EXPECT_EQ(m.field().computed(), 1u);
+  m.clearance().refreshField();
+  EXPECT_EQ(m.field().computed(), 2u);
+  EXPECT_GT(m.clearance().distance({0.5, 0, 1.5}), 1.45);  // the floor is nearest now: the near wall is gone
+  EXPECT_EQ(m.field().computed(), 2u);
+}
+
 TEST(Mapping, DistanceAndGradientMatchTheAnalyticDistanceWithinOneVoxel) {
   const std::vector<Obstacle> world = {box({1.5, 0, 2}, {1, 2, 4}), cylinder({-1.5, 0.5}, 0.6, 4)};
   Perception m = makePerception();
@@ -129,7 +153,8 @@ TEST(Mapping, DistanceAndGradientMatchTheAnalyticDistanceWithinOneVoxel) {
   std::uint64_t seq = 0;
   for (int k = 0; k < 12; ++k) {
     const double a = 2 * M_PI * k / 12;
-    for (double z : {0.8, 2.0}) m.integrate(lidar.scan({4.5 * std::cos(a), 4.5 * std::sin(a), z}, world, {}, ++seq), {});
+    for (double z : {0.8, 2.0})
+      m.integrate(lidar.scan({4.5 * std::cos(a), 4.5 * std::sin(a), z}, world, {}, ++seq), {});
   }
   m.integrate(lidar.scan({0, -3, 1.5}, world, {}, ++seq), {});
   const Clearance& c = m.clearance();
@@ -165,8 +190,8 @@ TEST(Mapping, DistanceAndGradientMatchTheAnalyticDistanceWithinOneVoxel) {
   }
   EXPECT_GT(checked, 500);
   EXPECT_GT(grad_checked, 300);
-  std::printf("distance: %d points, worst error %.3f m; gradient: %d points, mean error %.3f, worst %.3f\n",
-              checked, worst, grad_checked, sum_grad / grad_checked, worst_grad);
+  std::printf("distance: %d points, worst error %.3f m; gradient: %d points, mean error %.3f, worst %.3f\n", checked,
+              worst, grad_checked, sum_grad / grad_checked, worst_grad);
   EXPECT_LT(sum_grad / grad_checked, 0.15);
   // The gradient is the interpolant's: finite differences of distance() agree with it.
   const Eigen::Vector3d p(0.33, -1.71, 1.27);
@@ -216,7 +241,8 @@ TEST(Mapping, ProjectionTakesTheHeightBandAndInflates) {
       const Eigen::Vector2i c = pole + Eigen::Vector2i(dx, dy);
       bool near_occupied = false;
       for (int ex = -1; ex <= 1; ++ex)
-        for (int ey = -1; ey <= 1; ++ey) near_occupied = near_occupied || g.cell(c + Eigen::Vector2i(ex, ey)) == Cell::kOccupied;
+        for (int ey = -1; ey <= 1; ++ey)
+          near_occupied = near_occupied || g.cell(c + Eigen::Vector2i(ex, ey)) == Cell::kOccupied;
       EXPECT_EQ(g.blocked(c), near_occupied) << dx << " " << dy;
     }
   }
@@ -255,7 +281,7 @@ TEST(Mapping, TheBufferForgetsWhatItLeavesAndOctoMapBringsItBack) {
   blind.channels = 1;
   blind.elevation_min = blind.elevation_max = M_PI / 2;  // looks straight up: sees nothing
   for (double x = 2; x <= 60; x += 2) m.integrate(blind.scan({x, 0, 1}, {}, {}, ++seq), {});
-  EXPECT_EQ(voxelAt(m, {4.45, 0, 1}), Occupancy::kUnknown);  // left the window
+  EXPECT_EQ(voxelAt(m, {4.45, 0, 1}), Occupancy::kUnknown);              // left the window
   EXPECT_EQ(m.grid().cell(m.grid().cellOf({4.6, 0})), Cell::kOccupied);  // the 2-D grid keeps it
   for (double x = 58; x >= 0; x -= 2) m.integrate(blind.scan({x, 0, 1}, {}, {}, ++seq), {});
   EXPECT_EQ(voxelAt(m, {4.45, 0, 1}), Occupancy::kOccupied);  // re-seeded from OctoMap
@@ -334,7 +360,8 @@ TEST(Mapping, TheDefaultForestFromTheWorldsLidar) {
       double nearest = 1e9;
       for (const Obstacle& o : sc.obstacles) nearest = std::min(nearest, o.horizontalDistance(g.centerOf({x, y})));
       // The other two vehicles stand on their take-off points (not masked here: no poses in this test).
-      for (const AgentSpec& a : sc.agents) nearest = std::min(nearest, (g.centerOf({x, y}) - a.start.head<2>()).norm() - 0.6);
+      for (const AgentSpec& a : sc.agents)
+        nearest = std::min(nearest, (g.centerOf({x, y}) - a.start.head<2>()).norm() - 0.6);
       EXPECT_LE(nearest, slack) << "occupied cell at " << g.centerOf({x, y}).transpose() << " is no tree";
     }
   }
