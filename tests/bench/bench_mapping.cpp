@@ -6,7 +6,6 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
 
 #include "agent/mapping/perception.hpp"
 #include "common/scenario/scenario.hpp"
@@ -22,7 +21,8 @@ double median(std::vector<double> v) {
 }
 
 void BM_PerceptionScanForest(benchmark::State& state) {
-  const swarm::Scenario sc = swarm::loadScenarioFile(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml");
+  const swarm::Scenario sc =
+      swarm::loadScenarioFile(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml");
   swarm::sim::PhysicsWorld physics(sc);
   swarm::sim::Lidar lidar(sc.world.lidar, physics.space());
   swarm::Rng rng(1);
@@ -33,23 +33,23 @@ void BM_PerceptionScanForest(benchmark::State& state) {
     lidar.scan({x, 0.0, 1.05}, Eigen::Quaterniond::Identity(), physics.vehicleGeom(1), rng, scans.back());
   }
   auto perception = std::make_unique<swarm::mapping::Perception>(sc.planner.mapping, sc.planner.grid_cell,
-                                                                  sc.bounds.min, sc.bounds.max, sc.vehicle.radius);
+                                                                 sc.bounds.min, sc.bounds.max, sc.vehicle.radius);
   std::vector<double> filter, carve, field, local, octomap, grid, scan, total, returns;
   std::size_t i = 0;
   for (auto _ : state) {
     if (i == scans.size()) {  // the flight is over: start a new agent
       state.PauseTiming();
-      perception = std::make_unique<swarm::mapping::Perception>(sc.planner.mapping, sc.planner.grid_cell,
-                                                                 sc.bounds.min, sc.bounds.max, sc.vehicle.radius);
+      perception = std::make_unique<swarm::mapping::Perception>(sc.planner.mapping, sc.planner.grid_cell, sc.bounds.min,
+                                                                sc.bounds.max, sc.vehicle.radius);
       i = 0;
       state.ResumeTiming();
     }
     const swarm::mapping::ScanUpdate u = perception->integrate(scans[i++], {});
     // The distance field is computed on demand (a replan asks for it); here after every scan, as if each
     // were followed by a replan: the worst case.
-    const auto f0 = std::chrono::steady_clock::now();
+    const double computed_ms = perception->field().computeMs();
     perception->clearance().refreshField();
-    const double field_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count();
+    const double field_ms = perception->field().computeMs() - computed_ms;
     filter.push_back(u.filter_ms);
     carve.push_back(u.carve_ms);
     field.push_back(field_ms);

@@ -206,6 +206,23 @@ TEST(WorldProcess, RealtimeSilentVehicleGoesToFailsafeAfterHalfASecond) {
   EXPECT_LT(first_failsafe, 3.0 + 0.5 + 0.3);  // 0.5 s of sim time, plus the agent's lag in realtime
 }
 
+// An agent that never comes: the world gives up after start_timeout_s and says how far discovery got.
+TEST(WorldProcess, AnAgentThatNeverJoinsIsNamedWithWhatDiscoveryMatched) {
+  MissionSetup setup = threeAgents();
+  setup.scenario = scenarioWithWorldKeys("  start_timeout_s: 3.0\n");
+  setup.agents = 2;  // agent 3 never starts
+  setup.wall_timeout_s = 90;
+  const MissionRun run = test::runMission(setup);
+  EXPECT_NE(run.world_exit, 0) << run.world_log;
+  EXPECT_TRUE(run.report.is_null());
+  EXPECT_NE(run.world_log.find("agents 3 did not join within 3 s"), std::string::npos) << run.world_log;
+  EXPECT_NE(
+      run.world_log.find("agent 3: its ground truth has 0 reader(s) matched, its scans 0; commands from it: none"),
+      std::string::npos)
+      << run.world_log;
+  EXPECT_NE(run.world_log.find("the command reader has 2 writer(s) matched"), std::string::npos) << run.world_log;
+}
+
 TEST(WorldProcess, MalformedScenarioExitsTwoBeforeAnythingStarts) {
   const std::string dir = test::makeTempDir("skyswarm-bad");
   const std::string path = dir + "/bad.yaml";
