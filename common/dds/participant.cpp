@@ -4,6 +4,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
@@ -25,12 +26,15 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <map>
 #include <mutex>
 #include <set>
+#include <vector>
 
 namespace swarm::dds {
 
 namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
 
@@ -57,6 +61,66 @@ int participantIdRange(const fdds::DomainParticipantQos& qos) {
 }
 
 }  // namespace
+
+// Fast DDS calls this on its discovery threads. It keeps each writer's partitions (a reader of every agent's
+// partition checks against them, Reader in reader.hpp) and hands every callback to the user's listener.
+class Participant::Discovery : public fdds::DomainParticipantListener {
+ public:
+  explicit Discovery(fdds::DomainParticipantListener* next) : next_(next) {}
+
+  bool writerIn(const rtps::GUID_t& writer, const std::string& partition) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = partitions_.find(writer);
+    return it != partitions_.end() && std::find(it->second.begin(), it->second.end(), partition) != it->second.end();
+  }
+
+  void on_publisher_discovery(fdds::DomainParticipant* p, rtps::WriterDiscoveryInfo&& info) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
+        partitions_.erase(info.info.guid());
+      } else {
+        std::vector<std::string>& names = partitions_[info.info.guid()];
+        names.clear();
+        for (auto it = info.info.m_qos.m_partition.begin(); it != info.info.m_qos.m_partition.end(); ++it) {
+          names.emplace_back(it->name());
+        }
+      }
+    }
+    if (next_ != nullptr) next_->on_publisher_discovery(p, std::move(info));
+  }
+
+  void on_participant_discovery(fdds::DomainParticipant* p, rtps::ParticipantDiscoveryInfo&& info) override {
+    if (next_ != nullptr) next_->on_participant_discovery(p, std::move(info));
+  }
+  void onParticipantAuthentication(fdds::DomainParticipant* p, rtps::ParticipantAuthenticationInfo&& info) override {
+    if (next_ != nullptr) next_->onParticipantAuthentication(p, std::move(info));
+  }
+  void on_subscriber_discovery(fdds::DomainParticipant* p, rtps::ReaderDiscoveryInfo&& info) override {
+    if (next_ != nullptr) next_->on_subscriber_discovery(p, std::move(info));
+  }
+  void on_type_discovery(fdds::DomainParticipant* p, const rtps::SampleIdentity& request,
+                         const eprosima::fastrtps::string_255& topic,
+                         const eprosima::fastrtps::types::TypeIdentifier* id,
+                         const eprosima::fastrtps::types::TypeObject* object,
+                         eprosima::fastrtps::types::DynamicType_ptr type) override {
+    if (next_ != nullptr) next_->on_type_discovery(p, request, topic, id, object, std::move(type));
+  }
+  void on_type_dependencies_reply(fdds::DomainParticipant* p, const rtps::SampleIdentity& request,
+                                  const eprosima::fastrtps::types::TypeIdentifierWithSizeSeq& dependencies) override {
+    if (next_ != nullptr) next_->on_type_dependencies_reply(p, request, dependencies);
+  }
+  void on_type_information_received(fdds::DomainParticipant* p, const eprosima::fastrtps::string_255 topic,
+                                    const eprosima::fastrtps::string_255 type,
+                                    const eprosima::fastrtps::types::TypeInformation& information) override {
+    if (next_ != nullptr) next_->on_type_information_received(p, topic, type, information);
+  }
+
+ private:
+  fdds::DomainParticipantListener* const next_;
+  mutable std::mutex mutex_;
+  std::map<rtps::GUID_t, std::vector<std::string>> partitions_;  // by writer, while it is known
+};
 
 void loadQosFile(const std::string& path) {
   static std::mutex mutex;
@@ -94,7 +158,9 @@ void checkParticipantProfile(const DdsOptions& options) {
 }
 
 Participant::Participant(const DdsOptions& options, const std::string& name, fdds::DomainParticipantListener* listener)
-    : options_(options), filter_factory_(std::make_unique<AgentFilterFactory>()) {
+    : options_(options),
+      discovery_(std::make_unique<Discovery>(listener)),
+      filter_factory_(std::make_unique<AgentFilterFactory>()) {
   loadQosFile(options_.qos_file);
   // Type objects let tools (the spy, Wireshark, other vendors) learn the types.
   static std::once_flag types_once;
@@ -133,7 +199,7 @@ Participant::Participant(const DdsOptions& options, const std::string& name, fdd
       qos.wire_protocol().participant_id = *id;
     }
   }
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos, listener,
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos, discovery_.get(),
                                              fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("could not create a DDS participant on domain " + std::to_string(options_.domain) +
@@ -193,6 +259,10 @@ Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic) {
   filtered.topic = participant_->create_contentfilteredtopic(name, topic, expression, {}, kAgentFilterClass);
   if (filtered.topic == nullptr) throw DdsError("could not create the agent id filter on " + topic->get_name());
   return filtered;
+}
+
+bool Participant::writerIn(const rtps::GUID_t& writer, const std::string& partition) const {
+  return discovery_->writerIn(writer, partition);
 }
 
 void Participant::deleteFiltered(const FilteredTopic& filtered) {

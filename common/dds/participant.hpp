@@ -3,6 +3,8 @@
 // profile file: the file is loaded before any QoS is asked for, the participant is created from a named
 // profile, and writers/readers from profiles named after their topics (see deploy/qos/skyswarm_qos.xml).
 
+#include <fastdds/rtps/common/Guid.h>
+
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -37,9 +39,12 @@ inline constexpr const char* kPidProperty = "skyswarm.pid";    // the process id
 // agent receives only its own, and everything agent K writes, so that the partition a sample arrives in
 // names its writer (a reader drops a sample there under another id; with DDS Security only agent K's
 // credentials may write there). Tools that watch every vehicle read in kEveryPartition (it matches every
-// agent's partition, but not the default partition of the world's clock and collisions).
+// agent's partition, but not the default partition of the world's clock and collisions); a process that knows
+// the scenario reads every agent's data in kAgentPartitions and learns each writer's partition from discovery
+// (Participant::writerIn).
 std::string agentPartition(std::uint32_t agent_id);
 inline constexpr const char* kEveryPartition = "*";
+inline constexpr const char* kAgentPartitions = "agent-*";
 
 class DdsError : public std::runtime_error {
  public:
@@ -49,7 +54,8 @@ class DdsError : public std::runtime_error {
 class Participant {
  public:
   // `name` shows up in discovery (and in tools like the spy): e.g. "swarm-agent-3". `listener` (optional,
-  // not owned, must outlive the participant) hears discovery from the first moment on.
+  // not owned, must outlive the participant) hears discovery from the first moment on (after the participant
+  // has recorded what writerIn() needs).
   Participant(const DdsOptions& options, const std::string& name,
               eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr);
   ~Participant();
@@ -77,15 +83,23 @@ class Participant {
   FilteredTopic agentFiltered(eprosima::fastdds::dds::Topic* topic);
   void deleteFiltered(const FilteredTopic& filtered);
 
+  // Whether discovery announced `writer` (remote or in this process) in `partition`, by the exact name. Fast
+  // DDS reports a writer before it matches it with any reader, so every sample a reader receives comes from a
+  // writer this knows, until the writer is removed.
+  bool writerIn(const eprosima::fastrtps::rtps::GUID_t& writer, const std::string& partition) const;
+
  private:
+  class Discovery;  // the participant's listener: records writers' partitions, passes everything on
+
   DdsOptions options_;
+  std::unique_ptr<Discovery> discovery_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;    // by partition
   std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;  // by partition
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::unique_ptr<AgentFilterFactory> filter_factory_;  // registered with the participant
-  int filtered_ = 0;                   // views made so far (their names are numbered)
+  int filtered_ = 0;                                    // views made so far (their names are numbered)
 };
 
 // Loads the QoS profile file into Fast DDS (once per file and process). Participant's constructor calls it;

@@ -40,10 +40,10 @@ enum class WriterPin {
   kOneWriter,  // the first writer on the topic owns all of it (the world's topics: clock, ground truth, lidar)
 };
 
-// Where a reader reads (participant.hpp, "partitions"). By default a topic of one vehicle's data is read in
-// each scenario agent's partition, a DataReader per agent, where a sample of another key is dropped and counted
-// (foreign()); by a tool that knows no scenario, in kEveryPartition. The world's other topics: the default
-// partition.
+// Where a reader reads (participant.hpp, "partitions"). By default a process that knows the scenario reads a
+// topic of one vehicle's data in every agent's partition (kAgentPartitions), with one DataReader, and drops and
+// counts a sample whose writer discovery did not announce in that sample's agent's partition (foreign()); a tool
+// that knows no scenario reads in kEveryPartition. The world's other topics: the default partition.
 struct ReaderOptions {
   std::size_t queue_capacity = 0;         // samples kept in arrival order; 0 = latest-per-key only
   std::optional<std::uint32_t> only_key;  // this agent's own data: read only in agentPartition(only_key)
@@ -72,19 +72,17 @@ class Reader {
       throw DdsError("no data_reader profile '" + profile() + "' in " + participant.options().qos_file);
     }
     sizeReader(qos, participant.options());
-    try {
-      if (options_.only_key) {
-        open(topic, qos, agentPartition(*options_.only_key), options_.only_key);
-      } else if (!options_.partition.empty() || !Traits::kPerAgent) {
-        open(topic, qos, options_.partition, std::nullopt);
-      } else if (participant.options().agent_ids.empty()) {
-        open(topic, qos, kEveryPartition, std::nullopt);
-      } else {
-        for (const std::uint32_t id : participant.options().agent_ids) open(topic, qos, agentPartition(id), id);
-      }
-    } catch (...) {  // no DataReader may outlive its listener
-      close();
-      throw;
+    if (options_.only_key) {
+      open(topic, qos, agentPartition(*options_.only_key), options_.only_key);
+    } else if (!options_.partition.empty() || !Traits::kPerAgent) {
+      open(topic, qos, options_.partition, std::nullopt);
+    } else if (participant.options().agent_ids.empty()) {
+      open(topic, qos, kEveryPartition, std::nullopt);
+    } else {
+      // One reader for every agent, not one per agent's partition: discovery announces each reader to every
+      // participant, and N readers per topic made discovery of 32 vehicles never finish.
+      for (const std::uint32_t id : participant.options().agent_ids) partition_of_[id] = agentPartition(id);
+      open(topic, qos, kAgentPartitions, std::nullopt);
     }
   }
   ~Reader() { close(); }
@@ -131,8 +129,8 @@ class Reader {
     std::lock_guard<std::mutex> lock(mutex_);
     return received_;
   }
-  // Samples in an agent's partition under another agent's id: dropped (none unless a writer forges an id).
-  // By the id they claimed.
+  // Samples under an agent's id whose writer is not in that agent's partition: dropped (none unless a writer
+  // forges an id). By the id they claimed.
   std::map<std::uint32_t, std::uint64_t> foreign() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return foreign_;
@@ -151,12 +149,8 @@ class Reader {
   // Samples of agent ids outside the scenario, refused by the filter before they were stored, by id (none for
   // a reader of a tool, which reads every id).
   std::map<std::uint32_t, std::uint64_t> unknownIds() const {
-    std::map<std::uint32_t, std::uint64_t> counts;
-    for (const auto& slot : slots_) {
-      if (!slot->filtered.refused) continue;
-      for (const auto& [id, n] : slot->filtered.refused->counts()) counts[id] += n;
-    }
-    return counts;
+    if (!slot_->filtered.refused) return {};
+    return slot_->filtered.refused->counts();
   }
   // Samples whose bytes did not decode as T: dropped.
   std::uint64_t malformed() const {
@@ -170,28 +164,22 @@ class Reader {
   }
 
   int matchedWriters() const {
-    int count = 0;
-    for (const auto& slot : slots_) {
-      eprosima::fastdds::dds::SubscriptionMatchedStatus status;
-      slot->reader->get_subscription_matched_status(status);
-      count += status.current_count;
-    }
-    return count;
+    eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+    slot_->reader->get_subscription_matched_status(status);
+    return status.current_count;
   }
 
   // Writers (peers) currently alive by their liveliness QoS.
   int aliveWriters() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    int count = 0;
-    for (const auto& slot : slots_) count += slot->alive_writers;
-    return count;
+    return slot_->alive_writers;
   }
 
-  // The (first) DataReader, for its QoS.
-  eprosima::fastdds::dds::DataReader* raw() const { return slots_.front()->reader; }
+  // The DataReader, for its QoS.
+  eprosima::fastdds::dds::DataReader* raw() const { return slot_->reader; }
 
  private:
-  // One DataReader in one partition with its listener; `key`: the only agent id that may be written there.
+  // The DataReader in its partition with its listener; `key`: the only agent id that may be written there.
   struct Slot : eprosima::fastdds::dds::DataReaderListener {
     Slot(Reader& r, std::string p, std::optional<std::uint32_t> k) : owner(r), partition(std::move(p)), key(k) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* r) override { owner.onData(*this, r); }
@@ -228,16 +216,15 @@ class Reader {
                      "' with the QoS of profile '" + profile() + "' in " + participant_.options().qos_file +
                      (participant_.options().secure() ? " (or this participant's permissions forbid it)" : ""));
     }
-    slots_.push_back(std::move(slot));
+    slot_ = std::move(slot);
   }
 
   void close() {
-    for (auto& slot : slots_) {
-      slot->reader->set_listener(nullptr);
-      participant_.subscriber(slot->partition)->delete_datareader(slot->reader);
-      participant_.deleteFiltered(slot->filtered);
-    }
-    slots_.clear();
+    if (!slot_) return;
+    slot_->reader->set_listener(nullptr);
+    participant_.subscriber(slot_->partition)->delete_datareader(slot_->reader);
+    participant_.deleteFiltered(slot_->filtered);
+    slot_.reset();
   }
 
   void onData(const Slot& slot, eprosima::fastdds::dds::DataReader* reader) {
@@ -255,7 +242,7 @@ class Reader {
         sample = T();
         continue;
       }
-      if (slot.key && Traits::key(sample) != *slot.key) {
+      if ((slot.key && Traits::key(sample) != *slot.key) || !fromItsPartition(sample, info)) {
         ++foreign_[Traits::key(sample)];
         continue;
       }
@@ -283,6 +270,15 @@ class Reader {
       malformed_ += failed;
     }
     if (taken > 0 && options_.wakeup != nullptr) options_.wakeup->notify(options_.wake_channel, taken);
+  }
+
+  // Whether the sample's writer writes in the partition of the agent the sample is about (a reader in
+  // kAgentPartitions; any other reader's partition is matched by DDS).
+  bool fromItsPartition(const T& sample, const eprosima::fastdds::dds::SampleInfo& info) const {
+    if (partition_of_.empty()) return true;
+    const auto it = partition_of_.find(Traits::key(sample));
+    if (it == partition_of_.end()) return false;  // not a scenario agent (the agent filter refuses those first)
+    return participant_.writerIn(eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle), it->second);
   }
 
   // Whether `writer` may speak for `key`; the first writer to do so is pinned (caller holds mutex_).
@@ -323,7 +319,8 @@ class Reader {
   ReaderOptions options_;
   const std::function<bool(const T&)> pin_check_;
   mutable std::mutex mutex_;
-  std::vector<std::unique_ptr<Slot>> slots_;  // made by the constructor, fixed after it
+  std::unique_ptr<Slot> slot_;                         // made by the constructor
+  std::map<std::uint32_t, std::string> partition_of_;  // a reader in kAgentPartitions: each scenario id's partition
   std::map<std::uint32_t, T> latest_;
   std::deque<Received> queue_;
   std::uint64_t received_ = 0;

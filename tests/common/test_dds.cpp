@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +18,9 @@
 #include <set>
 #include <sstream>
 #include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
@@ -320,6 +324,46 @@ TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
   EXPECT_EQ(unknown.count(100), 1u);
   EXPECT_EQ(unknown.at(139), 1u);
   EXPECT_EQ(reader.foreign(), (std::map<std::uint32_t, std::uint64_t>{{2, 1}})) << "dropped, counted, by its id";
+}
+
+// Discovery announces every DataReader to every participant, so a process reads an agent topic with one
+// DataReader in every agent's partition, however many agents the scenario has (one per agent's partition made
+// discovery of 32 vehicles never end), and still drops a sample whose writer is not in its agent's partition.
+TEST(Dds, OneReaderReadsEveryAgentAndChecksTheWritersPartition) {
+  const dds::DdsOptions options = testOptions();
+  struct PoseReaders : eprosima::fastdds::dds::DomainParticipantListener {
+    void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant* p,
+                                 eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+      if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER &&
+          info.info.guid().guidPrefix != p->guid().guidPrefix && info.info.topicName() == "swarm/pose") {
+        ++count;
+      }
+    }
+    std::atomic<int> count{0};
+  } announced;
+  dds::Participant writers(options, "test_dds_pose_writers", &announced);
+  std::vector<std::uint32_t> ids;
+  for (std::uint32_t id = 1; id <= 32; ++id) ids.push_back(id);
+  dds::Participant participant(options.forAgents(ids), "test_dds_one_reader");
+  Wakeup wakeup;
+  dds::ReaderOptions ro;
+  ro.queue_capacity = 16;
+  ro.wakeup = &wakeup;
+  dds::Reader<Pose> reader(participant, ro);
+  dds::Writer<Pose> agent7(writers, 7);
+  dds::Writer<Pose> agent8(writers, 8);
+  ASSERT_TRUE(wakeup.waitFor([&] { return agent7.matchedReaders() >= 1 && agent8.matchedReaders() >= 1; }, 20s));
+  agent7.write(makePose(7, 1));
+  agent8.write(makePose(9, 1));  // agent 9's id from agent 8's partition
+  agent8.write(makePose(8, 2));
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(7) && reader.latest(8) && !reader.foreign().empty(); }, 20s));
+  EXPECT_EQ(announced.count.load(), 1) << "DataReaders announced on swarm/pose for 32 agents";
+  EXPECT_EQ(reader.matchedWriters(), 2);
+  EXPECT_EQ(reader.foreign(), (std::map<std::uint32_t, std::uint64_t>{{9, 1}})) << "dropped, counted, by its id";
+  EXPECT_FALSE(reader.latest(9));
+  std::set<std::uint32_t> taken;
+  for (const Pose& p : reader.take()) taken.insert(p.agent_id());
+  EXPECT_EQ(taken, (std::set<std::uint32_t>{7, 8}));
 }
 
 std::set<std::string> shmFiles() {
