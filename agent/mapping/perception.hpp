@@ -2,8 +2,8 @@
 // The agent's perception (paper section 3.1), one object per agent, no DDS: every scan goes through the PCL
 // filter into the rolling occupancy buffer; the buffer's occupancy flips go to OctoMap (the persistent 3-D
 // map); the distance field around the vehicle is marked for recomputing (done when the planner next asks for a
-// distance: a few times a second, not at every scan); the band of voxel columns the scan touched is
-// re-projected onto the 2-D global grid. Planning reads the result through clearance().
+// distance: a few times a second, not at every scan); the 2-D global grid's cells over voxel columns the scan
+// changed are re-derived from their band. Planning reads the result through clearance().
 //
 // Which structure does what, and why:
 //  - RollingVoxelMap: carving (hits and free rays) in bounded time per scan; forgets what leaves its window.
@@ -31,8 +31,9 @@ namespace swarm::mapping {
 // What one scan cost and changed (CPU wall time of this thread per stage, milliseconds).
 struct ScanUpdate {
   int returns = 0, hits = 0, free_rays = 0, dropped_peer = 0, flips = 0, columns = 0;
+  int cells = 0;  // 2-D cells re-derived (under columns whose band changed)
   double filter_ms = 0, carve_ms = 0, octomap_ms = 0, grid_ms = 0;  // (the distance field is computed on demand)
-  double localMs() const { return filter_ms + carve_ms; }  // the local map
+  double localMs() const { return filter_ms + carve_ms; }           // the local map
   double totalMs() const { return filter_ms + carve_ms + octomap_ms + grid_ms; }
 };
 
@@ -61,7 +62,8 @@ class Perception {
             const std::vector<GlobalGrid2D::Mark>& marks = {});
 
  private:
-  void project(const std::vector<Eigen::Vector2i>& columns);
+  int project(const std::vector<RollingVoxelMap::TouchedColumn>& columns);  // returns the cells re-derived
+  void markStale(const VoxelIndex& lo, const VoxelIndex& hi);
 
   config::MappingParams params_;
   double ground_z_;
@@ -72,8 +74,11 @@ class Perception {
   GlobalGrid2D grid_;
   Clearance clearance_;
   FilteredScan filtered_;
-  int band_z0_, band_z1_;  // voxel z indices [z0, z1) of the projection band
+  int band_z0_, band_z1_;                 // voxel z indices [z0, z1) of the projection band
   std::vector<std::uint32_t> projected_;  // per 2-D cell: the projection (count) that last re-derived it
+  // Per 2-D cell: 1 when a voxel under it changed outside a scan (the window moved over it: cleared, re-seeded
+  // from OctoMap) since it was last re-derived.
+  std::vector<std::uint8_t> stale_;
   std::uint32_t projection_ = 0;
   int scans_ = 0;
 };

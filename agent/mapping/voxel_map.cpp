@@ -142,15 +142,18 @@ void RollingVoxelMap::updateSlot(std::size_t column, std::size_t s, const VoxelI
   if (voxel.stamp == scan_) return;  // once per scan; the returns went first
   voxel.stamp = scan_;
   std::int8_t& lo = voxel.log_odds;
-  const bool was_occupied = lo != kUnknownValue && lo > 0;
-  const int base = lo == kUnknownValue ? 0 : lo;
+  const bool was_unknown = lo == kUnknownValue;
+  const bool was_occupied = !was_unknown && lo > 0;
+  const int base = was_unknown ? 0 : lo;
   lo = static_cast<std::int8_t>(std::clamp<int>(base + delta, min_, max_));
   if (hit && lo <= 0) lo = 1;  // a return always leaves its voxel occupied
-  if ((lo > 0) != was_occupied) flips_.push_back(v);
+  const bool flipped = (lo > 0) != was_occupied;
+  if (flipped) flips_.push_back(v);
+  const std::uint8_t mark = (flipped || was_unknown) ? kTouched | kChanged : kTouched;
   std::uint8_t& seen = column_seen_[column];
-  if (seen == 0) {
-    seen = 1;
-    touched_.emplace_back(v.x(), v.y());
+  if ((seen & mark) != mark) {
+    if (seen == 0) touched_.emplace_back(v.x(), v.y());
+    seen |= mark;
   }
 }
 
@@ -292,10 +295,14 @@ std::vector<VoxelIndex> RollingVoxelMap::takeFlips() {
   return out;
 }
 
-std::vector<Eigen::Vector2i> RollingVoxelMap::takeTouchedColumns() {
+std::vector<RollingVoxelMap::TouchedColumn> RollingVoxelMap::takeTouchedColumns() {
+  std::vector<TouchedColumn> out;
+  out.reserve(touched_.size());
+  for (const Eigen::Vector2i& xy : touched_) {
+    out.push_back({xy, (column_seen_[columnSlot(xy.x(), xy.y())] & kChanged) != 0});
+  }
+  touched_.clear();
   std::fill(column_seen_.begin(), column_seen_.end(), 0);
-  std::vector<Eigen::Vector2i> out;
-  out.swap(touched_);
   return out;
 }
 

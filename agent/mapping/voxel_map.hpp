@@ -63,8 +63,15 @@ class RollingVoxelMap {
 
   // Voxels whose occupancy (occupied or not) flipped since the last call, in global coordinates; may repeat.
   std::vector<VoxelIndex> takeFlips();
-  // Voxel columns (x, y in global coordinates) that the scans since the last call observed, deduplicated.
-  std::vector<Eigen::Vector2i> takeTouchedColumns();
+  // A voxel column (x, y in global coordinates) that the scans since the last call observed; `changed` when
+  // one of its voxels went from unknown to known or flipped occupancy on the way (a voxel's state as the 2-D
+  // projection reads it: unknown, free or occupied).
+  struct TouchedColumn {
+    Eigen::Vector2i xy;
+    bool changed = false;
+  };
+  // Those columns, each once.
+  std::vector<TouchedColumn> takeTouchedColumns();
 
   std::size_t memoryBytes() const;
 
@@ -89,7 +96,9 @@ class RollingVoxelMap {
   Eigen::Vector2i phase_ = Eigen::Vector2i::Zero();  // ring position of origin_ (origin_ modulo the size)
   std::int8_t hit_, miss_, min_, max_;
   std::vector<VoxelSlot> voxels_;
-  std::vector<std::uint8_t> column_seen_;  // per column slot: touched since the last takeTouchedColumns
+  // Per column slot since the last takeTouchedColumns: 0 untouched, kTouched, or kTouched | kChanged.
+  static constexpr std::uint8_t kTouched = 1, kChanged = 2;
+  std::vector<std::uint8_t> column_seen_;
   std::uint8_t scan_ = 0;
   std::vector<VoxelIndex> flips_;
   std::vector<Eigen::Vector2i> touched_;

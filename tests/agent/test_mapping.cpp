@@ -248,6 +248,29 @@ TEST(Mapping, ProjectionTakesTheHeightBandAndInflates) {
   }
 }
 
+// The 2-D cells are re-derived only where the band under them can read differently: a scan that changes no
+// voxel's state (unknown, free, occupied) re-derives none, and the grid is what it was.
+TEST(Mapping, ProjectionReDerivesOnlyCellsWhoseBandChanged) {
+  Perception m = makePerception();
+  SyntheticLidar lidar;
+  const std::vector<Obstacle> world = {box({4.25, 0.25, 2}, {0.5, 0.5, 4}), cylinder({-3, 3}, 0.4, 4)};
+  const ScanUpdate first = m.integrate(lidar.scan({0, 0, 1}, world, {}, 1), {});
+  EXPECT_GT(first.cells, 100);
+  const int occupied = m.grid().count(Cell::kOccupied), free = m.grid().count(Cell::kFree);
+  ASSERT_GT(occupied, 0);
+  const ScanUpdate again = m.integrate(lidar.scan({0, 0, 1}, world, {}, 2), {});
+  EXPECT_EQ(again.columns, first.columns) << "the same columns are observed";
+  EXPECT_EQ(again.cells, 0);
+  EXPECT_EQ(m.grid().count(Cell::kOccupied), occupied);
+  EXPECT_EQ(m.grid().count(Cell::kFree), free);
+  // Half a metre on, the rays cross voxels they missed before (far out they pass more than a voxel apart):
+  // the cells over those, not the whole footprint.
+  const ScanUpdate moved = m.integrate(lidar.scan({0.5, 0, 1}, world, {}, 3), {});
+  EXPECT_GT(moved.cells, 0);
+  EXPECT_LT(moved.cells, first.cells);
+  EXPECT_EQ(m.grid().cell(m.grid().cellOf({4.25, 0.25})), Cell::kOccupied);
+}
+
 TEST(Mapping, GridInflationAndSegmentsFollowCellChanges) {
   GlobalGrid2D g({0, 0}, {10, 10}, 0.5, 0.9);
   const Eigen::Vector2i c = g.cellOf({5.2, 5.2});
