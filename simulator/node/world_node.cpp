@@ -165,6 +165,7 @@ class WorldNode {
                    options_.lockstep ? "lockstep" : "realtime");
     }
     const auto run_start = WallClock::now();
+    auto schedule = run_start;              // realtime: the wall time of start_time, moved on when the world slips
     const double start_time = sim_.time();  // 0, or where a resumed mission goes on
     std::string end_reason;
     bool timed_out = false;
@@ -201,11 +202,27 @@ class WorldNode {
         waitForCommands(stop);
       } else {
         const double wall_target = (sim_.time() - start_time) / options_.realtime_factor;
-        std::this_thread::sleep_until(
-            run_start + std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(wall_target)));
+        auto due =
+            schedule + std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(wall_target));
+        // A world that fell behind (a loaded host) catches up by kMaxCatchUpS at most, and lets sim time slip
+        // beyond that: racing through a backlog of ticks would run the clock faster than R x wall time, the
+        // agents could not answer in time, and every vehicle would fail safe for the world's own stall.
+        if (const auto behind = WallClock::now() - due; behind > kMaxCatchUp) {
+          schedule += behind - kMaxCatchUp;
+          due += behind - kMaxCatchUp;
+          if (slipped_s_ == 0.0) {
+            spdlog::warn(
+                "t={:.2f} s: the world fell {:.0f} ms behind real time; sim time slips instead of racing to "
+                "catch up",
+                sim_.time(), seconds(behind) * 1e3);
+          }
+          slipped_s_ += seconds(behind - kMaxCatchUp);
+        }
+        std::this_thread::sleep_until(due);
         collectCommands();
       }
     }
+    if (slipped_s_ > 0.0) spdlog::info("the world let sim time slip by {:.2f} s of wall time in all", slipped_s_);
     publishTick(PHASE_ENDED);
     clock_w_.waitForAcknowledgments(1.0);
     MissionRecorder::Context ctx;
@@ -692,8 +709,12 @@ class WorldNode {
                  wall > 0 ? (sim_.time() - start_time) / wall : 0.0);
   }
 
+  // Realtime: how far behind its schedule the world may be and still catch up (five ticks at 100 Hz).
+  static constexpr std::chrono::milliseconds kMaxCatchUp{50};
+
   const Scenario& sc_;
   WorldOptions options_;
+  double slipped_s_ = 0.0;  // realtime: wall time the world fell behind beyond kMaxCatchUp, in all
   double timeout_s_ = 0.0;
   WorldSim sim_;
   MissionRecorder recorder_;

@@ -3,9 +3,13 @@
 // commands, lost agents and failsafe, and refusal of a malformed scenario.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
@@ -204,6 +208,24 @@ TEST(WorldProcess, RealtimeSilentVehicleGoesToFailsafeAfterHalfASecond) {
   }
   EXPECT_GT(first_failsafe, 3.0);
   EXPECT_LT(first_failsafe, 3.0 + 0.5 + 0.3);  // 0.5 s of sim time, plus the agent's lag in realtime
+}
+
+// A world the host did not run for a while (here: stopped for 1.5 s of wall time, 3 s of sim time at 2x) does
+// not race through the ticks it missed, which no agent could answer in time: it lets sim time slip, says so,
+// and no vehicle fails safe.
+TEST(WorldProcess, ARealtimeWorldThatFellBehindSlipsInsteadOfRacing) {
+  test::RunningMission mission = test::startMission(threeAgents({"--clock", "realtime", "--realtime-factor", "2"}));
+  ASSERT_TRUE(test::waitForSimTime(mission, 2.0));
+  mission.world->signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  mission.world->signal(SIGCONT);
+  const MissionRun run = test::finishMission(mission);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  EXPECT_EQ(run.report["success"], true);
+  for (const auto& a : run.report["agents"]) EXPECT_EQ(a["final_state"], "flying") << a["id"];
+  EXPECT_NE(run.world_log.find("sim time slips instead of racing to catch up"), std::string::npos) << run.world_log;
+  const double sim = run.report["sim_time_s"], wall = run.report["wall_time_s"];
+  EXPECT_LT(sim / wall, 2.0 * (wall - 1.0) / wall) << "the 1.5 s stop is not made up";
 }
 
 // An agent that never comes: the world gives up after start_timeout_s and says how far discovery got.
