@@ -313,6 +313,7 @@ def summarise_mission(name, r):
             "path_efficiency_mean": mean([a.get("path_efficiency") for a in agents]),
             "time_to_goal_s_max": max([s for s in stamps if s is not None], default=None),
             "sim_time_s": r.get("sim_time_s"), "wall_time_s": r.get("wall_time_s"),
+            "run_wall_time_s": r.get("run_wall_time_s"),
             "failsafe_vehicles": sum(1 for a in agents if a.get("final_state") == "failsafe"),
             "lost_agents": len(r.get("lost_agents") or []),
             "mapping_ms_median": r.get("planning", {}).get("mapping_ms", {}).get("median"),
@@ -387,9 +388,13 @@ def run_scale(args, out, previous=None):
                 wall_limit=max(args.wall_limit, 3600 if n >= 32 else 0))
         row = summarise_mission(name, r)
         row["clock"] = clock
-        sim, wall = row["sim_time_s"], row["wall_time_s"]
+        # The rate while the mission runs; the wait for the agents to discover each other and join is its own
+        # column (start s).
+        sim, wall = row["sim_time_s"], row["run_wall_time_s"] or row["wall_time_s"]
         row["wall_per_sim_s"] = wall / sim if sim and wall else None
         row["realtime_factor"] = sim / wall if sim and wall else None
+        row["start_s"] = row["wall_time_s"] - row["run_wall_time_s"] if row["wall_time_s"] and row[
+            "run_wall_time_s"] else None
         rows.append(row)
         log("  %2d vehicles %-8s %s  %s s sim in %s s wall (%sx real time), failsafes %d, agent CPU %s s, "
             "RSS %s MiB, world CPU %s s" % (
@@ -476,12 +481,13 @@ def tables(results):
                                                          for r in failed) + ".")
     if "scale" in results:
         parts.append("**Scaling**: antipodal circles.\n\n" + md_table(
-            ["vehicles", "clock", "result", "sim s", "wall s", "x real time", "failsafe vehicles",
+            ["vehicles", "clock", "result", "sim s", "start s", "wall s", "x real time", "failsafe vehicles",
              "collisions", "min separation m", "agent CPU s (mean)", "agent RSS MiB (max)", "world CPU s",
              "world RSS MiB", "mapping ms median"],
             [[r["vehicles"] or int(r["scenario"].split("-")[1]), r["clock"],
               "success" if r["success"] else "FAILED: %s" % r["end_reason"],
-              fmt(r["sim_time_s"], 1), fmt(r["wall_time_s"], 1), fmt(r["realtime_factor"]), r["failsafe_vehicles"],
+              fmt(r["sim_time_s"], 1), fmt(r.get("start_s"), 1), fmt(r.get("run_wall_time_s") or r["wall_time_s"], 1),
+              fmt(r["realtime_factor"]), r["failsafe_vehicles"],
               (r["obstacle_collisions"] or 0) + (r["inter_agent_collisions"] or 0), fmt(r["min_separation_m"]),
               fmt(r.get("agent_cpu_s_mean"), 1), fmt(r.get("agent_rss_mib_max"), 0), fmt(r.get("world_cpu_s"), 1),
               fmt(r.get("world_rss_mib"), 0), fmt(r["mapping_ms_median"])] for r in results["scale"]["runs"]]))

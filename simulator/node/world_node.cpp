@@ -230,6 +230,7 @@ class WorldNode {
     ctx.secure = participant_.options().secure();
     ctx.sim_time_s = sim_.time();
     ctx.wall_time_s = seconds(WallClock::now() - wall_start);
+    ctx.run_wall_time_s = seconds(WallClock::now() - run_start);
     ctx.timed_out = timed_out;
     ctx.end_reason = end_reason;
     for (std::size_t i = 0; i < slots_.size(); ++i) {

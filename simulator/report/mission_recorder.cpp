@@ -178,6 +178,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["secure"] = c.secure;
   j["sim_time_s"] = c.sim_time_s;
   j["wall_time_s"] = c.wall_time_s;
+  j["run_wall_time_s"] = c.run_wall_time_s;
   j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};
   j["min_separation_m"] = finiteOrNull(min_separation_);
   j["spl"] = spl_defined ? nlohmann::json(spl_sum / static_cast<double>(tracks_.size())) : nlohmann::json(nullptr);

@@ -70,6 +70,7 @@ class MissionRecorder {
     bool secure = false;        // under DDS Security
     double sim_time_s = 0.0;
     double wall_time_s = 0.0;
+    double run_wall_time_s = 0.0;  // from the first running tick on (without the wait for agents)
     bool timed_out = false;
     std::string end_reason;     // why the mission ended
     std::vector<std::uint32_t> lost_agents;

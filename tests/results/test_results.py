@@ -86,6 +86,10 @@ def main():
             scale = json.load(f)
         check(len(scale["runs"]) == 1 and scale["runs"][0]["clock"] == "lockstep", "scale: one lockstep run")
         check(finite(scale["runs"][0]["wall_per_sim_s"]), "scale: wall time per sim second")
+        run = scale["runs"][0]
+        check(finite(run["start_s"]) and run["start_s"] >= 0 and
+              abs(run["start_s"] + run["run_wall_time_s"] - run["wall_time_s"]) < 1e-6,
+              "scale: the wait for agents apart from the run")
 
         with open(os.path.join(out, "results.json")) as f:
             results = json.load(f)

@@ -125,7 +125,8 @@ TEST(WorldProcess, RealtimeModeFliesTheMission) {
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   EXPECT_EQ(run.report["clock"], "realtime");
   EXPECT_EQ(run.report["success"], true);
-  const double sim = run.report["sim_time_s"], wall = run.report["wall_time_s"];
+  const double sim = run.report["sim_time_s"], wall = run.report["run_wall_time_s"];
+  EXPECT_LE(wall, run.report["wall_time_s"].get<double>()) << "the running part of the world's wall time";
   EXPECT_GT(sim / wall, 1.0);  // paced near 2x; loose so a loaded machine does not fail it
   EXPECT_LT(sim / wall, 2.3);
 }
