@@ -305,7 +305,7 @@ class Hosts : public ::testing::Test {
 
 TEST_F(Hosts, MulticastDiscoveryFliesTheForestAndEachAgentReceivesOnlyItsOwnScans) {
   const HostsRun r = fly(*net_, "forest-3", 3, {}, {});
-  expectSafeSuccess(r);
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
   // Without per-agent partitions every agent host would receive every scan: about what the world sent.
   for (int k = 1; k <= 3; ++k) {
     std::printf("host %d received %lld bytes; the world sent %lld\n", k, r.received[k], r.world_sent);
@@ -316,7 +316,7 @@ TEST_F(Hosts, MulticastDiscoveryFliesTheForestAndEachAgentReceivesOnlyItsOwnScan
 TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
   const std::string server = PrivateNetwork::address(0) + ":11811";
   const HostsRun r = fly(*net_, "head-on-2", 2, {"--serve-discovery", "11811"}, {"--discovery-server", server});
-  expectSafeSuccess(r);
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
 }
 
 // DDS Security across hosts (credentials from scripts/make-certs, the same folder on every host): with
@@ -337,7 +337,7 @@ std::string swarmCerts() {
 
 TEST_F(Hosts, SecureWithMulticastDiscovery) {
   const HostsRun r = fly(*net_, "forest-3", 3, {"--secure", swarmCerts()}, {"--secure", swarmCerts()});
-  expectSafeSuccess(r);
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
   EXPECT_EQ(r.report["secure"], true);
 }
 
@@ -346,7 +346,7 @@ TEST_F(Hosts, SecureWithAnnouncementsToNamedPeers) {
       PrivateNetwork::address(0) + "," + PrivateNetwork::address(1) + "," + PrivateNetwork::address(2);
   const std::vector<std::string> extra = {"--secure", swarmCerts(), "--peers", peers};
   const HostsRun r = fly(*net_, "head-on-2", 2, extra, extra);
-  expectSafeSuccess(r);
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
   EXPECT_EQ(r.report["secure"], true);
 }
 
@@ -381,7 +381,7 @@ TEST_P(HostsLink, RealtimeFlies) {
       EXPECT_NEAR(share, f.loss, 0.05) << "host " << h;
     }
   }
-  expectSafeSuccess(r);
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
 }
 
 std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.param.name; }
