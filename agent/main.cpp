@@ -131,6 +131,9 @@ int main(int argc, char** argv) {
       }
     }
     for (const std::string& line : core.summary()) spdlog::info("{}", line);
+    if (link.reconnects() > 0) {
+      spdlog::info("DDS participant made anew {} time(s): peers had dropped it", link.reconnects());
+    }
     spdlog::info("whole process {:.3f} ms of CPU per tick (DDS threads included); {} samples rejected",
                  ticks > 0 ? 1e3 * processCpuSeconds() / static_cast<double>(ticks) : 0.0, link.rejectedSamples());
     return 0;

@@ -58,20 +58,24 @@ dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
 
 }  // namespace
 
-AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario) : id_(agent_id) {
+AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario)
+    : id_(agent_id), options_(options.forAgents(scenario.agentIds()).as(dds::agentIdentity(agent_id))) {
   for (const AgentSpec& a : scenario.agents) {
+    ids_.insert(a.id);
     if (a.id != agent_id) peers_.emplace_back(a.id, a.priority);
   }
   limits_ = limitsOf(scenario);
-  participant_ =
-      std::make_unique<dds::Participant>(options.forAgents(scenario.agentIds()).as(dds::agentIdentity(agent_id)),
-                                         "swarm-agent-" + std::to_string(agent_id));
+  connect();
+}
+
+void AgentLink::connect() {
+  participant_ = std::make_unique<dds::Participant>(options_, "swarm-agent-" + std::to_string(id_));
   // The world's topics are the first world's alone, and each peer's samples the first process's that sent a
   // valid one under that peer's id (dds::WriterPin): another process's are dropped and counted. A restarted
   // peer is heard again once its previous process's lease has expired.
   clock_ = std::make_unique<dds::Reader<Clock>>(*participant_, clockOptions(&wakeup_, ""));
   dds::ReaderOptions own;
-  own.only_key = agent_id;
+  own.only_key = id_;
   own.wakeup = &wakeup_;
   own.pin = dds::WriterPin::kOneWriter;
   own.wake_channel = kGroundTruthChannel;
@@ -84,9 +88,7 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
   peers.wake_channel = kPeerChannel;
   peers.pin = dds::WriterPin::kPerKey;
   // Only a valid sample under a peer's id claims it (garbage sent before the peer started must not lock it out).
-  std::set<std::uint32_t> ids;
-  for (const AgentSpec& a : scenario.agents) ids.insert(a.id);
-  const auto peer_id = [ids, own = agent_id](std::uint32_t id) { return id != own && ids.count(id) > 0; };
+  const auto peer_id = [ids = ids_, own = id_](std::uint32_t id) { return id != own && ids.count(id) > 0; };
   peer_poses_ = std::make_unique<dds::Reader<Pose>>(*participant_, peers, [peer_id](const Pose& p) {
     PoseSample out;
     return peer_id(p.agent_id()) && checkPose(p, out).empty();
@@ -101,18 +103,49 @@ AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, con
     planning::SharedTrajectory out;
     return peer_id(t.agent_id()) && checkTrajectory(t, out).empty();
   });
-  peer_priorities_ = std::make_unique<dds::Reader<Priority>>(*participant_, peers, [peer_id, ids](const Priority& m) {
-    planning::PriorityMessage out;
-    return peer_id(m.agent_id()) && checkPriority(m, [&](std::uint32_t id) { return ids.count(id) > 0; }, out).empty();
-  });
+  peer_priorities_ =
+      std::make_unique<dds::Reader<Priority>>(*participant_, peers, [peer_id, ids = ids_](const Priority& m) {
+        planning::PriorityMessage out;
+        return peer_id(m.agent_id()) &&
+               checkPriority(m, [&](std::uint32_t id) { return ids.count(id) > 0; }, out).empty();
+      });
   // Everything this agent writes is in its partition, where readers take only its id (and where, in a secure
   // swarm, only its credentials may write).
-  control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_, agent_id);
-  pose_ = std::make_unique<dds::Writer<Pose>>(*participant_, agent_id);
-  status_ = std::make_unique<dds::Writer<Status>>(*participant_, agent_id);
-  path_ = std::make_unique<dds::Writer<Path>>(*participant_, agent_id);
-  priority_ = std::make_unique<dds::Writer<Priority>>(*participant_, agent_id);
-  trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_, agent_id);
+  control_ = std::make_unique<dds::Writer<ControlCommand>>(*participant_, id_);
+  pose_ = std::make_unique<dds::Writer<Pose>>(*participant_, id_);
+  status_ = std::make_unique<dds::Writer<Status>>(*participant_, id_);
+  path_ = std::make_unique<dds::Writer<Path>>(*participant_, id_);
+  priority_ = std::make_unique<dds::Writer<Priority>>(*participant_, id_);
+  trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_, id_);
+  connected_at_ = std::chrono::steady_clock::now();
+  clock_since_connect_ = false;
+}
+
+// Everything DDS goes and comes back new; what the link knows (pending ticks, peers' samples, sequence numbers)
+// stays. Peers drop the old participant (it says goodbye) and discover the new one as a stranger: with DDS
+// Security they authenticate it afresh. Its readers get the last samples again (the peers' topics and the
+// ground truth keep them; the world repeats the waiting phase's tick and scan).
+void AgentLink::reconnect() {
+  countDropped();  // what the old readers dropped is counted before they go
+  overflow_base_ = overflowed_;
+  dropped_seen_.clear();
+  clock_realtime_.reset();
+  clock_.reset();
+  ground_truth_.reset();
+  lidar_.reset();
+  peer_poses_.reset();
+  peer_paths_.reset();
+  peer_priorities_.reset();
+  peer_trajectories_.reset();
+  control_.reset();
+  pose_.reset();
+  status_.reset();
+  path_.reset();
+  priority_.reset();
+  trajectory_.reset();
+  participant_.reset();
+  connect();
+  ++reconnects_;
 }
 
 AgentLink::~AgentLink() = default;
@@ -160,8 +193,10 @@ void AgentLink::countDropped(const R& reader, const char* topic) {
 }
 
 void AgentLink::countDropped() {
-  const std::uint64_t overflowed = clock_->overflowed() + (clock_realtime_ ? clock_realtime_->overflowed() : 0) + peer_poses_->overflowed() + peer_paths_->overflowed() +
-                                   peer_trajectories_->overflowed() + peer_priorities_->overflowed();
+  const std::uint64_t overflowed = overflow_base_ + clock_->overflowed() +
+                                   (clock_realtime_ ? clock_realtime_->overflowed() : 0) + peer_poses_->overflowed() +
+                                   peer_paths_->overflowed() + peer_trajectories_->overflowed() +
+                                   peer_priorities_->overflowed();
   if (overflowed > overflowed_) {
     spdlog::warn("{} received samples pushed out of a full reader queue so far", overflowed);
     overflowed_ = overflowed;
@@ -247,6 +282,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         continue;
       }
       if (c.mode() == CLOCK_MODE_REALTIME) realtime_clock_seen_ = true;
+      clock_since_connect_ = true;
       std::uint64_t scan_seq = 0;
       ListedVersions own_listed;
       std::vector<PeerTick> peer_ticks;
@@ -397,15 +433,39 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     if (realtime_clock_seen_ && !clock_realtime_) {
       clock_realtime_ = std::make_unique<dds::Reader<Clock>>(*participant_, clockOptions(&wakeup_, "swarm/clock/realtime"));
     }
-    if (done) return result;
+    if (done) {
+      handed_at_ = std::chrono::steady_clock::now();
+      return result;
+    }
     if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
     } else if (have_tick_) {
       spdlog::warn("no clock from the world for {} s (is it gone?): nothing is sent until it is back",
                    std::chrono::duration_cast<std::chrono::seconds>(waited + kSlice).count());
     }
+    reconnectIfStale(waiting_for);
   }
   return TickStatus::kTimeout;
+}
+
+// A peer that dropped this agent's participant (it heard nothing from it within its lease: this process was
+// stopped, starved or cut off for that long) discovers it again when it is back, but with DDS Security
+// Fast DDS 2.9 authenticates it again only if this side dropped the peer too; otherwise the two never talk
+// again, while both are on the domain. From here that looks like a barrier that stays shut, or a clock that
+// stopped, while the world is still there: after kStaleAfter of that (three times as long while this
+// participant has had no clock at all: discovering a large secure swarm takes a while) the agent starts a new
+// participant, which every peer authenticates afresh. A world that is gone is not waited for this way.
+void AgentLink::reconnectIfStale(const std::string& waiting_for) {
+  constexpr auto kStaleAfter = std::chrono::seconds(10);
+  const auto now = std::chrono::steady_clock::now();
+  const auto since = std::max(handed_at_, connected_at_);
+  const auto limit = clock_since_connect_ ? kStaleAfter : 3 * kStaleAfter;
+  if (now - since < limit || !participant_->present("swarm-world")) return;
+  spdlog::warn("nothing to act on for {} s ({}) while the world is on the domain: this agent's DDS participant "
+               "is taken to be stale in its peers' discovery; starting a new one",
+               std::chrono::duration_cast<std::chrono::seconds>(now - since).count(),
+               waiting_for.empty() ? std::string("no clock") : "waiting for " + waiting_for);
+  reconnect();
 }
 
 // The world lists what this agent last announced. On a first start that is nothing; a restarted agent

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -81,6 +82,8 @@ class AgentLink {
   std::uint64_t rejectedSamples() const { return rejected_; }
   std::uint64_t overflowedSamples() const { return overflowed_; }
   std::uint64_t refusedWrites() const { return refused_; }
+  // How many times the participant was made anew (reconnectIfStale).
+  std::uint64_t reconnects() const { return reconnects_; }
   // The agent's participant (tests add writers of their own to it).
   dds::Participant& participant() { return *participant_; }
   std::uint32_t id() const { return id_; }
@@ -89,6 +92,10 @@ class AgentLink {
   // Samples the readers dropped (another process's under a pinned id, dds::WriterPin; bytes that do not decode)
   // count as rejected; logged once per topic and key.
   void countDropped();
+  // Makes the participant and every reader and writer; reconnect() makes them anew (reconnectIfStale).
+  void connect();
+  void reconnect();
+  void reconnectIfStale(const std::string& waiting_for);
   template <class R>
   void countDropped(const R& reader, const char* topic);
   void takePeerSamples();
@@ -101,8 +108,13 @@ class AgentLink {
   std::uint32_t unsent(const char* topic, const std::string& why, V& announced, V previous);
 
   std::uint32_t id_;
+  dds::DdsOptions options_;      // this agent's, for connect()
+  std::set<std::uint32_t> ids_;  // the scenario's agents
   SampleLimits limits_;
   Wakeup wakeup_;
+  std::chrono::steady_clock::time_point connected_at_, handed_at_;  // of the participant; of the last tick
+  bool clock_since_connect_ = false;  // a clock arrived on this participant
+  std::uint64_t reconnects_ = 0;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<Clock>> clock_;
   // In realtime, besides clock_: best effort, so that a tick lost on the link does not hold back the newer ones
@@ -150,6 +162,7 @@ class AgentLink {
   bool first_tick_seen_ = false;
   std::uint64_t rejected_ = 0;
   std::uint64_t overflowed_ = 0;  // in the readers' queues (their sum at the last countDropped())
+  std::uint64_t overflow_base_ = 0;  // what the readers of earlier participants had overflowed
   std::uint64_t refused_ = 0;     // writes the middleware refused
   bool faulted_ = false;  // a non-finite command went out
   std::map<std::string, std::uint64_t> dropped_seen_;  // by "topic key" and "topic malformed"

@@ -22,6 +22,7 @@
 #include "idl/commonTypeObject.h"
 #include "idl/worldTypeObject.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -29,6 +30,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <sstream>
 #include <vector>
 
 namespace swarm::dds {
@@ -60,10 +62,17 @@ int participantIdRange(const fdds::DomainParticipantQos& qos) {
   return range;
 }
 
+std::string prefixOf(const rtps::GUID_t& guid) {
+  std::ostringstream out;
+  out << guid.guidPrefix;
+  return out.str();
+}
+
 }  // namespace
 
 // Fast DDS calls this on its discovery threads. It keeps each writer's partitions (a reader of every agent's
-// partition checks against them, Reader in reader.hpp) and hands every callback to the user's listener.
+// partition checks against them, Reader in reader.hpp) and the names of the participants discovered
+// (present()), and hands every callback to the user's listener.
 class Participant::Discovery : public fdds::DomainParticipantListener {
  public:
   explicit Discovery(fdds::DomainParticipantListener* next) : next_(next) {}
@@ -90,10 +99,51 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
     if (next_ != nullptr) next_->on_publisher_discovery(p, std::move(info));
   }
 
+  // Discovery is logged: a peer lost to its lease is worth a warning (its endpoints are unmatched until it
+  // is discovered again), the rest is for debugging.
+  bool present(const std::string& name) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::any_of(peers_.begin(), peers_.end(), [&](const auto& p) { return p.second == name; });
+  }
+
   void on_participant_discovery(fdds::DomainParticipant* p, rtps::ParticipantDiscoveryInfo&& info) override {
+    const std::string name = info.info.m_participantName.to_string();
+    const rtps::GUID_t guid = info.info.m_guid;
+    switch (info.status) {
+      case rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT:
+        spdlog::debug("DDS: discovered participant '{}' ({})", name, prefixOf(guid));
+        break;
+      case rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT:
+        spdlog::warn("DDS: participant '{}' ({}) dropped: nothing from it within its lease", name, prefixOf(guid));
+        break;
+      case rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT:
+        spdlog::debug("DDS: participant '{}' ({}) left", name, prefixOf(guid));
+        break;
+      default:
+        break;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT ||
+          info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT) {
+        peers_.erase(guid);
+      } else {
+        peers_[guid] = name;
+      }
+    }
     if (next_ != nullptr) next_->on_participant_discovery(p, std::move(info));
   }
   void onParticipantAuthentication(fdds::DomainParticipant* p, rtps::ParticipantAuthenticationInfo&& info) override {
+    std::string name;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (const auto it = peers_.find(info.guid); it != peers_.end()) name = it->second;
+    }
+    if (info.status == rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+      spdlog::debug("DDS: participant '{}' ({}) authenticated", name, prefixOf(info.guid));
+    } else {
+      spdlog::warn("DDS: participant '{}' ({}) failed authentication", name, prefixOf(info.guid));
+    }
     if (next_ != nullptr) next_->onParticipantAuthentication(p, std::move(info));
   }
   void on_subscriber_discovery(fdds::DomainParticipant* p, rtps::ReaderDiscoveryInfo&& info) override {
@@ -120,6 +170,7 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
   fdds::DomainParticipantListener* const next_;
   mutable std::mutex mutex_;
   std::map<rtps::GUID_t, std::vector<std::string>> partitions_;  // by writer, while it is known
+  std::map<rtps::GUID_t, std::string> peers_;                    // remote participants' names, while discovered
 };
 
 void loadQosFile(const std::string& path) {
@@ -260,6 +311,8 @@ Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic) {
   if (filtered.topic == nullptr) throw DdsError("could not create the agent id filter on " + topic->get_name());
   return filtered;
 }
+
+bool Participant::present(const std::string& name) const { return discovery_->present(name); }
 
 bool Participant::writerIn(const rtps::GUID_t& writer, const std::string& partition) const {
   return discovery_->writerIn(writer, partition);

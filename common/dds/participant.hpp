@@ -88,8 +88,12 @@ class Participant {
   // writer this knows, until the writer is removed.
   bool writerIn(const eprosima::fastrtps::rtps::GUID_t& writer, const std::string& partition) const;
 
+  // Whether a remote participant of that name (e.g. "swarm-world") is discovered: its announcements arrive,
+  // whether or not (with DDS Security) it is authenticated yet.
+  bool present(const std::string& name) const;
+
  private:
-  class Discovery;  // the participant's listener: records writers' partitions, passes everything on
+  class Discovery;  // the participant's listener: records writers' partitions and peers, passes everything on
 
   DdsOptions options_;
   std::unique_ptr<Discovery> discovery_;

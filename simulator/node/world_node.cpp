@@ -305,6 +305,16 @@ class WorldNode {
       publishTick(PHASE_WAITING);
       wakeup_.waitFor([&] { return allJoined(); }, std::chrono::milliseconds(200));
       collectCommands();
+      // An agent that answered counts only while its command writer is still matched: one whose participant
+      // this world dropped (no announcement within its lease) must answer again, over a connection that
+      // works, before the mission starts without it.
+      for (std::size_t i = 0; i < slots_.size(); ++i) {
+        if (slots_[i].joined && !command_r_.pinned(sc_.agents[i].id)) {
+          spdlog::warn("agent {} answered, but its participant is gone: waiting for it to answer again",
+                       sc_.agents[i].id);
+          slots_[i].joined = false;
+        }
+      }
       if (allJoined()) return true;
       if (stop) {
         spdlog::error("stopped while waiting for agents");
@@ -469,10 +479,12 @@ class WorldNode {
   void takenOver(std::size_t i) {
     Slot& s = slots_[i];
     const std::uint32_t id = sc_.agents[i].id;
-    spdlog::warn("agent {}: a new process took over the id at t={:.2f} s (the previous one is gone); {}", id,
-                 sim_.time(),
-                 sim_.inMission(i) ? "it flies the vehicle from here"
-                                   : "its vehicle is handed back to it once the failsafe has landed it");
+    spdlog::warn(
+        "agent {}: a new participant (a restarted process, or a reconnected one) took over the id at "
+        "t={:.2f} s (the previous one is gone); {}",
+        id, sim_.time(),
+        sim_.inMission(i) ? "it flies the vehicle from here"
+                          : "its vehicle is handed back to it once the failsafe has landed it");
     s.last_seq = 0;
     s.status_seen = 0;
     s.status_version = 0;

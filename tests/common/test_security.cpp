@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <string>
 #include <thread>
 
@@ -366,6 +367,47 @@ TEST(Security, EightVehiclesFlySecureAsTheyFlyPlain) {
   const std::string a = test::slurp(plain.out + "/ground_truth.csv"), b = test::slurp(secure.out + "/ground_truth.csv");
   ASSERT_FALSE(a.empty());
   EXPECT_TRUE(a == b) << "the secure mission flew differently";
+}
+
+// An agent frozen (SIGSTOP) for longer than its participant's lease while the world waits for the swarm: the
+// world and its peer drop it, but it does not drop them (their lease is longer). Once it is back, Fast DDS 2.9
+// never authenticates it again (it only would if both sides had dropped each other). The world stops counting it
+// as joined, the agent notices that nothing comes while the world is there and starts a new participant, and
+// the mission flies.
+TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
+  const std::string shipped = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml");
+  const std::string five = "<leaseDuration><sec>5</sec></leaseDuration>";
+  ASSERT_NE(shipped.find(five), std::string::npos);
+  const std::string long_lease = test::makeTempDir("qos") + "/long_lease.xml";
+  std::ofstream(long_lease) << std::regex_replace(shipped, std::regex(five), "<leaseDuration><sec>60</sec></leaseDuration>");
+  test::MissionSetup s;
+  s.scenario = kScenario;
+  s.agent_binary = "swarm-agent";
+  s.agents = 3;
+  s.start_order = {1, 3};  // agent 2 comes once agent 3 is back: the world waits meanwhile
+  s.world_args = {"--secure", swarmCerts(), "--log-level", "debug"};
+  s.agent_args.assign(3, {"--secure", swarmCerts()});
+  s.qos_file = long_lease;  // the world and agents 1 and 2 live 60 s in their peers' discovery without a word
+  s.agent_qos_files[3] = std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml";  // agent 3: 5 s
+  s.wall_timeout_s = 200;
+  test::RunningMission m = test::startMission(s);
+  const std::regex authenticated_line(R"('swarm-agent-3' \([0-9a-f.]+\) authenticated)");
+  const auto authenticated = [&] { return std::regex_search(test::slurp(m.out_dir + "/world.log"), authenticated_line); };
+  ASSERT_TRUE(eventually(authenticated, 60s)) << test::slurp(m.out_dir + "/world.log");
+  std::this_thread::sleep_for(1s);  // it answers the waiting tick
+  m.agents[3]->signal(SIGSTOP);
+  std::this_thread::sleep_for(8s);  // longer than its lease
+  m.agents[3]->signal(SIGCONT);
+  test::startAgent(m, 2);
+  const test::MissionRun run = test::finishMission(m);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectSafeSuccess(run.report);
+  const std::string agent3 = test::slurp(m.out_dir + "/agent3.log");
+  EXPECT_NE(run.world_log.find("dropped: nothing from it within its lease"), std::string::npos) << run.world_log;
+  EXPECT_NE(run.world_log.find("agent 3 answered, but its participant is gone"), std::string::npos) << run.world_log;
+  EXPECT_NE(agent3.find("starting a new one"), std::string::npos) << agent3;
+  EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array({3})) << run.report.dump(1);
+  for (int exit : run.agent_exits) EXPECT_EQ(exit, 0);
 }
 
 }  // namespace

@@ -87,7 +87,8 @@ RunningMission startMission(const MissionSetup& setup) {
   m.domain = claimDomain();
   m.wall_timeout_s = setup.wall_timeout_s;
   const std::string domain = std::to_string(m.domain);
-  const std::string qos = std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml";
+  const std::string qos =
+      setup.qos_file.empty() ? std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml" : setup.qos_file;
   std::vector<std::string> world = {
       binPath("swarm-world"), "--scenario", setup.scenario, "--domain", domain, "--qos-profile", "localhost",
       "--qos-file",           qos,          "--out",        m.out_dir};
@@ -96,14 +97,7 @@ RunningMission startMission(const MissionSetup& setup) {
   world_opts.stdout_file = m.out_dir + "/world.log";
   m.world = std::make_unique<ChildProcess>(world, world_opts);
   m.world_command = world;
-  std::vector<int> order = setup.start_order;
-  if (order.empty()) {
-    for (int i = 1; i <= setup.agents; ++i) order.push_back(i);
-  }
-  for (int i : order) {
-    if (!m.agents.empty() && setup.start_interval_s > 0) {
-      std::this_thread::sleep_for(std::chrono::duration<double>(setup.start_interval_s));
-    }
+  for (int i = 1; i <= setup.agents; ++i) {
     std::vector<std::string> args = {binPath(setup.agent_binary),
                                      "--scenario",
                                      setup.scenario,
@@ -114,17 +108,30 @@ RunningMission startMission(const MissionSetup& setup) {
                                      "--qos-profile",
                                      "localhost",
                                      "--qos-file",
-                                     qos};
+                                     setup.agent_qos_files.count(i) ? setup.agent_qos_files.at(i) : qos};
     if (static_cast<std::size_t>(i - 1) < setup.agent_args.size()) {
       const auto& extra = setup.agent_args[static_cast<std::size_t>(i - 1)];
       args.insert(args.end(), extra.begin(), extra.end());
     }
-    ChildProcess::Options o;
-    o.stdout_file = m.out_dir + "/agent" + std::to_string(i) + ".log";
-    m.agents[i] = std::make_unique<ChildProcess>(args, o);
     m.agent_commands[i] = std::move(args);
   }
+  std::vector<int> order = setup.start_order;
+  if (order.empty()) {
+    for (int i = 1; i <= setup.agents; ++i) order.push_back(i);
+  }
+  for (int i : order) {
+    if (!m.agents.empty() && setup.start_interval_s > 0) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(setup.start_interval_s));
+    }
+    startAgent(m, i);
+  }
   return m;
+}
+
+void startAgent(RunningMission& m, int id) {
+  ChildProcess::Options o;
+  o.stdout_file = m.out_dir + "/agent" + std::to_string(id) + ".log";
+  m.agents[id] = std::make_unique<ChildProcess>(m.agent_commands.at(id), o);
 }
 
 int restartWorld(RunningMission& m, const std::vector<std::string>& extra) {
@@ -141,9 +148,7 @@ int restartWorld(RunningMission& m, const std::vector<std::string>& extra) {
 int restartAgent(RunningMission& m, int id) {
   const auto old = m.agents.at(id)->wait(std::chrono::seconds(10));
   const int status = old ? *old : m.agents.at(id)->stop();
-  ChildProcess::Options o;
-  o.stdout_file = m.out_dir + "/agent" + std::to_string(id) + ".log";
-  m.agents[id] = std::make_unique<ChildProcess>(m.agent_commands.at(id), o);
+  startAgent(m, id);
   return status;
 }
 

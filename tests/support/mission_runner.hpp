@@ -29,9 +29,12 @@ struct MissionSetup {
   // Extra arguments per agent id (1-based index into the scenario's agent list order).
   std::vector<std::vector<std::string>> agent_args;
   int agents = 0;                 // how many agent processes (ids 1..agents)
-  std::vector<int> start_order;   // the ids in the order their processes start (default 1..agents)
+  std::vector<int> start_order;   // the ids in the order their processes start (default 1..agents; startAgent
+                                  // starts one left out)
   double start_interval_s = 0.0;  // wall time between two agent starts
   double wall_timeout_s = 240.0;
+  std::string qos_file;                       // the Fast DDS profile file (default: the shipped one)
+  std::map<int, std::string> agent_qos_files;  // instead of qos_file, by agent id
 };
 
 MissionRun runMission(const MissionSetup& setup);
@@ -48,6 +51,8 @@ struct RunningMission {
 };
 RunningMission startMission(const MissionSetup& setup);
 MissionRun finishMission(RunningMission& mission);
+// Starts agent `id` (one that setup.start_order left out).
+void startAgent(RunningMission& mission, int id);
 // Starts agent `id` again with the same command line (same id, a new process), after its process has ended
 // (it was killed); its log goes on in the same file. Returns the old process's exit status.
 int restartAgent(RunningMission& mission, int id);
