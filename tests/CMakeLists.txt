@@ -56,6 +56,9 @@ skyswarm_test(test_ground_truth_log SOURCES simulator/test_ground_truth_log.cpp 
 skyswarm_test(test_lidar SOURCES simulator/test_lidar.cpp DEPS swarm_sim LABELS unit)
 skyswarm_test(test_shortest_path SOURCES simulator/test_shortest_path.cpp DEPS swarm_sim LABELS unit)
 
+# The agent's DDS boundary against a world and peers played in the test process.
+skyswarm_test(test_agent_link SOURCES agent/test_agent_link.cpp DEPS swarm_agent_node LABELS dds)
+
 # The world's process-level tests: swarm-world with scripted agents over DDS.
 skyswarm_executable(swarm_scripted_agent SOURCES simulator/scripted_agent.cpp
   DEPS swarm_agent_node swarm_control swarm_common CLI11::CLI11)

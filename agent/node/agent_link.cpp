@@ -45,6 +45,9 @@ constexpr int kClockChannel = 1;
 constexpr int kGroundTruthChannel = 2;
 constexpr int kLidarChannel = 3;
 constexpr int kPeerChannel = 4;
+// How long a connection may stay silent while its other end is on the domain before this agent takes its
+// participant to be stale (AgentLink::reconnectIfStale).
+constexpr auto kStaleAfter = std::chrono::seconds(10);
 
 dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
   dds::ReaderOptions o;
@@ -266,7 +269,8 @@ void AgentLink::takePeerSamples() {
 
 TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out) {
   TickStatus result = TickStatus::kTimeout;
-  std::string waiting_for;  // what the barrier lacks, for the log
+  std::string waiting_for;     // what the barrier lacks, for the log
+  std::uint32_t silent_peer = 0;  // a live peer not heard for kStaleAfter (silentPeer)
   // `channel`, `samples`: on returning false, what the barrier lacks first and how many samples that takes at least.
   auto ready = [&](int& channel, std::uint64_t& samples) {
     waiting_for.clear();
@@ -423,6 +427,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       last_tick_ = p.tick;
       have_tick_ = true;
     }
+    if (silent_peer == 0) silent_peer = silentPeer(p.peers);
     result = TickStatus::kTick;
     return true;
   };
@@ -435,6 +440,12 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     }
     if (done) {
       handed_at_ = std::chrono::steady_clock::now();
+      if (silent_peer != 0) {
+        spdlog::warn("the world lists newer poses of agent {} than any that came here for {} s, while it is on the "
+                     "domain: this agent's DDS participant is taken to be stale in its discovery; starting a new one",
+                     silent_peer, std::chrono::duration_cast<std::chrono::seconds>(kStaleAfter).count());
+        reconnect();
+      }
       return result;
     }
     if (!waiting_for.empty()) {
@@ -456,7 +467,6 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
 // participant has had no clock at all: discovering a large secure swarm takes a while) the agent starts a new
 // participant, which every peer authenticates afresh. A world that is gone is not waited for this way.
 void AgentLink::reconnectIfStale(const std::string& waiting_for) {
-  constexpr auto kStaleAfter = std::chrono::seconds(10);
   const auto now = std::chrono::steady_clock::now();
   const auto since = std::max(handed_at_, connected_at_);
   const auto limit = clock_since_connect_ ? kStaleAfter : 3 * kStaleAfter;
@@ -466,6 +476,29 @@ void AgentLink::reconnectIfStale(const std::string& waiting_for) {
                std::chrono::duration_cast<std::chrono::seconds>(now - since).count(),
                waiting_for.empty() ? std::string("no clock") : "waiting for " + waiting_for);
   reconnect();
+}
+
+// The same between two agents, where no barrier waits (realtime): a live peer the world lists with a newer pose
+// than any received from it, and from which no new pose has come for kStaleAfter, is not talking to this
+// participant. Returns its id (0: none).
+std::uint32_t AgentLink::silentPeer(const std::vector<PeerTick>& listed) {
+  const auto now = std::chrono::steady_clock::now();
+  for (const PeerTick& pt : listed) {
+    const PeerSamples* ps = peer(pt.id);
+    if (ps == nullptr) continue;
+    PeerProgress& g = progress_[pt.id];
+    const std::uint64_t got = ps->poses.received();
+    if (got != g.received || !pt.listed.live || pt.listed.pose <= got) {
+      g.received = got;
+      g.since = now;
+      continue;
+    }
+    if (now - std::max(g.since, connected_at_) >= kStaleAfter &&
+        participant_->present("swarm-agent-" + std::to_string(pt.id))) {
+      return pt.id;
+    }
+  }
+  return 0;
 }
 
 // The world lists what this agent last announced. On a first start that is nothing; a restarted agent

@@ -11,6 +11,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -147,7 +148,13 @@ class AgentLink {
     ListedVersions own;      // what the world lists as announced by this agent
     std::vector<PeerTick> peers;
   };
+  std::uint32_t silentPeer(const std::vector<PeerTick>& listed);
   std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
+  struct PeerProgress {
+    std::uint64_t received = 0;                   // the newest pose from the peer
+    std::chrono::steady_clock::time_point since;  // when it last changed, or the peer was not behind
+  };
+  std::map<std::uint32_t, PeerProgress> progress_;  // by peer id (silentPeer)
   std::vector<PendingTick> pending_;
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;

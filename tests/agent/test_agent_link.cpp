@@ -1,0 +1,128 @@
+// AgentLink (agent/node/agent_link.hpp), the agent's DDS boundary, in this process against a world and a peer
+// that the test plays with participants of its own on a private domain (loopback).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <thread>
+
+#include "agent/node/agent_link.hpp"
+#include "common/dds/convert.hpp"
+#include "common/dds/participant.hpp"
+#include "common/dds/topics.hpp"
+#include "common/dds/writer.hpp"
+#include "common/scenario/scenario.hpp"
+#include "tests/support/test_domain.hpp"
+
+namespace swarm {
+namespace {
+
+using namespace std::chrono_literals;
+
+// A realtime world: the own ground truth of agent 1 and a running clock that lists every agent live, with the
+// pose versions `pose_of(id)`.
+class FakeWorld {
+ public:
+  FakeWorld(const dds::DdsOptions& options, const Scenario& sc)
+      : sc_(sc), participant_(options, "swarm-world"), clock_(participant_), ground_truth_(participant_, 1) {}
+
+  template <class PoseOf>
+  void tick(PoseOf pose_of) {
+    ++tick_;
+    const double t = 0.02 * static_cast<double>(tick_);
+    GroundTruth g;
+    g.agent_id(1);
+    g.header().stamp(t);
+    g.header().seq(tick_);
+    g.position(dds::toIdl(sc_.agents[0].start));
+    g.orientation(dds::toIdl(Eigen::Quaterniond::Identity()));
+    g.state(VEHICLE_LANDED);
+    g.command_stamp(0.0);
+    ground_truth_.write(g);
+    Clock c;
+    c.header().stamp(t);
+    c.header().seq(tick_);
+    c.tick(tick_);
+    c.dt(0.02);
+    c.mode(CLOCK_MODE_REALTIME);
+    c.realtime_factor(1.0);
+    c.phase(PHASE_RUNNING);
+    for (const AgentSpec& a : sc_.agents) {
+      AgentTick at;
+      at.agent_id(a.id);
+      at.live(true);
+      at.pose_seq(pose_of(a.id));
+      c.agents().push_back(at);
+    }
+    clock_.write(c);
+  }
+
+ private:
+  const Scenario& sc_;
+  dds::Participant participant_;
+  dds::Writer<Clock> clock_;
+  dds::Writer<GroundTruth> ground_truth_;
+  std::uint64_t tick_ = 0;
+};
+
+// In realtime no barrier waits for a peer: a peer whose participant no longer talks to this one (it dropped
+// this one, which did not drop it; with DDS Security they never authenticate again) would go unheard while
+// the world lists its poses. After 10 s of that the link makes its participant anew; a peer that is not on
+// the domain at all (agent 3 here) is not a reason.
+TEST(AgentLink, APeerOnTheDomainThatTheWorldListsButWhoseSamplesNeverComeMakesTheParticipantAnew) {
+  const Scenario sc = loadScenarioFile(test::dataPath("scenarios/open_3.yaml"));
+  dds::DdsOptions options;
+  options.resolve(test::claimDomain(), "localhost", "");
+  options = options.forAgents(sc.agentIds());
+  agent::AgentLink link(options, 1, sc);
+  FakeWorld world(options, sc);
+  dds::Participant silent_peer(options, "swarm-agent-2");  // on the domain, never writes
+
+  std::uint64_t pose = 0;
+  const auto start = std::chrono::steady_clock::now();
+  std::uint64_t handed = 0, reconnects_by_8s = 0;
+  while (std::chrono::steady_clock::now() - start < 14s && link.reconnects() == 0) {
+    world.tick([&](std::uint32_t id) { return id == 1 ? 0 : ++pose; });
+    agent::TickInput in;
+    if (link.waitTick(1000ms, in) == agent::TickStatus::kTick) ++handed;
+    std::this_thread::sleep_for(20ms);
+    if (std::chrono::steady_clock::now() - start < 8s) reconnects_by_8s = link.reconnects();
+  }
+  EXPECT_GT(handed, 100u) << "the link handed over too few ticks for the test to mean anything";
+  EXPECT_EQ(reconnects_by_8s, 0u);
+  EXPECT_EQ(link.reconnects(), 1u);
+}
+
+// A peer that is behind but sends (its poses come, if late) is heard: no new participant.
+TEST(AgentLink, APeerWhosePosesComeKeepsTheParticipant) {
+  const Scenario sc = loadScenarioFile(test::dataPath("scenarios/open_3.yaml"));
+  dds::DdsOptions options;
+  options.resolve(test::claimDomain(), "localhost", "");
+  options = options.forAgents(sc.agentIds());
+  agent::AgentLink link(options, 1, sc);
+  FakeWorld world(options, sc);
+  dds::Participant peer(options.as(dds::agentIdentity(2)), "swarm-agent-2");
+  dds::Writer<Pose> poses(peer, 2);
+  std::uint64_t listed = 0;
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < 12s) {
+    ++listed;
+    world.tick([&](std::uint32_t id) { return id == 2 ? listed : 0; });
+    if (listed % 25 == 0) {  // the world always lists a newer pose than the last that came
+      Pose p;
+      p.agent_id(2);
+      p.header().seq(listed - 10);
+      p.header().stamp(0.02 * static_cast<double>(listed));
+      p.orientation(dds::toIdl(Eigen::Quaterniond::Identity()));
+      poses.write(p);
+    }
+    agent::TickInput in;
+    link.waitTick(1000ms, in);
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_EQ(link.reconnects(), 0u);
+}
+
+}  // namespace
+}  // namespace swarm
