@@ -463,14 +463,18 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
 // stopped, starved or cut off for that long) discovers it again when it is back, but with DDS Security
 // Fast DDS 2.9 authenticates it again only if this side dropped the peer too; otherwise the two never talk
 // again, while both are on the domain. From here that looks like a barrier that stays shut, or a clock that
-// stopped, while the world is still there: after kStaleAfter of that (three times as long while this
+// stopped, while the world is still there: after kStaleAfter of that (counted from the last tick, from the
+// making of this participant and from the discovery of the world's; three times as long while this
 // participant has had no clock at all: discovering a large secure swarm takes a while) the agent starts a new
-// participant, which every peer authenticates afresh. A world that is gone is not waited for this way.
+// participant, which every peer authenticates afresh. A world that is gone is not waited for this way, and a
+// new world (one restarted with --resume) gets its kStaleAfter from its discovery on.
 void AgentLink::reconnectIfStale(const std::string& waiting_for) {
   const auto now = std::chrono::steady_clock::now();
-  const auto since = std::max(handed_at_, connected_at_);
+  const auto world = participant_->presentSince("swarm-world");
+  if (!world) return;
+  const auto since = std::max({handed_at_, connected_at_, *world});
   const auto limit = clock_since_connect_ ? kStaleAfter : 3 * kStaleAfter;
-  if (now - since < limit || !participant_->present("swarm-world")) return;
+  if (now - since < limit) return;
   spdlog::warn("nothing to act on for {} s ({}) while the world is on the domain: this agent's DDS participant "
                "is taken to be stale in its peers' discovery; starting a new one",
                std::chrono::duration_cast<std::chrono::seconds>(now - since).count(),
@@ -493,10 +497,8 @@ std::uint32_t AgentLink::silentPeer(const std::vector<PeerTick>& listed) {
       g.since = now;
       continue;
     }
-    if (now - std::max(g.since, connected_at_) >= kStaleAfter &&
-        participant_->present("swarm-agent-" + std::to_string(pt.id))) {
-      return pt.id;
-    }
+    const auto there = participant_->presentSince("swarm-agent-" + std::to_string(pt.id));
+    if (there && now - std::max({g.since, connected_at_, *there}) >= kStaleAfter) return pt.id;
   }
   return 0;
 }

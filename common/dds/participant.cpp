@@ -26,9 +26,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -72,7 +74,7 @@ std::string prefixOf(const rtps::GUID_t& guid) {
 
 // Fast DDS calls this on its discovery threads. It keeps each writer's partitions (a reader of every agent's
 // partition checks against them, Reader in reader.hpp) and the names of the participants discovered
-// (present()), and hands every callback to the user's listener.
+// (presentSince()), and hands every callback to the user's listener.
 class Participant::Discovery : public fdds::DomainParticipantListener {
  public:
   explicit Discovery(fdds::DomainParticipantListener* next) : next_(next) {}
@@ -101,9 +103,13 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
 
   // Discovery is logged: a peer lost to its lease is worth a warning (its endpoints are unmatched until it
   // is discovered again), the rest is for debugging.
-  bool present(const std::string& name) const {
+  std::optional<std::chrono::steady_clock::time_point> presentSince(const std::string& name) const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return std::any_of(peers_.begin(), peers_.end(), [&](const auto& p) { return p.second == name; });
+    std::optional<std::chrono::steady_clock::time_point> since;
+    for (const auto& [guid, peer] : peers_) {
+      if (peer.name == name && (!since || peer.discovered > *since)) since = peer.discovered;
+    }
+    return since;
   }
 
   void on_participant_discovery(fdds::DomainParticipant* p, rtps::ParticipantDiscoveryInfo&& info) override {
@@ -127,8 +133,8 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
       if (info.status == rtps::ParticipantDiscoveryInfo::DROPPED_PARTICIPANT ||
           info.status == rtps::ParticipantDiscoveryInfo::REMOVED_PARTICIPANT) {
         peers_.erase(guid);
-      } else {
-        peers_[guid] = name;
+      } else if (peers_.count(guid) == 0) {
+        peers_[guid] = {name, std::chrono::steady_clock::now()};
       }
     }
     if (next_ != nullptr) next_->on_participant_discovery(p, std::move(info));
@@ -137,7 +143,7 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
     std::string name;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (const auto it = peers_.find(info.guid); it != peers_.end()) name = it->second;
+      if (const auto it = peers_.find(info.guid); it != peers_.end()) name = it->second.name;
     }
     if (info.status == rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
       spdlog::debug("DDS: participant '{}' ({}) authenticated", name, prefixOf(info.guid));
@@ -170,7 +176,11 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
   fdds::DomainParticipantListener* const next_;
   mutable std::mutex mutex_;
   std::map<rtps::GUID_t, std::vector<std::string>> partitions_;  // by writer, while it is known
-  std::map<rtps::GUID_t, std::string> peers_;                    // remote participants' names, while discovered
+  struct Peer {
+    std::string name;
+    std::chrono::steady_clock::time_point discovered;
+  };
+  std::map<rtps::GUID_t, Peer> peers_;  // remote participants, while discovered
 };
 
 void loadQosFile(const std::string& path) {
@@ -312,7 +322,9 @@ Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic) {
   return filtered;
 }
 
-bool Participant::present(const std::string& name) const { return discovery_->present(name); }
+std::optional<std::chrono::steady_clock::time_point> Participant::presentSince(const std::string& name) const {
+  return discovery_->presentSince(name);
+}
 
 bool Participant::writerIn(const rtps::GUID_t& writer, const std::string& partition) const {
   return discovery_->writerIn(writer, partition);

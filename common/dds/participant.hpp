@@ -5,10 +5,12 @@
 
 #include <fastdds/rtps/common/Guid.h>
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -88,9 +90,10 @@ class Participant {
   // writer this knows, until the writer is removed.
   bool writerIn(const eprosima::fastrtps::rtps::GUID_t& writer, const std::string& partition) const;
 
-  // Whether a remote participant of that name (e.g. "swarm-world") is discovered: its announcements arrive,
-  // whether or not (with DDS Security) it is authenticated yet.
-  bool present(const std::string& name) const;
+  // Since when a remote participant of that name (e.g. "swarm-world") is discovered (the newest, when there
+  // are several): its announcements arrive, whether or not (with DDS Security) it is authenticated yet.
+  // Nothing while none is.
+  std::optional<std::chrono::steady_clock::time_point> presentSince(const std::string& name) const;
 
  private:
   class Discovery;  // the participant's listener: records writers' partitions and peers, passes everything on
