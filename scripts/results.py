@@ -314,6 +314,10 @@ def summarise_mission(name, r):
             "time_to_goal_s_max": max([s for s in stamps if s is not None], default=None),
             "sim_time_s": r.get("sim_time_s"), "wall_time_s": r.get("wall_time_s"),
             "run_wall_time_s": r.get("run_wall_time_s"),
+            # Lockstep: the running wall time split into the world's share and the waits for the answers.
+            **{"%s_wall_s" % k: ((r.get("lockstep_tick_wall_ms") or {}).get(k) or {}).get("total", 0) / 1e3
+               if r.get("lockstep_tick_wall_ms") else None
+               for k in ("world", "answers_scan_ticks", "answers_other_ticks")},
             "failsafe_vehicles": sum(1 for a in agents if a.get("final_state") == "failsafe"),
             "lost_agents": len(r.get("lost_agents") or []),
             "mapping_ms_median": r.get("planning", {}).get("mapping_ms", {}).get("median"),
@@ -483,14 +487,16 @@ def tables(results):
         parts.append("**Scaling**: antipodal circles.\n\n" + md_table(
             ["vehicles", "clock", "result", "sim s", "start s", "wall s", "x real time", "failsafe vehicles",
              "collisions", "min separation m", "agent CPU s (mean)", "agent RSS MiB (max)", "world CPU s",
-             "world RSS MiB", "mapping ms median"],
+             "world RSS MiB", "mapping ms median", "world / scan-tick / other-tick wall s"],
             [[r["vehicles"] or int(r["scenario"].split("-")[1]), r["clock"],
               "success" if r["success"] else "FAILED: %s" % r["end_reason"],
               fmt(r["sim_time_s"], 1), fmt(r.get("start_s"), 1), fmt(r.get("run_wall_time_s") or r["wall_time_s"], 1),
               fmt(r["realtime_factor"]), r["failsafe_vehicles"],
               (r["obstacle_collisions"] or 0) + (r["inter_agent_collisions"] or 0), fmt(r["min_separation_m"]),
               fmt(r.get("agent_cpu_s_mean"), 1), fmt(r.get("agent_rss_mib_max"), 0), fmt(r.get("world_cpu_s"), 1),
-              fmt(r.get("world_rss_mib"), 0), fmt(r["mapping_ms_median"])] for r in results["scale"]["runs"]]))
+              fmt(r.get("world_rss_mib"), 0), fmt(r["mapping_ms_median"]),
+              " / ".join(fmt(r.get(k + "_wall_s"), 1) for k in ("world", "answers_scan_ticks", "answers_other_ticks"))
+              if r.get("world_wall_s") is not None else "-"] for r in results["scale"]["runs"]]))
     return "\n\n".join(parts) + "\n"
 
 

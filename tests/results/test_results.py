@@ -90,6 +90,9 @@ def main():
         check(finite(run["start_s"]) and run["start_s"] >= 0 and
               abs(run["start_s"] + run["run_wall_time_s"] - run["wall_time_s"]) < 1e-6,
               "scale: the wait for agents apart from the run")
+        parts = [run[k + "_wall_s"] for k in ("world", "answers_scan_ticks", "answers_other_ticks")]
+        check(all(finite(p) and p >= 0 for p in parts) and 0.8 * run["run_wall_time_s"] < sum(parts) <=
+              run["run_wall_time_s"], "scale: the lockstep run's wall time split into the world's and the answers'")
 
         with open(os.path.join(out, "results.json")) as f:
             results = json.load(f)

@@ -99,6 +99,18 @@ TEST(WorldProcess, LockstepRunsAreIdenticalBitForBit) {
   ASSERT_FALSE(a.ground_truth_csv.empty());
   EXPECT_TRUE(a.ground_truth_csv == b.ground_truth_csv) << "ground truth differs between two lockstep runs";
   EXPECT_EQ(a.report["agents"], b.report["agents"]);
+  // Where the wall time went (not compared: it is wall time): one entry per running tick, scan ticks apart,
+  // adding up to the running part of the mission.
+  const nlohmann::json& t = a.report["lockstep_tick_wall_ms"];
+  const double ticks = std::round(a.report["sim_time_s"].get<double>() / 0.01);
+  EXPECT_NEAR(t["world"]["count"].get<double>(), ticks, 1.0) << t.dump();
+  EXPECT_NEAR(t["answers_scan_ticks"]["count"].get<double>() + t["answers_other_ticks"]["count"].get<double>(), ticks,
+              1.0);
+  EXPECT_GT(t["answers_scan_ticks"]["count"].get<double>(), ticks / 20) << "scans at 10 Hz";
+  const double total = t["world"]["total"].get<double>() + t["answers_scan_ticks"]["total"].get<double>() +
+                       t["answers_other_ticks"]["total"].get<double>();
+  EXPECT_LE(total, 1e3 * a.report["run_wall_time_s"].get<double>());
+  EXPECT_GT(total, 0.8e3 * a.report["run_wall_time_s"].get<double>());
 }
 
 TEST(WorldProcess, BadCommandsAreRejectedCountedAndNeverApplied) {
