@@ -48,7 +48,7 @@ ScanUpdate Perception::integrate(const LidarScanData& scan, const std::vector<Ei
       markStale(lo, hi);
     }
   }
-  local_.integrate(filtered_.origin, filtered_.hits, filtered_.free_ends);
+  local_.integrate(filtered_.origin, filtered_.hits, filtered_.free_ends, filtered_.hits_from, filtered_.free_from);
   u.carve_ms = msSince(t);
 
   const std::vector<VoxelIndex> flips = local_.takeFlips();

@@ -20,6 +20,9 @@ struct FilteredScan {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // sensor position, world frame [m]
   std::vector<Eigen::Vector3f> hits;                 // down-sampled returns, world frame [m]
   std::vector<Eigen::Vector3f> free_ends;            // ends of rays that saw nothing up to there [m]
+  // With near-ray thinning (mapping.near_ray_thinning): where each ray's carving starts, from the sensor [m]
+  // (one per entry of hits / free_ends; empty without thinning).
+  std::vector<float> hits_from, free_from;
   int returns_in = 0;                                // returns in the scan
   int dropped_body = 0, dropped_range = 0, dropped_peer = 0, dropped_floor = 0;
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace swarm::mapping {
 
@@ -169,12 +170,18 @@ struct RollingVoxelMap::RayWalk {
   bool miss_end;  // the last voxel gets a miss too (a free ray, or a return outside the window)
 };
 
-bool RollingVoxelMap::startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, RayWalk& w) const {
+bool RollingVoxelMap::startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, double from,
+                               RayWalk& w) const {
   const Eigen::Vector3d lo = origin_.cast<double>() * voxel_;
   const Eigen::Vector3d hi = (origin_ + size_).cast<double>() * voxel_;
   const Eigen::Vector3d d = end - origin;
-  // Clip the segment [0, 1] to the window (slab method).
+  // Clip the segment [from / |d|, 1] to the window (slab method).
   double t0 = 0.0, t1 = 1.0;
+  if (from > 0.0) {
+    const double length = d.norm();
+    if (from >= length) return false;
+    t0 = from / length;
+  }
   for (int a = 0; a < 3; ++a) {
     if (std::abs(d[a]) < 1e-12) {
       if (origin[a] < lo[a] || origin[a] >= hi[a]) return false;
@@ -221,14 +228,16 @@ bool RollingVoxelMap::startRay(const Eigen::Vector3d& origin, const Eigen::Vecto
 // axis next depends on the last step), and independent walks side by side let the processor overlap them.
 // The updates are the same whatever the order (a miss per voxel per scan, returns first), so the map is too;
 // only the order of the flip and touched-column lists differs from walking the rays one by one.
-void RollingVoxelMap::castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit) {
+void RollingVoxelMap::castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit,
+                               const std::vector<float>& from) {
   constexpr int kLanes = 4;
   RayWalk lanes[kLanes];
   int active = 0;
   std::size_t next = 0;
   auto refill = [&](int lane) {
     while (next < ends.size()) {
-      if (startRay(origin, ends[next++].cast<double>(), hit, lanes[lane])) return true;
+      const double start = from.empty() ? 0.0 : from[next];
+      if (startRay(origin, ends[next++].cast<double>(), hit, start, lanes[lane])) return true;
     }
     return false;
   };
@@ -276,7 +285,12 @@ void RollingVoxelMap::castRays(const Eigen::Vector3d& origin, const std::vector<
 }
 
 void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
-                                const std::vector<Eigen::Vector3f>& free_ends) {
+                                const std::vector<Eigen::Vector3f>& free_ends, const std::vector<float>& hits_from,
+                                const std::vector<float>& free_from) {
+  if ((!hits_from.empty() && hits_from.size() != hits.size()) ||
+      (!free_from.empty() && free_from.size() != free_ends.size())) {
+    throw std::invalid_argument("RollingVoxelMap::integrate: a start distance per ray, or none");
+  }
   if (++scan_ == 0) {  // the stamp wrapped: forget old stamps so that none collides with this scan's
     for (VoxelSlot& v : voxels_) v.stamp = 0;
     scan_ = 1;
@@ -285,8 +299,8 @@ void RollingVoxelMap::integrate(const Eigen::Vector3d& origin, const std::vector
     const VoxelIndex v = indexOf(p.cast<double>());
     if (inWindow(v)) update(v, hit_, true);
   }
-  castRays(origin, hits, true);
-  castRays(origin, free_ends, false);
+  castRays(origin, hits, true, hits_from);
+  castRays(origin, free_ends, false, free_from);
 }
 
 std::vector<VoxelIndex> RollingVoxelMap::takeFlips() {

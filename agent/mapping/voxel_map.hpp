@@ -41,8 +41,11 @@ class RollingVoxelMap {
 
   // Integrates one scan from `origin`: each return marks its voxel occupied and the ray to it free; each
   // entry of `free_ends` is the end of a ray that saw nothing up to there (carved free, no hit).
+  // `hits_from` / `free_from` (empty, or one per ray): how far from the origin each ray's carving starts [m]
+  // (ScanFilter thins the rays near the sensor, where they are denser than the voxels).
   void integrate(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& hits,
-                 const std::vector<Eigen::Vector3f>& free_ends);
+                 const std::vector<Eigen::Vector3f>& free_ends, const std::vector<float>& hits_from = {},
+                 const std::vector<float>& free_from = {});
 
   Occupancy state(const VoxelIndex& v) const;  // kUnknown outside the window
   // The stored values of the voxel column (x, y) from windowMin().z() up, windowSize().z() of them, or nullptr
@@ -85,8 +88,10 @@ class RollingVoxelMap {
   void updateSlot(std::size_t column, std::size_t slot, const VoxelIndex& v, std::int8_t delta, bool hit);
   struct RayWalk;
   // Sets `w` up for the ray origin-end clipped to the window; false when it misses the window.
-  bool startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, RayWalk& w) const;
-  void castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit);
+  // The walk starts `from` metres from the origin.
+  bool startRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& end, bool hit, double from, RayWalk& w) const;
+  void castRays(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& ends, bool hit,
+                const std::vector<float>& from);
   void clearSlab(const VoxelIndex& min, const VoxelIndex& max);
 
   double voxel_;

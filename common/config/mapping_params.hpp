@@ -20,6 +20,7 @@ struct MappingParams {
   double inflation_margin = 0.15;   // the 2-D grid is inflated by the vehicle radius plus this [m] (measured from
                                     // occupied cell centres, which lie up to a cell inside the surface)
   double peer_mask_radius = 0.5;    // returns this close to a live peer's reported position are dropped [m]
+  bool near_ray_thinning = true;    // near the sensor, only some rays carve (agent/mapping/scan_filter.cpp)
 
   template <class Self, class V>
   static void fields(Self& s, V& v) {
@@ -37,6 +38,7 @@ struct MappingParams {
     v.number("band_max_m", s.band_max, "m", 0.1, 100.0);
     v.number("inflation_margin_m", s.inflation_margin, "m", 0.0, 5.0);
     v.number("peer_mask_radius_m", s.peer_mask_radius, "m", 0.0, 5.0);
+    v.flag("near_ray_thinning", s.near_ray_thinning);
   }
   void validate() const;
 };

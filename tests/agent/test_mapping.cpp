@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -122,6 +123,46 @@ TEST(Mapping, OwnBodyAndOutOfRangeReturnsAreDropped) {
 }
 
 // The distance field is computed when first asked, for the last scan, once per scan at most.
+// Near-ray thinning (mapping.near_ray_thinning, the default) leaves out only misses near the sensor, where the
+// rays are denser than the voxels: no voxel ends up freer than with every ray, and nearly every voxel that
+// every ray sees free is seen free. A flight past obstacles, with a wall that moves away half-way.
+TEST(Mapping, NearRayThinningNeverMakesAVoxelFreerAndSeesNearlyAllOfTheFreeSpace) {
+  config::MappingParams all_rays;
+  all_rays.near_ray_thinning = false;
+  Perception thinned = makePerception(), full = makePerception(all_rays);
+  SyntheticLidar lidar;
+  const std::vector<Obstacle> before = {box({3, 1, 2}, {0.4, 3, 4}), cylinder({6, -2}, 0.4, 4),
+                                        cylinder({9, 1.5}, 0.3, 4)};
+  std::vector<Obstacle> after = before;
+  after[0] = box({3, 4, 2}, {0.4, 3, 4});
+  std::uint64_t seq = 0;
+  for (int k = 0; k < 30; ++k) {
+    const Eigen::Vector3d at(0.1 * k, 0.05 * k, 1.0 + 0.01 * k);
+    const LidarScanData scan = lidar.scan(at, k < 15 ? before : after, {}, ++seq);
+    thinned.integrate(scan, {});
+    full.integrate(scan, {});
+  }
+  ASSERT_EQ(thinned.local().windowMin(), full.local().windowMin());
+  const mapping::VoxelIndex lo = full.local().windowMin(), n = full.local().windowSize();
+  std::size_t free_full = 0, free_thinned = 0, freer = 0;
+  for (int x = lo.x(); x < lo.x() + n.x(); ++x) {
+    for (int y = lo.y(); y < lo.y() + n.y(); ++y) {
+      for (int z = lo.z(); z < lo.z() + n.z(); ++z) {
+        const mapping::VoxelIndex v(x, y, z);
+        const double a = thinned.local().logOdds(v), b = full.local().logOdds(v);
+        freer += a < b - 1e-9;
+        free_full += b < 0;
+        free_thinned += a < 0;
+      }
+    }
+  }
+  std::printf("free voxels: %zu with every ray, %zu thinned\n", free_full, free_thinned);
+  EXPECT_EQ(freer, 0u);
+  ASSERT_GT(free_full, 10000u);
+  EXPECT_GT(static_cast<double>(free_thinned), 0.97 * static_cast<double>(free_full))
+      << free_thinned << " of " << free_full << " free voxels";
+}
+
 TEST(Mapping, TheDistanceFieldIsComputedOnDemandForTheLastScan) {
   const std::vector<Obstacle> near_wall = {box({2.0, 0, 2}, {1, 4, 4})};  // its face at x = 1.5
   const std::vector<Obstacle> far_wall = {box({4.0, 0, 2}, {1, 4, 4})};   // at x = 3.5

@@ -20,9 +20,10 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Arg: near-ray thinning (mapping.near_ray_thinning) on (1, the default) or off (0).
 void BM_PerceptionScanForest(benchmark::State& state) {
-  const swarm::Scenario sc =
-      swarm::loadScenarioFile(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml");
+  swarm::Scenario sc = swarm::loadScenarioFile(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml");
+  sc.planner.mapping.near_ray_thinning = state.range(0) != 0;
   swarm::sim::PhysicsWorld physics(sc);
   swarm::sim::Lidar lidar(sc.world.lidar, physics.space());
   swarm::Rng rng(1);
@@ -71,7 +72,7 @@ void BM_PerceptionScanForest(benchmark::State& state) {
   state.counters["returns"] = median(returns);
   state.counters["memory_MB"] = static_cast<double>(perception->memoryBytes()) / 1e6;
 }
-BENCHMARK(BM_PerceptionScanForest)->Unit(benchmark::kMillisecond)->Iterations(267);
+BENCHMARK(BM_PerceptionScanForest)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(267);
 
 }  // namespace
 
