@@ -13,10 +13,11 @@ namespace {
 // Near-ray thinning. Close to the sensor the rays of a revolution are much closer together than a voxel, so
 // most of them carve voxels that their neighbours carve too. Three tiers by the ray's channel c and azimuth
 // index a: every fourth azimuth of every second channel, and all of the lowest and the highest channel (the
-// edges of the field of view have no neighbour beyond them), is carved from the sensor; the other even azimuths from `near`, where the
-// first tier's rays are a voxel apart; the odd azimuths from 2 x near, where the first two tiers' are. Beyond
-// each start the carving rays are at most a voxel apart, as all of them are beyond 2 x near. What a ray does
-// not carve stays as it was until another ray or scan crosses it: never freer than all rays would make it.
+// edges of the field of view have no neighbour beyond them), is carved from the sensor; the other even
+// azimuths from `near`, where the first tier's rays are a voxel apart; the odd azimuths from 2 x near, where
+// the first two tiers' are. Beyond each start the carving rays are at most a voxel apart, as all of them are
+// beyond 2 x near. What a ray does not carve stays as it was until another ray or scan crosses it: never
+// freer than all rays would make it.
 float thinnedStart(int channel, int channels, int azimuth, float near) {
   const int a = ((azimuth % 4) + 4) % 4;
   if (channel <= 0 || channel >= channels - 1 || (a == 0 && channel % 2 == 0)) return 0.0f;
@@ -28,8 +29,7 @@ float thinnedStart(int channel, int channels, int azimuth, float near) {
 ScanFilter::ScanFilter(const config::MappingParams& params, double body_radius, double floor_z)
     : params_(params), body_radius_(body_radius), floor_z_(floor_z) {}
 
-void ScanFilter::apply(const LidarScanData& scan, const std::vector<Eigen::Vector3d>& peers,
-                       FilteredScan& out) const {
+void ScanFilter::apply(const LidarScanData& scan, const std::vector<Eigen::Vector3d>& peers, FilteredScan& out) const {
   out.origin = scan.sensor_position;
   out.hits.clear();
   out.free_ends.clear();
@@ -42,7 +42,8 @@ void ScanFilter::apply(const LidarScanData& scan, const std::vector<Eigen::Vecto
   const float near = thin ? static_cast<float>(params_.voxel / spread) : 0.0f;
   // The start of the ray i of the scan, with thinning.
   const auto from = [&](int i) {
-    if (thin) out.free_from.push_back(thinnedStart(i / scan.azimuth_count, scan.channels, i % scan.azimuth_count, near));
+    if (!thin) return;
+    out.free_from.push_back(thinnedStart(i / scan.azimuth_count, scan.channels, i % scan.azimuth_count, near));
   };
   out.returns_in = 0;
   out.dropped_body = out.dropped_range = out.dropped_peer = out.dropped_floor = 0;
@@ -57,7 +58,8 @@ void ScanFilter::apply(const LidarScanData& scan, const std::vector<Eigen::Vecto
   for (int i = 0; i < rays && i < static_cast<int>(scan.ranges.size()); ++i) {
     const float r = scan.ranges[static_cast<std::size_t>(i)];
     if (r <= 0.0f || next_point >= scan.points.size()) {
-      const Eigen::Vector3d dir = scan.sensor_orientation * scan.direction(i / scan.azimuth_count, i % scan.azimuth_count);
+      const Eigen::Vector3d dir =
+          scan.sensor_orientation * scan.direction(i / scan.azimuth_count, i % scan.azimuth_count);
       out.free_ends.push_back(origin + range_free * dir.cast<float>());
       from(i);
       continue;
@@ -120,8 +122,7 @@ void ScanFilter::apply(const LidarScanData& scan, const std::vector<Eigen::Vecto
     const Eigen::Vector3i v = (h / leaf).array().floor().cast<int>();
     const Eigen::Vector3f d = to_sensor * (h - origin);
     const float sin_elevation = d.z() / std::max(d.norm(), 1e-6f);
-    const bool first =
-        ((v.x() + v.y() + v.z()) & 1) == 0 || sin_elevation <= edge_low || sin_elevation >= edge_high;
+    const bool first = ((v.x() + v.y() + v.z()) & 1) == 0 || sin_elevation <= edge_low || sin_elevation >= edge_high;
     out.hits_from.push_back(first ? 0.0f : static_cast<float>(M_SQRT1_2) * (h - origin).norm());
   }
 }

@@ -23,7 +23,7 @@ struct FilteredScan {
   // With near-ray thinning (mapping.near_ray_thinning): where each ray's carving starts, from the sensor [m]
   // (one per entry of hits / free_ends; empty without thinning).
   std::vector<float> hits_from, free_from;
-  int returns_in = 0;                                // returns in the scan
+  int returns_in = 0;  // returns in the scan
   int dropped_body = 0, dropped_range = 0, dropped_peer = 0, dropped_floor = 0;
 };
 

@@ -66,17 +66,25 @@ class FakeWorld {
   std::uint64_t tick_ = 0;
 };
 
+// Agent 1's link of open_3 on a private domain, and the world.
+class AgentLinkTest : public ::testing::Test {
+ protected:
+  static dds::DdsOptions optionsFor(const Scenario& sc) {
+    dds::DdsOptions o;
+    o.resolve(test::claimDomain(), "localhost", "");
+    return o.forAgents(sc.agentIds());
+  }
+  const Scenario sc = loadScenarioFile(test::dataPath("scenarios/open_3.yaml"));
+  const dds::DdsOptions options = optionsFor(sc);
+  agent::AgentLink link{options, 1, sc};
+  FakeWorld world{options, sc};
+};
+
 // In realtime no barrier waits for a peer: a peer whose participant no longer talks to this one (it dropped
 // this one, which did not drop it; with DDS Security they never authenticate again) would go unheard while
 // the world lists its poses. After 10 s of that the link makes its participant anew; a peer that is not on
 // the domain at all (agent 3 here) is not a reason.
-TEST(AgentLink, APeerOnTheDomainThatTheWorldListsButWhoseSamplesNeverComeMakesTheParticipantAnew) {
-  const Scenario sc = loadScenarioFile(test::dataPath("scenarios/open_3.yaml"));
-  dds::DdsOptions options;
-  options.resolve(test::claimDomain(), "localhost", "");
-  options = options.forAgents(sc.agentIds());
-  agent::AgentLink link(options, 1, sc);
-  FakeWorld world(options, sc);
+TEST_F(AgentLinkTest, APeerOnTheDomainThatTheWorldListsButWhoseSamplesNeverComeMakesTheParticipantAnew) {
   dds::Participant silent_peer(options, "swarm-agent-2");  // on the domain, never writes
 
   std::uint64_t pose = 0;
@@ -95,13 +103,7 @@ TEST(AgentLink, APeerOnTheDomainThatTheWorldListsButWhoseSamplesNeverComeMakesTh
 }
 
 // A peer that is behind but sends (its poses come, if late) is heard: no new participant.
-TEST(AgentLink, APeerWhosePosesComeKeepsTheParticipant) {
-  const Scenario sc = loadScenarioFile(test::dataPath("scenarios/open_3.yaml"));
-  dds::DdsOptions options;
-  options.resolve(test::claimDomain(), "localhost", "");
-  options = options.forAgents(sc.agentIds());
-  agent::AgentLink link(options, 1, sc);
-  FakeWorld world(options, sc);
+TEST_F(AgentLinkTest, APeerWhosePosesComeKeepsTheParticipant) {
   dds::Participant peer(options.as(dds::agentIdentity(2)), "swarm-agent-2");
   dds::Writer<Pose> poses(peer, 2);
   std::uint64_t listed = 0;
