@@ -12,7 +12,6 @@
 #include <memory>
 #include <thread>
 
-#include "common/core/timing_stats.hpp"
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
@@ -207,8 +206,7 @@ class WorldNode {
         const auto answered = WallClock::now();
         // Where a lockstep tick's wall time goes: the world's own share (applying commands, stepping, recording,
         // casting the due scans, publishing) and the wait for the agents' answers, on scan ticks and others.
-        world_tick_ms_.add(1e3 * seconds(sent - tick_start));
-        (scan_tick ? answer_scan_ms_ : answer_other_ms_).add(1e3 * seconds(answered - sent));
+        recorder_.lockstepTick(1e3 * seconds(sent - tick_start), scan_tick, 1e3 * seconds(answered - sent));
         tick_start = answered;
       } else {
         const double wall_target = (sim_.time() - start_time) / options_.realtime_factor;
@@ -250,17 +248,6 @@ class WorldNode {
     recorder_.worldDrops({0, command_r_.overflowed() + status_r_.overflowed(), refused_writes_});
     nlohmann::json report = recorder_.report(ctx);
     report["events"] = events_;
-    if (options_.lockstep) {
-      const auto stats = [](const TimingStats& t) {
-        return nlohmann::json{{"count", t.count()},
-                              {"median", t.quantileMs(0.5)},
-                              {"p99", t.quantileMs(0.99)},
-                              {"total", t.totalMs()}};
-      };
-      report["lockstep_tick_wall_ms"] = {{"world", stats(world_tick_ms_)},
-                                         {"answers_scan_ticks", stats(answer_scan_ms_)},
-                                         {"answers_other_ticks", stats(answer_other_ms_)}};
-    }
     writeJson(options_.out_dir + "/report.json", report);
     std::fflush(gt_log_);
     const bool ok = recorder_.success() && end_reason != "stopped by a signal";
@@ -774,9 +761,6 @@ class WorldNode {
   std::vector<Slot> slots_;
   std::vector<LidarScan> scans_;
   bool scans_fresh_ = false;
-  // Lockstep wall time per tick [ms]: the world's share, and the wait for the answers (report
-  // lockstep_tick_wall_ms).
-  TimingStats world_tick_ms_, answer_scan_ms_, answer_other_ms_;
   std::uint64_t clock_seq_ = 0, ground_truth_seq_ = 0, collision_seq_ = 0;
   nlohmann::json events_ = nlohmann::json::array();
   std::vector<std::uint32_t> restarted_;  // agents whose id a new process took over

@@ -15,7 +15,8 @@ nlohmann::json timingJson(const TimingStats& s) {
           {"median", s.quantileMs(0.5)},
           {"p99", s.quantileMs(0.99)},
           {"max", s.maxMs()},
-          {"mean", s.meanMs()}};
+          {"mean", s.meanMs()},
+          {"total", s.totalMs()}};
 }
 
 }  // namespace
@@ -194,6 +195,11 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["rejected_commands"] = {{"total", rejectedTotal()}, {"unknown_agent", rejected_unknown_},
                             {"by_reason", rejected_reasons_}};
   j["world_drops"] = {{"overflowed_samples", world_drops_.overflowed}, {"refused_writes", world_drops_.refused_writes}};
+  if (tick_world_ms_.count() > 0) {
+    j["lockstep_tick_wall_ms"] = {{"world", timingJson(tick_world_ms_)},
+                                  {"answers_scan_ticks", timingJson(tick_answers_scan_ms_)},
+                                  {"answers_other_ticks", timingJson(tick_answers_other_ms_)}};
+  }
   return j;
 }
 

@@ -57,6 +57,12 @@ class MissionRecorder {
   void agentDrops(std::uint32_t agent_id, const Drops& drops);
   // The world's own: commands and status samples pushed out of its full reader queues, and its refused writes.
   void worldDrops(const Drops& drops) { world_drops_ = drops; }
+  // Lockstep: one running tick's wall time [ms], the world's share and the wait for the agents' answers
+  // (report lockstep_tick_wall_ms; absent without any).
+  void lockstepTick(double world_ms, bool scan_tick, double answers_ms) {
+    tick_world_ms_.add(world_ms);
+    (scan_tick ? tick_answers_scan_ms_ : tick_answers_other_ms_).add(answers_ms);
+  }
 
   bool reached(std::uint32_t agent_id) const;
   // The agent's shortest reference path (nullopt when start or goal is too close to an obstacle).
@@ -107,6 +113,7 @@ class MissionRecorder {
   std::map<std::uint32_t, AgentPlanning> planning_;
   std::map<std::uint32_t, Drops> agent_drops_;
   Drops world_drops_;
+  TimingStats tick_world_ms_, tick_answers_scan_ms_, tick_answers_other_ms_;
 };
 
 // Writes `j` to `path` atomically (temporary file, then rename), so a reader never sees half a report.

@@ -159,6 +159,7 @@ TEST(Mapping, NearRayThinningNeverMakesAVoxelFreerAndSeesNearlyAllOfTheFreeSpace
   std::printf("free voxels: %zu with every ray, %zu thinned\n", free_full, free_thinned);
   EXPECT_EQ(freer, 0u);
   ASSERT_GT(free_full, 10000u);
+  EXPECT_LT(free_thinned, free_full) << "the thinned map is the full one: did any ray skip its near part?";
   EXPECT_GT(static_cast<double>(free_thinned), 0.97 * static_cast<double>(free_full))
       << free_thinned << " of " << free_full << " free voxels";
 }
