@@ -24,9 +24,9 @@ skyswarm_library(swarm_agent_core
   SOURCES core/agent_core.cpp
   DEPS swarm_planning swarm_mission swarm_mapping swarm_control swarm_common spdlog::spdlog)
 
-# The DDS boundary of the agent process (peer_samples is its DDS-free selection logic).
+# The DDS boundary of the agent process (peer_samples and link_watch are its DDS-free logic).
 skyswarm_library(swarm_agent_node
-  SOURCES node/agent_link.cpp node/peer_samples.cpp node/sample_checks.cpp
+  SOURCES node/agent_link.cpp node/link_watch.cpp node/peer_samples.cpp node/sample_checks.cpp
   DEPS swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
 
 skyswarm_executable(swarm-agent SOURCES main.cpp

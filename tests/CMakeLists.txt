@@ -10,12 +10,31 @@ target_compile_definitions(swarm_test_support PUBLIC
   SKYSWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   SKYSWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# skyswarm_test(name SOURCES ... DEPS ... LABELS ... [TIMEOUT s]): one GoogleTest executable, each TEST its own
-# ctest entry (default timeout 300 s).
+# skyswarm_test(name SOURCES ... DEPS ... LABELS ... [TIMEOUT s] [MISSION] [REALTIME filter]): one GoogleTest
+# executable, each TEST its own ctest entry (default timeout 300 s). MISSION: its tests fly whole missions
+# (implied by the labels process, netns and security). REALTIME: the tests matching this GoogleTest filter
+# (e.g. "Suite.A:Suite.B*") fly in realtime and get the label realtime too (scripts/swarm test --under-load).
 # Every unit test executable is also a dependency of skyswarm_unit_tests (the sanitizer build builds only those).
 add_custom_target(skyswarm_unit_tests)
+# skyswarm_discover(name filter labels timeout [properties...]): the tests of `name` that match the GoogleTest
+# filter (all for ""), each with these labels, timeout and properties.
+function(skyswarm_discover name filter labels timeout)
+  get_property(n GLOBAL PROPERTY skyswarm_discoveries)
+  math(EXPR n "${n} + 1")
+  set_property(GLOBAL PROPERTY skyswarm_discoveries ${n})
+  set(list_var skyswarm_tests_${n})
+  set(filter_args)
+  if(filter)
+    set(filter_args TEST_FILTER "${filter}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${filter_args} TEST_LIST ${list_var}
+    PROPERTIES TIMEOUT ${timeout} ${ARGN})
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels_${n}.cmake")
+  file(WRITE "${script}" "foreach(t IN LISTS ${list_var})\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\nendforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+endfunction()
 function(skyswarm_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "MISSION" "TIMEOUT;REALTIME" "SOURCES;DEPS;LABELS" ${ARGN})
   skyswarm_executable(${name} SOURCES ${ARG_SOURCES} DEPS ${ARG_DEPS} swarm_test_support GTest::gtest_main)
   if("unit" IN_LIST ARG_LABELS)
     add_dependencies(skyswarm_unit_tests ${name})
@@ -24,15 +43,24 @@ function(skyswarm_test name)
     set(ARG_TIMEOUT 300)
   endif()
   # Whole missions run one at a time: on two cores, two realtime missions side by side starve each other
-  # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware). An image build
-  # takes both cores: nothing runs beside it.
+  # (a vehicle whose agent cannot answer for 0.5 s of sim time goes to failsafe, as on hardware), and a
+  # mission beside a fault or security test makes that test's timing the neighbour's. An image build takes both
+  # cores: nothing runs beside it. The rest (unit, dds, fuzz) starts no world and no agent: it tolerates a
+  # mission beside it, and its timing margins are seconds (dds) or it has none (unit, fuzz).
   set(lock)
   if("docker" IN_LIST ARG_LABELS)
     set(lock RUN_SERIAL TRUE)
-  elseif("process" IN_LIST ARG_LABELS OR "netns" IN_LIST ARG_LABELS)
+  elseif(ARG_MISSION OR "process" IN_LIST ARG_LABELS OR "netns" IN_LIST ARG_LABELS OR "security" IN_LIST ARG_LABELS)
     set(lock RESOURCE_LOCK mission)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" ${lock})
+  # Labels go on after discovery, from the list of tests it found: the properties handed to discovery are
+  # flattened into one list, so a test could not have two labels that way.
+  if(ARG_REALTIME)
+    skyswarm_discover(${name} "-${ARG_REALTIME}" "${ARG_LABELS}" ${ARG_TIMEOUT} ${lock})
+    skyswarm_discover(${name} "${ARG_REALTIME}" "${ARG_LABELS};realtime" ${ARG_TIMEOUT} ${lock})
+  else()
+    skyswarm_discover(${name} "" "${ARG_LABELS}" ${ARG_TIMEOUT} ${lock})
+  endif()
 endfunction()
 
 skyswarm_test(test_scenario SOURCES common/test_scenario.cpp DEPS swarm_common LABELS unit)
@@ -62,7 +90,8 @@ skyswarm_test(test_agent_link SOURCES agent/test_agent_link.cpp DEPS swarm_agent
 # The world's process-level tests: swarm-world with scripted agents over DDS.
 skyswarm_executable(swarm_scripted_agent SOURCES simulator/scripted_agent.cpp
   DEPS swarm_agent_node swarm_control swarm_common CLI11::CLI11)
-skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS swarm_common LABELS process)
+skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS swarm_common LABELS process
+  REALTIME "WorldProcess.*Realtime*")
 add_dependencies(test_world_process swarm-world swarm_scripted_agent)
 add_subdirectory(bench)
 skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_control swarm_sim LABELS unit)
@@ -70,14 +99,16 @@ skyswarm_test(test_latency_predictor SOURCES agent/test_latency_predictor.cpp DE
 skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
 skyswarm_test(test_mapping SOURCES agent/test_mapping.cpp DEPS swarm_mapping swarm_sim LABELS unit)
 skyswarm_test(test_front_end SOURCES agent/test_front_end.cpp DEPS swarm_front_end LABELS unit)
-skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_mission swarm_dds swarm_common LABELS process)
+skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_mission swarm_dds swarm_common LABELS process
+  REALTIME "Launch.RealtimeModeFliesTheReferences")
 add_dependencies(test_launch_process swarm-launch swarm-world swarm-agent)
 add_subdirectory(interop)
 skyswarm_test(test_min_snap SOURCES agent/test_min_snap.cpp DEPS swarm_back_end LABELS unit)
 skyswarm_test(test_back_end SOURCES agent/test_back_end.cpp DEPS swarm_back_end swarm_mapping LABELS unit)
 skyswarm_test(test_receding_horizon SOURCES agent/test_receding_horizon.cpp DEPS swarm_back_end LABELS unit)
 skyswarm_test(test_agent_planner SOURCES agent/test_agent_planner.cpp DEPS swarm_planning LABELS unit)
-skyswarm_test(test_missions SOURCES agent/test_missions.cpp DEPS swarm_front_end swarm_dds swarm_common LABELS process)
+skyswarm_test(test_missions SOURCES agent/test_missions.cpp DEPS swarm_front_end swarm_dds swarm_common LABELS process
+  REALTIME "Missions.*Realtime")
 add_dependencies(test_missions swarm-launch swarm-world swarm-agent)
 skyswarm_library(swarm_test_in_process SOURCES support/in_process_mission.cpp DEPS swarm_agent_core swarm_sim)
 skyswarm_test(test_agent_core SOURCES agent/test_agent_core.cpp DEPS swarm_test_in_process LABELS unit)
@@ -86,6 +117,7 @@ skyswarm_library(swarm_test_ompl SOURCES support/ompl_reference.cpp DEPS swarm_f
 target_include_directories(swarm_test_ompl SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 add_subdirectory(results)
 skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_agent_node LABELS unit)
+skyswarm_test(test_link_watch SOURCES agent/test_link_watch.cpp DEPS swarm_agent_node LABELS unit)
 skyswarm_test(test_sample_checks SOURCES agent/test_sample_checks.cpp DEPS swarm_agent_node LABELS unit)
 add_subdirectory(fuzz)
 skyswarm_test(test_determinism SOURCES agent/test_determinism.cpp DEPS swarm_common LABELS process)
@@ -95,7 +127,8 @@ skyswarm_test(test_install SOURCES agent/test_install.cpp DEPS swarm_common nloh
 target_compile_definitions(test_install PRIVATE SKYSWARM_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_install swarm-world swarm-agent swarm-launch swarm-spy skyswarm_share)
 # Separate hosts as network namespaces (root, iproute2): label netns, run by CI with everything but the soak.
-skyswarm_test(test_hosts SOURCES agent/test_hosts.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS netns)
+skyswarm_test(test_hosts SOURCES agent/test_hosts.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS netns
+  REALTIME "*HostsLink*")
 # netem's delay and loss in user space (this kernel has no netem): NFQUEUE, libnetfilter_queue.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(NETFILTER_QUEUE REQUIRED IMPORTED_TARGET libnetfilter_queue)
@@ -110,7 +143,8 @@ skyswarm_test(test_docker SOURCES deploy/test_docker.cpp DEPS swarm_common nlohm
   LABELS docker TIMEOUT 3000)
 add_dependencies(test_docker swarm-world skyswarm_share)
 # Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
-skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process)
+skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process faults
+  REALTIME "Faults.AnAgentKilled*:Faults.AKilledAgent*:Faults.AnAgentFrozen*:*WorldRestart*/1")
 add_dependencies(test_faults swarm-world swarm-agent)
 # The soak (scripts/swarm soak [MINUTES]; label soak, never in CI): random missions with random faults.
 skyswarm_executable(swarm_soak SOURCES soak/soak.cpp DEPS swarm_test_support swarm_common CLI11::CLI11)

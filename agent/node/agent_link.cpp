@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include "agent/node/sample_checks.hpp"
 #include "common/dds/convert.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
-#include "agent/node/sample_checks.hpp"
 #include "common/scenario/scenario.hpp"
 
 namespace swarm::agent {
@@ -45,9 +45,8 @@ constexpr int kClockChannel = 1;
 constexpr int kGroundTruthChannel = 2;
 constexpr int kLidarChannel = 3;
 constexpr int kPeerChannel = 4;
-// How long a connection may stay silent while its other end is on the domain before this agent takes its
-// participant to be stale (AgentLink::reconnectIfStale).
-constexpr auto kStaleAfter = std::chrono::seconds(10);
+// How often the link asks whether its participant is dead (AgentLink::watchLink).
+constexpr auto kWatchEvery = std::chrono::milliseconds(250);
 
 dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
   dds::ReaderOptions o;
@@ -62,7 +61,9 @@ dds::ReaderOptions clockOptions(Wakeup* wakeup, const std::string& profile) {
 }  // namespace
 
 AgentLink::AgentLink(const dds::DdsOptions& options, std::uint32_t agent_id, const Scenario& scenario)
-    : id_(agent_id), options_(options.forAgents(scenario.agentIds()).as(dds::agentIdentity(agent_id))) {
+    : id_(agent_id),
+      options_(options.forAgents(scenario.agentIds()).as(dds::agentIdentity(agent_id))),
+      watch_(LinkWatch::Params{LinkWatch::windowFor(scenario.world.lost_agent_timeout_s)}) {
   for (const AgentSpec& a : scenario.agents) {
     ids_.insert(a.id);
     if (a.id != agent_id) peers_.emplace_back(a.id, a.priority);
@@ -120,15 +121,26 @@ void AgentLink::connect() {
   path_ = std::make_unique<dds::Writer<Path>>(*participant_, id_);
   priority_ = std::make_unique<dds::Writer<Priority>>(*participant_, id_);
   trajectory_ = std::make_unique<dds::Writer<Trajectory>>(*participant_, id_);
-  connected_at_ = std::chrono::steady_clock::now();
-  clock_since_connect_ = false;
+  pose_->keepWritten();
+  status_->keepWritten();
+  path_->keepWritten();
+  priority_->keepWritten();
+  trajectory_->keepWritten();
+  watch_.connected(std::chrono::steady_clock::now());
 }
 
 // Everything DDS goes and comes back new; what the link knows (pending ticks, peers' samples, sequence numbers)
 // stays. Peers drop the old participant (it says goodbye) and discover the new one as a stranger: with DDS
 // Security they authenticate it afresh. Its readers get the last samples again (the peers' topics and the
-// ground truth keep them; the world repeats the waiting phase's tick and scan).
+// ground truth keep them; the world repeats the waiting phase's tick and scan). Its writers write the last
+// samples of the old ones again, with their versions: the world lists those versions, a peer that missed them
+// waits for them, and the old writers' histories are gone (a peer that has them ignores them).
 void AgentLink::reconnect() {
+  const auto poses = pose_->written();
+  const auto statuses = status_->written();
+  const auto paths = path_->written();
+  const auto priorities = priority_->written();
+  const auto trajectories = trajectory_->written();
   countDropped();  // what the old readers dropped is counted before they go
   overflow_base_ = overflowed_;
   dropped_seen_.clear();
@@ -149,6 +161,16 @@ void AgentLink::reconnect() {
   participant_.reset();
   connect();
   ++reconnects_;
+  std::size_t again = 0;
+  const auto rewrite = [&again](auto& writer, const auto& samples) {
+    for (const auto& sample : samples) again += writer->write(sample) ? 1 : 0;
+  };
+  rewrite(pose_, poses);
+  rewrite(status_, statuses);
+  rewrite(path_, paths);
+  rewrite(priority_, priorities);
+  rewrite(trajectory_, trajectories);
+  spdlog::info("new DDS participant: {} sample(s) of the old one written again", again);
 }
 
 AgentLink::~AgentLink() = default;
@@ -269,8 +291,7 @@ void AgentLink::takePeerSamples() {
 
 TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out) {
   TickStatus result = TickStatus::kTimeout;
-  std::string waiting_for;     // what the barrier lacks, for the log
-  std::uint32_t silent_peer = 0;  // a live peer not heard for kStaleAfter (silentPeer)
+  std::string waiting_for;  // what the barrier lacks, for the log
   // `channel`, `samples`: on returning false, what the barrier lacks first and how many samples that takes at least.
   auto ready = [&](int& channel, std::uint64_t& samples) {
     waiting_for.clear();
@@ -286,7 +307,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
         continue;
       }
       if (c.mode() == CLOCK_MODE_REALTIME) realtime_clock_seen_ = true;
-      clock_since_connect_ = true;
+      watch_.clockArrived(std::chrono::steady_clock::now());
       std::uint64_t scan_seq = 0;
       ListedVersions own_listed;
       std::vector<PeerTick> peer_ticks;
@@ -334,6 +355,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       return false;
     }
     const PendingTick p = pending_[pick];
+    listed_ = p.peers;
     if (!first_tick_seen_) continueAfterPreviousProcess(p.own);
     // The barrier: the own ground truth of this tick, and the scan the world listed for it.
     const auto g = ground_truth_->latest(id_);
@@ -427,7 +449,6 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       last_tick_ = p.tick;
       have_tick_ = true;
     }
-    if (silent_peer == 0) silent_peer = silentPeer(p.peers);
     result = TickStatus::kTick;
     return true;
   };
@@ -438,69 +459,38 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     if (realtime_clock_seen_ && !clock_realtime_) {
       clock_realtime_ = std::make_unique<dds::Reader<Clock>>(*participant_, clockOptions(&wakeup_, "swarm/clock/realtime"));
     }
-    if (done) {
-      handed_at_ = std::chrono::steady_clock::now();
-      if (silent_peer != 0) {
-        spdlog::warn("the world lists newer poses of agent {} than any that came here for {} s, while it is on the "
-                     "domain: this agent's DDS participant is taken to be stale in its discovery; starting a new one",
-                     silent_peer, std::chrono::duration_cast<std::chrono::seconds>(kStaleAfter).count());
-        reconnect();
-      }
-      return result;
-    }
+    watchLink();
+    if (done) return result;
     if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", pending_.empty() ? 0 : pending_.front().tick, waiting_for);
     } else if (have_tick_) {
       spdlog::warn("no clock from the world for {} s (is it gone?): nothing is sent until it is back",
                    std::chrono::duration_cast<std::chrono::seconds>(waited + kSlice).count());
     }
-    reconnectIfStale(waiting_for);
   }
   return TickStatus::kTimeout;
 }
 
-// A peer that dropped this agent's participant (it heard nothing from it within its lease: this process was
-// stopped, starved or cut off for that long) discovers it again when it is back, but with DDS Security
-// Fast DDS 2.9 authenticates it again only if this side dropped the peer too; otherwise the two never talk
-// again, while both are on the domain. From here that looks like a barrier that stays shut, or a clock that
-// stopped, while the world is still there: after kStaleAfter of that (counted from the last tick, from the
-// making of this participant and from the discovery of the world's; three times as long while this
-// participant has had no clock at all: discovering a large secure swarm takes a while) the agent starts a new
-// participant, which every peer authenticates afresh. A world that is gone is not waited for this way, and a
-// new world (one restarted with --resume) gets its kStaleAfter from its discovery on.
-void AgentLink::reconnectIfStale(const std::string& waiting_for) {
+void AgentLink::watchLink() {
   const auto now = std::chrono::steady_clock::now();
-  const auto world = participant_->presentSince("swarm-world");
-  if (!world) return;
-  const auto since = std::max({handed_at_, connected_at_, *world});
-  const auto limit = clock_since_connect_ ? kStaleAfter : 3 * kStaleAfter;
-  if (now - since < limit) return;
-  spdlog::warn("nothing to act on for {} s ({}) while the world is on the domain: this agent's DDS participant "
-               "is taken to be stale in its peers' discovery; starting a new one",
-               std::chrono::duration_cast<std::chrono::seconds>(now - since).count(),
-               waiting_for.empty() ? std::string("no clock") : "waiting for " + waiting_for);
-  reconnect();
-}
-
-// The same between two agents, where no barrier waits (realtime): a live peer the world lists with a newer pose
-// than any received from it, and from which no new pose has come for kStaleAfter, is not talking to this
-// participant. Returns its id (0: none).
-std::uint32_t AgentLink::silentPeer(const std::vector<PeerTick>& listed) {
-  const auto now = std::chrono::steady_clock::now();
-  for (const PeerTick& pt : listed) {
+  if (now - watched_at_ < kWatchEvery) return;
+  watched_at_ = now;
+  const LinkWatch::WorldView world{participant_->presentSince("swarm-world"), clock_->matchedSince()};
+  std::vector<LinkWatch::PeerView> peers;
+  for (const PeerTick& pt : listed_) {
     const PeerSamples* ps = peer(pt.id);
     if (ps == nullptr) continue;
-    PeerProgress& g = progress_[pt.id];
     const std::uint64_t got = ps->poses.received();
-    if (got != g.received || !pt.listed.live || pt.listed.pose <= got) {
-      g.received = got;
-      g.since = now;
-      continue;
-    }
-    const auto there = participant_->presentSince("swarm-agent-" + std::to_string(pt.id));
-    if (there && now - std::max({g.since, connected_at_, *there}) >= kStaleAfter) return pt.id;
+    peers.push_back({pt.id, pt.listed.live && pt.listed.pose > got, got,
+                     participant_->presentSince("swarm-agent-" + std::to_string(pt.id))});
   }
-  return 0;
+  const LinkWatch::Verdict v = watch_.check(now, world, peers);
+  if (!v.reconnect) return;
+  spdlog::warn(
+      "{}: this agent's DDS participant is taken to be dead in its peers' discovery; starting a new one "
+      "(the world rule's window is now {} s)",
+      v.why, std::chrono::duration_cast<std::chrono::seconds>(watch_.worldWindow()).count());
+  reconnect();
 }
 
 // The world lists what this agent last announced. On a first start that is nothing; a restarted agent
@@ -520,9 +510,10 @@ void AgentLink::continueAfterPreviousProcess(const ListedVersions& own) {
   priority_floor_ = priority_version_ + kGap;
   continue_after_.path_version = path_version_ + kGap;
   continue_after_.trajectory_version = trajectory_version_ + kGap;
-  spdlog::warn("the world lists samples of a previous process of agent {} (pose {}, path {}, trajectory {}, "
-               "priority {}): this one continues after them",
-               id_, own.pose, own.path, own.trajectory, own.priority);
+  spdlog::warn(
+      "the world lists samples of a previous process of agent {} (pose {}, path {}, trajectory {}, "
+      "priority {}): this one continues after them",
+      id_, own.pose, own.path, own.trajectory, own.priority);
 }
 
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
@@ -560,9 +551,10 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
     w[i] = std::isfinite(rotor_speed[i]) ? std::clamp(rotor_speed[i], 0.0, limits_.rotor_speed_max) : rotor_speed[i];
     if (!std::isfinite(w[i]) && !faulted_) {
       faulted_ = true;
-      spdlog::error("tick {}: the controller produced a non-finite rotor speed; the world takes the vehicle over "
-                    "(failsafe)",
-                    tick.tick);
+      spdlog::error(
+          "tick {}: the controller produced a non-finite rotor speed; the world takes the vehicle over "
+          "(failsafe)",
+          tick.tick);
     }
   }
   c.rotor_speed(w);
@@ -682,7 +674,8 @@ std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedT
   p.knot_interval(t.spline.knotInterval());
   p.control_points(toIdl(t.spline.controlPoints()));
   p.emergency(t.emergency);
-  if (!trajectory_->write(p)) return unsent("swarm/trajectory", trajectory_->lastRefusal(), trajectory_version_, previous);
+  if (!trajectory_->write(p))
+    return unsent("swarm/trajectory", trajectory_->lastRefusal(), trajectory_version_, previous);
   return trajectory_version_;
 }
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "agent/core/agent_core.hpp"
+#include "agent/node/link_watch.hpp"
 #include "agent/node/peer_samples.hpp"
 #include "agent/node/sample_checks.hpp"
 #include "common/core/wakeup.hpp"
@@ -83,7 +84,7 @@ class AgentLink {
   std::uint64_t rejectedSamples() const { return rejected_; }
   std::uint64_t overflowedSamples() const { return overflowed_; }
   std::uint64_t refusedWrites() const { return refused_; }
-  // How many times the participant was made anew (reconnectIfStale).
+  // How many times the participant was made anew (watchLink).
   std::uint64_t reconnects() const { return reconnects_; }
   // The agent's participant (tests add writers of their own to it).
   dds::Participant& participant() { return *participant_; }
@@ -93,10 +94,12 @@ class AgentLink {
   // Samples the readers dropped (another process's under a pinned id, dds::WriterPin; bytes that do not decode)
   // count as rejected; logged once per topic and key.
   void countDropped();
-  // Makes the participant and every reader and writer; reconnect() makes them anew (reconnectIfStale).
+  // Makes the participant and every reader and writer; reconnect() makes them anew and writes the last samples
+  // of each own topic again.
   void connect();
   void reconnect();
-  void reconnectIfStale(const std::string& waiting_for);
+  // Makes the participant anew when the rule says it is dead to the world or to a peer (link_watch.hpp).
+  void watchLink();
   template <class R>
   void countDropped(const R& reader, const char* topic);
   void takePeerSamples();
@@ -113,8 +116,8 @@ class AgentLink {
   std::set<std::uint32_t> ids_;  // the scenario's agents
   SampleLimits limits_;
   Wakeup wakeup_;
-  std::chrono::steady_clock::time_point connected_at_, handed_at_;  // of the participant; of the last tick
-  bool clock_since_connect_ = false;  // a clock arrived on this participant
+  LinkWatch watch_;
+  std::chrono::steady_clock::time_point watched_at_{};  // the last watchLink() that asked the rule
   std::uint64_t reconnects_ = 0;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<Clock>> clock_;
@@ -148,14 +151,9 @@ class AgentLink {
     ListedVersions own;      // what the world lists as announced by this agent
     std::vector<PeerTick> peers;
   };
-  std::uint32_t silentPeer(const std::vector<PeerTick>& listed);
   std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
-  struct PeerProgress {
-    std::uint64_t received = 0;                   // the newest pose from the peer
-    std::chrono::steady_clock::time_point since;  // when it last changed, or the peer was not behind
-  };
-  std::map<std::uint32_t, PeerProgress> progress_;  // by peer id (silentPeer)
   std::vector<PendingTick> pending_;
+  std::vector<PeerTick> listed_;  // the peers as the last tick examined lists them (watchLink)
   std::uint64_t last_tick_ = 0;
   bool have_tick_ = false;
   std::uint64_t last_scan_seq_ = 0;
@@ -168,10 +166,10 @@ class AgentLink {
   TickInput::Versions continue_after_;
   bool first_tick_seen_ = false;
   std::uint64_t rejected_ = 0;
-  std::uint64_t overflowed_ = 0;  // in the readers' queues (their sum at the last countDropped())
-  std::uint64_t overflow_base_ = 0;  // what the readers of earlier participants had overflowed
-  std::uint64_t refused_ = 0;     // writes the middleware refused
-  bool faulted_ = false;  // a non-finite command went out
+  std::uint64_t overflowed_ = 0;                       // in the readers' queues (their sum at the last countDropped())
+  std::uint64_t overflow_base_ = 0;                    // what the readers of earlier participants had overflowed
+  std::uint64_t refused_ = 0;                          // writes the middleware refused
+  bool faulted_ = false;                               // a non-finite command went out
   std::map<std::string, std::uint64_t> dropped_seen_;  // by "topic key" and "topic malformed"
 };
 

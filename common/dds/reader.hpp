@@ -168,6 +168,11 @@ class Reader {
     slot_->reader->get_subscription_matched_status(status);
     return status.current_count;
   }
+  // Since when the newest writer now matched was matched (steady clock); nothing while none is.
+  std::optional<std::chrono::steady_clock::time_point> matchedSince() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return matched_since_;
+  }
 
   // Writers (peers) currently alive by their liveliness QoS.
   int aliveWriters() const {
@@ -299,9 +304,14 @@ class Reader {
 
   // A writer that is gone (unmatched: it left, or its lease expired) gives up what it owned.
   void onMatched(const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (status.current_count == 0) {
+      matched_since_.reset();
+    } else if (status.current_count_change > 0) {
+      matched_since_ = std::chrono::steady_clock::now();
+    }
     if (status.current_count_change >= 0) return;
     const auto gone = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle).guidPrefix;
-    std::lock_guard<std::mutex> lock(mutex_);
     for (auto it = owners_.begin(); it != owners_.end();) {
       it = it->second == gone ? owners_.erase(it) : std::next(it);
     }
@@ -330,6 +340,7 @@ class Reader {
   std::map<std::uint32_t, eprosima::fastrtps::rtps::GuidPrefix_t> owners_;  // pinned participant by key (0: topic)
   std::map<std::uint32_t, std::uint64_t> pins_;  // writers that held the key (0: topic) in turn
   std::map<std::uint32_t, std::uint64_t> intruders_;
+  std::optional<std::chrono::steady_clock::time_point> matched_since_;  // matchedSince()
 };
 
 }  // namespace swarm::dds

@@ -6,6 +6,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 
 #include <cstdint>
+#include <deque>
 #include <string>
 
 #include "common/dds/participant.hpp"
@@ -57,7 +58,13 @@ class Writer {
       return false;
     }
     const ReturnCode_t rc = writer_->write(const_cast<T*>(&sample), eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
-    if (rc == ReturnCode_t::RETCODE_OK) return true;
+    if (rc == ReturnCode_t::RETCODE_OK) {
+      if (keep_ > 0) {
+        written_.push_back(sample);
+        if (written_.size() > keep_) written_.pop_front();
+      }
+      return true;
+    }
     last_refusal_ = rc == ReturnCode_t::RETCODE_TIMEOUT            ? "the middleware timed out (max_blocking_time)"
                     : rc == ReturnCode_t::RETCODE_OUT_OF_RESOURCES ? "the middleware is out of resources"
                                                                    : "the middleware refused it (code " +
@@ -65,6 +72,16 @@ class Writer {
     return false;
   }
   const std::string& lastRefusal() const { return last_refusal_; }
+
+  // From here on, keeps a copy of the samples written, as many as the writer's history holds (one with
+  // KEEP_ALL), oldest first (written()): a process that makes its participant anew writes them again on its
+  // new writer, so that a reader that missed them on the old one still gets them (a transient-local history
+  // goes with its writer).
+  void keepWritten() {
+    const auto& history = writer_->get_qos().history();
+    keep_ = history.kind == eprosima::fastdds::dds::KEEP_LAST_HISTORY_QOS ? static_cast<std::size_t>(history.depth) : 1;
+  }
+  const std::deque<T>& written() const { return written_; }
 
   // Readers currently matched (for start-up barriers and tests).
   int matchedReaders() const {
@@ -88,6 +105,8 @@ class Writer {
   std::string partition_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::string last_refusal_;
+  std::size_t keep_ = 0;  // keepWritten()
+  std::deque<T> written_;
 };
 
 }  // namespace swarm::dds

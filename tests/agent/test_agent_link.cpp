@@ -10,6 +10,7 @@
 #include "agent/node/agent_link.hpp"
 #include "common/dds/convert.hpp"
 #include "common/dds/participant.hpp"
+#include "common/dds/reader.hpp"
 #include "common/dds/topics.hpp"
 #include "common/dds/writer.hpp"
 #include "common/scenario/scenario.hpp"
@@ -80,25 +81,69 @@ class AgentLinkTest : public ::testing::Test {
   FakeWorld world{options, sc};
 };
 
-// In realtime no barrier waits for a peer: a peer whose participant no longer talks to this one (it dropped
-// this one, which did not drop it; with DDS Security they never authenticate again) would go unheard while
-// the world lists its poses. After 10 s of that the link makes its participant anew; a peer that is not on
+// A peer whose participant no longer talks to this one (it dropped this one, which did not drop it; with DDS
+// Security they never authenticate again) goes unheard while the world lists its poses and its clocks come.
+// After twice the world rule's window (20 s: the peer, if it is the one that went dead, makes its own
+// participant anew within one) the link makes its participant anew, and only once; a peer that is not on
 // the domain at all (agent 3 here) is not a reason.
 TEST_F(AgentLinkTest, APeerOnTheDomainThatTheWorldListsButWhoseSamplesNeverComeMakesTheParticipantAnew) {
   dds::Participant silent_peer(options, "swarm-agent-2");  // on the domain, never writes
 
   std::uint64_t pose = 0;
   const auto start = std::chrono::steady_clock::now();
-  std::uint64_t handed = 0, reconnects_by_8s = 0;
-  while (std::chrono::steady_clock::now() - start < 14s && link.reconnects() == 0) {
+  std::uint64_t handed = 0, reconnects_by_16s = 0;
+  while (std::chrono::steady_clock::now() - start < 30s) {
     world.tick([&](std::uint32_t id) { return id == 1 ? 0 : ++pose; });
     agent::TickInput in;
     if (link.waitTick(1000ms, in) == agent::TickStatus::kTick) ++handed;
     std::this_thread::sleep_for(20ms);
-    if (std::chrono::steady_clock::now() - start < 8s) reconnects_by_8s = link.reconnects();
+    if (std::chrono::steady_clock::now() - start < 16s) reconnects_by_16s = link.reconnects();
   }
   EXPECT_GT(handed, 100u) << "the link handed over too few ticks for the test to mean anything";
+  EXPECT_EQ(reconnects_by_16s, 0u);
+  EXPECT_EQ(link.reconnects(), 1u) << "not made anew after 20 s, or made anew again within the doubled window";
+}
+
+// The world stops sending to this participant (as a world that dropped it does) while its clock reader stays
+// matched: after the world rule's window (10 s) the link makes its participant anew, once, and writes the old
+// one's last pose again with its sequence number, so that a peer that never had it (one that comes only now)
+// gets the version the world lists. Then the world speaks again and the new participant hands ticks on.
+TEST_F(AgentLinkTest, AWorldThatStopsSendingMakesTheParticipantAnewOnceAndTheLastSamplesAreWrittenAgain) {
+  const auto pose_of = [](std::uint32_t) { return 0; };
+  agent::TickInput in;
+  for (int i = 0; i < 50; ++i) {  // the link is up: it hears the world's clock
+    world.tick(pose_of);
+    link.waitTick(1000ms, in);
+  }
+  agent::OwnState own;
+  own.position = sc.agents[0].start;
+  own.orientation = Eigen::Quaterniond::Identity();
+  link.publishPose(1.0, own, 0.0);
+  const auto silent = std::chrono::steady_clock::now();
+  std::uint64_t reconnects_by_8s = 0;
+  while (link.reconnects() == 0 && std::chrono::steady_clock::now() - silent < 20s) {
+    link.waitTick(1000ms, in);
+    if (std::chrono::steady_clock::now() - silent < 8s) reconnects_by_8s = link.reconnects();
+  }
   EXPECT_EQ(reconnects_by_8s, 0u);
+  ASSERT_EQ(link.reconnects(), 1u) << "a world that sends nothing to a matched reader for 10 s was not noticed";
+
+  dds::Participant late_peer(options.as(dds::agentIdentity(2)), "swarm-agent-2");
+  Wakeup wakeup;
+  dds::ReaderOptions ro;
+  ro.wakeup = &wakeup;
+  dds::Reader<Pose> poses(late_peer, ro);
+  const auto start = std::chrono::steady_clock::now();
+  std::uint64_t handed = 0;
+  while (std::chrono::steady_clock::now() - start < 12s) {  // longer than the window: no second reconnect
+    world.tick(pose_of);
+    if (link.waitTick(1000ms, in) == agent::TickStatus::kTick) ++handed;
+    std::this_thread::sleep_for(20ms);
+  }
+  const auto got = poses.latest(1);
+  ASSERT_TRUE(got.has_value()) << "the new participant did not write the old one's last pose again";
+  EXPECT_EQ(got->header().seq(), 1u);
+  EXPECT_GT(handed, 100u);
   EXPECT_EQ(link.reconnects(), 1u);
 }
 

@@ -8,7 +8,7 @@ idlc_generate(TARGET swarm_idl_cyclone
               INCLUDES ${PROJECT_SOURCE_DIR}/idl)
 add_executable(cyclone_probe cyclone_probe.c)
 target_link_libraries(cyclone_probe PRIVATE swarm_idl_cyclone CycloneDDS::ddsc)
-skyswarm_test(test_interop SOURCES test_interop.cpp DEPS swarm_dds LABELS dds)
+skyswarm_test(test_interop SOURCES test_interop.cpp DEPS swarm_dds LABELS dds MISSION)
 add_dependencies(test_interop cyclone_probe)
 
 # Wireshark's tshark decodes a capture of a mission on the UDP-only profile (scripts/install-deps installs it).
