@@ -76,7 +76,7 @@ class Writer {
   // From here on, keeps a copy of the samples written, as many as the writer's history holds (one with
   // KEEP_ALL), oldest first (written()): a process that makes its participant anew writes them again on its
   // new writer, so that a reader that missed them on the old one still gets them (a transient-local history
-  // goes with its writer).
+  // goes with its writer). Like write(), for one thread only.
   void keepWritten() {
     const auto& history = writer_->get_qos().history();
     keep_ = history.kind == eprosima::fastdds::dds::KEEP_LAST_HISTORY_QOS ? static_cast<std::size_t>(history.depth) : 1;

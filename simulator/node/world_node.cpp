@@ -102,10 +102,15 @@ struct Slot {
   std::uint32_t path_version = 0, trajectory_version = 0, priority_version = 0, status_version = 0;
   std::uint64_t pose_seq = 0;
   std::uint64_t scan_seq = 0;
-  std::uint32_t status_seen = 0;       // newest swarm/status version applied
-  std::vector<Status> pending_status;  // received, not yet covered by an accepted command
-  bool done = false;                   // its status says goal reached
-  std::uint64_t owner = 0;             // Received::owners of the id's last command: which process speaks for it
+  std::uint32_t status_seen = 0;  // newest swarm/status version applied
+  struct PendingStatus {
+    eprosima::fastrtps::rtps::GuidPrefix_t writer;  // its writer's participant
+    Status status;
+  };
+  std::vector<PendingStatus> pending_status;  // received, not yet covered by an accepted command
+  bool done = false;                          // its status says goal reached
+  std::uint64_t owner = 0;  // Received::owners of the id's last command: which process speaks for it
+  std::optional<eprosima::fastrtps::rtps::GuidPrefix_t> speaker;  // that process's participant
   bool rejoining = false;              // a new process took over the id; its vehicle is handed back once landed
   WallClock::time_point last_heard;
 };
@@ -430,6 +435,7 @@ class WorldNode {
       }
       Slot& s = slots_[static_cast<std::size_t>(index)];
       if (received.owners > s.owner) {
+        s.speaker = received.writer;
         if (s.owner > 0) takenOver(static_cast<std::size_t>(index));
         s.owner = received.owners;
       }
@@ -496,7 +502,11 @@ class WorldNode {
     s.last_seq = 0;
     s.status_seen = 0;
     s.status_version = 0;
-    s.pending_status.clear();
+    // The new participant's statuses count from here on (they may have come before its first command: a
+    // reconnected one writes its last status again at once); the old one's never will.
+    s.pending_status.erase(std::remove_if(s.pending_status.begin(), s.pending_status.end(),
+                                          [&](const Slot::PendingStatus& p) { return p.writer != *s.speaker; }),
+                           s.pending_status.end());
     s.done = false;
     s.rejoining = true;
     event({{"t", sim_.time()}, {"kind", "restarted"}, {"agent", id}});
@@ -524,24 +534,37 @@ class WorldNode {
   }
 
   // Status samples take effect in lockstep only up to the version the agent's last accepted command
-  // announced, so that the mission's end never depends on when a later sample happens to arrive.
+  // announced, so that the mission's end never depends on when a later sample happens to arrive. Only the
+  // statuses of the participant whose commands the world takes count: another one's wait (a new participant
+  // of the agent before its first command), or never count (an old or a foreign one; at most kMaxPending).
   void readStatus() {
-    for (Status& st : status_r_.take()) {
-      const int index = sim_.indexOf(st.agent_id());
+    constexpr std::size_t kMaxPending = 256;
+    for (auto& received : status_r_.takeReceived()) {
+      const int index = sim_.indexOf(received.sample.agent_id());
       if (index < 0) {
-        spdlog::warn("swarm/status from unknown agent {} ignored", st.agent_id());
+        spdlog::warn("swarm/status from unknown agent {} ignored", received.sample.agent_id());
         continue;
       }
-      slots_[static_cast<std::size_t>(index)].pending_status.push_back(std::move(st));
+      auto& pending = slots_[static_cast<std::size_t>(index)].pending_status;
+      pending.push_back({received.writer, std::move(received.sample)});
+      if (pending.size() > kMaxPending) pending.erase(pending.begin());
     }
     for (Slot& slot : slots_) {
       auto& pending = slot.pending_status;
-      std::sort(pending.begin(), pending.end(),
-                [](const Status& a, const Status& b) { return a.version() < b.version(); });
-      std::size_t used = 0;
-      for (; used < pending.size(); ++used) {
-        const Status& st = pending[used];
-        if (options_.lockstep && st.version() > slot.status_version) break;
+      std::stable_sort(pending.begin(), pending.end(), [](const Slot::PendingStatus& a, const Slot::PendingStatus& b) {
+        return a.status.version() < b.status.version();
+      });
+      std::vector<Slot::PendingStatus> waiting;
+      for (std::size_t i = 0; i < pending.size(); ++i) {
+        const Status& st = pending[i].status;
+        if (!slot.speaker || pending[i].writer != *slot.speaker) {
+          waiting.push_back(std::move(pending[i]));
+          continue;
+        }
+        if (options_.lockstep && st.version() > slot.status_version) {
+          waiting.push_back(std::move(pending[i]));
+          continue;
+        }
         if (st.version() <= slot.status_seen) continue;  // an older sample arriving late
         AgentPlanning p;
         if (!timing(st.mapping(), p.mapping) || !timing(st.frontend(), p.frontend) ||
@@ -554,7 +577,7 @@ class WorldNode {
         recorder_.agentDrops(st.agent_id(), {st.rejected_samples(), st.overflowed_samples(), st.refused_writes()});
         slot.done = st.goal_reached() && (st.state() == AGENT_GOAL_REACHED || st.state() == AGENT_LANDED);
       }
-      pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(used));
+      pending = std::move(waiting);
     }
   }
 

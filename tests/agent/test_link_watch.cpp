@@ -126,13 +126,29 @@ TEST(LinkWatch, ASlowMatchAfterAReconnectIsGivenTheDoubledWindow) {
   EXPECT_EQ(link.reconnect_times.size(), 1u);
 }
 
-// A new participant that discovers the world but is never matched with its clock writer is still being
-// discovered, not dead: the rule waits (the world's start timeout ends a start that never completes).
-TEST(LinkWatch, AParticipantNotYetMatchedIsNeverTakenForDead) {
+// A participant that discovers the world but is never matched with its clock writer is being discovered
+// slowly, or (the mirror case) it dropped the world and the world did not drop it: made anew only after three
+// windows of that, then backed off.
+TEST(LinkWatch, AWorldWhoseClockWriterNeverMatchesIsMadeAnewOnlyAfterThreeWindows) {
   FakeLink link;
   link.worldDiscovered();
-  link.run(300000ms);
+  link.on_reconnect = [&] { link.worldDiscovered(); };
+  link.run(100000ms);
+  ASSERT_EQ(link.reconnect_times.size(), 2u);
+  EXPECT_NEAR(link.reconnect_times[0], 30.0, 0.3);
+  EXPECT_NEAR(link.reconnect_times[1] - link.reconnect_times[0], 60.0, 0.3);
+}
+
+// Before the process has ever had a clock (the whole swarm may be authenticating), a matched clock reader
+// that hears nothing is given twice the window.
+TEST(LinkWatch, BeforeTheFirstClockEverTheWindowIsDoubled) {
+  FakeLink link;
+  link.worldDiscovered();
+  link.clockMatched();
+  link.run(19500ms);
   EXPECT_TRUE(link.reconnect_times.empty());
+  link.run(1000ms);
+  EXPECT_EQ(link.reconnect_times.size(), 1u);
 }
 
 // A world link that stays dead: the window doubles after each reconnect that brought no clock, up to 80 s.
@@ -140,6 +156,7 @@ TEST(LinkWatch, AWorldLinkThatStaysDeadBacksOff10_20_40_80_80) {
   FakeLink link;
   link.worldDiscovered();
   link.clockMatched();
+  link.clock();
   link.on_reconnect = [&] {  // each new participant discovers the world and is matched at once, and hears nothing
     link.worldDiscovered();
     link.clockMatched();
@@ -210,6 +227,24 @@ TEST(LinkWatch, AnAgentWhosePeerWentDeadDoesNotReconnectWhenThePeerDoes) {
   link.peer(3, false, 2, link.now() - 500ms);  // its pose
   link.run(120000ms, clocksEvery200ms(link));
   EXPECT_TRUE(link.reconnect_times.empty());
+}
+
+// While the world link is down (the world gone), a peer's silence does not count: once the world is back and
+// its clocks come, the peer rule needs its whole twice-the-window again.
+TEST(LinkWatch, APeersSilenceCountsOnlyWhileTheWorldLinkWorks) {
+  FakeLink link;
+  link.worldDiscovered();
+  link.clockMatched();
+  link.clock();
+  link.peer(2, true, 3, link.now());
+  link.worldGone();
+  link.run(60000ms);
+  link.worldDiscovered();
+  link.clockMatched();
+  link.run(19000ms, clocksEvery200ms(link));
+  EXPECT_TRUE(link.reconnect_times.empty());
+  link.run(2000ms, clocksEvery200ms(link));
+  EXPECT_EQ(link.reconnect_times.size(), 1u);
 }
 
 // A peer link that is dead while the world hears this participant (the peer dropped it, not the world): made
