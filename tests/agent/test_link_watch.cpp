@@ -28,6 +28,11 @@ class FakeLink {
   Time now() const { return now_; }
   std::chrono::duration<double> elapsed() const { return now_ - Time{}; }
   void worldDiscovered() { world_.discovered = now_; }
+  // The world discovered and the clock reader matched, now.
+  void matched() {
+    worldDiscovered();
+    clockMatched();
+  }
   void worldGone() { world_ = {}; }
   void clockMatched() { world_.clock_matched = now_; }
   void clock() { watch_.clockArrived(now_); }
@@ -110,8 +115,7 @@ TEST(LinkWatch, AReallyDeadWorldLinkIsMadeAnewOnceAndThenWorks) {
 // it; with the first window it would have fired again at 10 s.
 TEST(LinkWatch, ASlowMatchAfterAReconnectIsGivenTheDoubledWindow) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.clock();
   link.run(12000ms);
   ASSERT_EQ(link.reconnect_times.size(), 1u);
@@ -143,8 +147,7 @@ TEST(LinkWatch, AWorldWhoseClockWriterNeverMatchesIsMadeAnewOnlyAfterThreeWindow
 // that hears nothing is given twice the window.
 TEST(LinkWatch, BeforeTheFirstClockEverTheWindowIsDoubled) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.run(19500ms);
   EXPECT_TRUE(link.reconnect_times.empty());
   link.run(1000ms);
@@ -154,12 +157,10 @@ TEST(LinkWatch, BeforeTheFirstClockEverTheWindowIsDoubled) {
 // A world link that stays dead: the window doubles after each reconnect that brought no clock, up to 80 s.
 TEST(LinkWatch, AWorldLinkThatStaysDeadBacksOff10_20_40_80_80) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.clock();
   link.on_reconnect = [&] {  // each new participant discovers the world and is matched at once, and hears nothing
-    link.worldDiscovered();
-    link.clockMatched();
+    link.matched();
   };
   link.run(300000ms);
   ASSERT_GE(link.reconnect_times.size(), 5u);
@@ -173,8 +174,7 @@ TEST(LinkWatch, AWorldLinkThatStaysDeadBacksOff10_20_40_80_80) {
 // poses come late, 8 s apart, while the world lists newer ones all the time.
 TEST(LinkWatch, SlowWorldAndSlowPeersNeverMakeItAnew) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   const Time peer_seen = link.now();
   std::uint64_t pose = 0;
   int n = 0;
@@ -191,15 +191,13 @@ TEST(LinkWatch, SlowWorldAndSlowPeersNeverMakeItAnew) {
 // discovery on.
 TEST(LinkWatch, AWorldThatIsGoneIsNotWaitedForAndANewOneHasItsWindow) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.clock();
   link.run(3000ms);
   link.worldGone();
   link.run(60000ms);
   EXPECT_TRUE(link.reconnect_times.empty());
-  link.worldDiscovered();  // a resumed world: matched, and it says nothing (it dropped this participant)
-  link.clockMatched();
+  link.matched();  // a resumed world: matched, and it says nothing (it dropped this participant)
   link.run(9500ms);
   EXPECT_TRUE(link.reconnect_times.empty());
   link.run(1000ms);
@@ -211,8 +209,7 @@ TEST(LinkWatch, AWorldThatIsGoneIsNotWaitedForAndANewOneHasItsWindow) {
 // anew at 18 s (its world link is dead), whose pose arrives. This agent never makes its participant anew.
 TEST(LinkWatch, AnAgentWhosePeerWentDeadDoesNotReconnectWhenThePeerDoes) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   const Time peer_seen = link.now();
   link.peer(3, false, 1, peer_seen);
   link.run(2000ms, clocksEvery200ms(link));
@@ -233,14 +230,12 @@ TEST(LinkWatch, AnAgentWhosePeerWentDeadDoesNotReconnectWhenThePeerDoes) {
 // its clocks come, the peer rule needs its whole twice-the-window again.
 TEST(LinkWatch, APeersSilenceCountsOnlyWhileTheWorldLinkWorks) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.clock();
   link.peer(2, true, 3, link.now());
   link.worldGone();
   link.run(60000ms);
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.run(19000ms, clocksEvery200ms(link));
   EXPECT_TRUE(link.reconnect_times.empty());
   link.run(2000ms, clocksEvery200ms(link));
@@ -251,14 +246,12 @@ TEST(LinkWatch, APeersSilenceCountsOnlyWhileTheWorldLinkWorks) {
 // anew after twice the window, then backed off.
 TEST(LinkWatch, ADeadPeerLinkIsMadeAnewAfterTwiceTheWindowThenBacksOff) {
   FakeLink link;
-  link.worldDiscovered();
-  link.clockMatched();
+  link.matched();
   link.peer(2, false, 5, link.now());
   link.run(1000ms, clocksEvery200ms(link));
   link.peer(2, true, 5, link.now());  // the world lists newer poses from here on; none come
   link.on_reconnect = [&] {           // a new participant rediscovers the world at once and is matched
-    link.worldDiscovered();
-    link.clockMatched();
+    link.matched();
   };
   link.run(100000ms, clocksEvery200ms(link));
   ASSERT_GE(link.reconnect_times.size(), 2u);
@@ -266,8 +259,7 @@ TEST(LinkWatch, ADeadPeerLinkIsMadeAnewAfterTwiceTheWindowThenBacksOff) {
   EXPECT_NEAR(link.reconnect_times[1] - link.reconnect_times[0], 40.0, 0.3);
   // A peer that is not discovered at all is not a reason (it is gone; its keep-out grows instead).
   FakeLink other;
-  other.worldDiscovered();
-  other.clockMatched();
+  other.matched();
   other.peer(2, true, 0, std::nullopt);
   other.run(200000ms, clocksEvery200ms(other));
   EXPECT_TRUE(other.reconnect_times.empty());
