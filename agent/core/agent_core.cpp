@@ -97,6 +97,7 @@ TickOutput AgentCore::step(const TickInput& in) {
   mi.vehicle_out = in.own.condition == VehicleCondition::kCrashed || in.own.condition == VehicleCondition::kLost ||
                    in.own.condition == VehicleCondition::kFailsafe;
   mi.vehicle_crashed = in.own.condition == VehicleCondition::kCrashed;
+  mi.previous_process = in.continue_after.path_version > 0;  // 0 only on a first start (AgentLink)
   mi.on_ground = est.position.z() < mission_config_.ground_z + 0.05;
 
   double scan_ms = 0.0, plan_ms = 0.0;

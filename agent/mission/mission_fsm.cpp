@@ -68,8 +68,12 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
                               state_ == MissionState::kLanding;
 
   // Terminal: the world took the vehicle out of our hands. Before take-off that is a vehicle still in the
-  // failsafe of a previous process of this agent: wait for the world to hand it back.
-  if (in.vehicle_out && state_ == MissionState::kStarting && !in.vehicle_crashed) {
+  // failsafe of a previous process of this agent: wait for the world to hand it back. So is a failsafe during
+  // a restarted process's take-off: the process may have started (and climbed where the vehicle stands) while
+  // the world still took the previous process's last commands, before that process's failsafe began.
+  const bool before_own_flight =
+      state_ == MissionState::kStarting || (state_ == MissionState::kTakingOff && in.previous_process);
+  if (in.vehicle_out && before_own_flight && !in.vehicle_crashed) {
     enter(MissionState::kStarting, in.time,
           "waiting for the world to hand the vehicle back (its failsafe holds it until it has landed)", out);
   } else if (in.vehicle_out && state_ != MissionState::kFailed) {

@@ -45,6 +45,9 @@ struct MissionInputs {
   double state_age = 0.0;                              // sim time since the own state was measured [s]
   bool vehicle_out = false;                            // the world says crashed, lost or failsafe
   bool vehicle_crashed = false;                        // ... crashed (it never comes back)
+  // This process continues after a previous process of the agent (a restart): until the world hands the
+  // vehicle back, the previous process's commands or the failsafe fly it, whatever this one sends.
+  bool previous_process = false;
   bool on_ground = false;
   const UniformBSpline* trajectory = nullptr;  // what the planner wants flown (absolute times)
   bool trajectory_safe = true;                 // the planner found it collision-free

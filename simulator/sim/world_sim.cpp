@@ -8,6 +8,9 @@ namespace {
 
 constexpr double kFailsafeHoverS = 1.0;       // hover this long before descending [s]
 constexpr double kFailsafeDescentMps = 0.5;   // [m/s]
+// A setpoint is extrapolated along its derivatives for this long at most: enough to bridge late or lost
+// commands, never a dead agent's last acceleration and jerk for a long failsafe timeout (a cubic runaway).
+constexpr double kMaxBridgeS = 0.5;           // [s]
 
 }  // namespace
 
@@ -54,14 +57,22 @@ void WorldSim::command(std::size_t index, const VehicleCommand& c) {
 
 void WorldSim::trackSetpoint(std::size_t index) {
   const VehicleCommand::Setpoint& sp = *setpoint_[index];
-  // Extrapolated along its own derivatives (a delayed or lost setpoint is bridged); never backwards.
-  const double tau = std::max(0.0, time() - sp.time);
+  // Extrapolated along its own derivatives (a delayed or lost setpoint is bridged); never backwards. Past
+  // kMaxBridgeS the vehicle holds where the bridge ended, until the failsafe takes it.
+  const double tau = std::clamp(time() - sp.time, 0.0, kMaxBridgeS);
   const control::Reference& r = sp.reference;
   control::Reference ref = r;
   ref.position = r.position + r.velocity * tau + r.acceleration * (tau * tau / 2) + r.jerk * (tau * tau * tau / 6);
-  ref.velocity = r.velocity + r.acceleration * tau + r.jerk * (tau * tau / 2);
-  ref.acceleration = r.acceleration + r.jerk * tau;
   ref.yaw = r.yaw + r.yaw_rate * tau;
+  if (time() - sp.time < kMaxBridgeS) {
+    ref.velocity = r.velocity + r.acceleration * tau + r.jerk * (tau * tau / 2);
+    ref.acceleration = r.acceleration + r.jerk * tau;
+  } else {
+    ref.velocity.setZero();
+    ref.acceleration.setZero();
+    ref.jerk.setZero();
+    ref.yaw_rate = 0.0;
+  }
   const VehicleState s = physics_.state(index);
   const control::ControlState cs{s.position, s.velocity, s.orientation, s.angular_velocity};
   physics_.setRotorCommand(index, onboard_[index].update(cs, ref, dt_).rotor_speed);

@@ -5,7 +5,8 @@
 //   - an agent SIGKILLed mid-flight (realtime): its vehicle fails safe; its peers notice within 1 s (the
 //     world counts it out of the clock once its failsafe starts) and keep clear of where it was;
 //   - that agent restarted with the same id (realtime): the new process takes the id over once the old one's
-//     lease has expired, gets the landed vehicle back, and finishes;
+//     lease has expired, gets the landed vehicle back, and finishes; also when its first tick comes before
+//     the old one's failsafe, so that it began to climb before the failsafe took the vehicle;
 //   - an agent frozen with SIGSTOP for 2 s, then SIGCONT (realtime): the same, and the process lives on;
 //   - an agent whose trajectories stop while its poses go on (lockstep, fault injection in swarm-agent):
 //     its peers notice that its last trajectory no longer explains it and keep clear of where it is.
@@ -227,6 +228,39 @@ TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
                              &out),
             2);
   EXPECT_NE(out.find("--inject-fault motors-off@3"), std::string::npos) << out;
+}
+
+// The same restart, with the new process's first tick before the old one's failsafe: with a failsafe timeout
+// of 3 s the world still flies the killed process's last commands when the new one starts, so the new one
+// begins to climb where the vehicle stands; then the failsafe takes the vehicle, and the new process waits
+// for it to be handed back instead of giving up (on a busy host a stalled world gives the same order).
+TEST(Faults, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehicleAndFinishes) {
+  const std::string dir = test::makeTempDir("skyswarm-late-failsafe");
+  std::string yaml = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/transition-4.yaml");
+  const std::string world_key = "\nworld:\n";
+  ASSERT_NE(yaml.find(world_key), std::string::npos);
+  yaml.replace(yaml.find(world_key), world_key.size(), world_key + "  failsafe_timeout_s: 3\n");
+  const std::string scenario = dir + "/transition-4-late-failsafe.yaml";
+  std::ofstream(scenario) << yaml;
+  MissionSetup setup = transition({"--clock", "realtime"});
+  setup.scenario = scenario;
+  test::RunningMission m = test::startMission(setup);
+  ASSERT_TRUE(test::waitForSimTime(m, 5.0));
+  m.agents[1]->signal(SIGKILL);
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(test::restartAgent(m, 1), 128 + SIGKILL);
+  const test::MissionRun run = test::finishMission(m);
+  ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectSafeSuccess(run.report);
+  const std::string log = test::slurp(run.out_dir + "/agent1.log");
+  // The order this test is about: a climb where the vehicle stands, then the wait for the vehicle.
+  const auto climb = log.find("climbing to the start altitude where the vehicle stands");
+  const auto wait = log.find("waiting for the world to hand the vehicle back");
+  ASSERT_NE(climb, std::string::npos) << log;
+  ASSERT_NE(wait, std::string::npos) << log;
+  EXPECT_LT(climb, wait) << log;
+  EXPECT_EQ(log.find("failed (the vehicle crashed"), std::string::npos) << log;
+  EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
 }
 
 }  // namespace

@@ -162,6 +162,43 @@ TEST(MissionFsm, BeforeTakeOffAVehicleInFailsafeIsWaitedForThenClimbsWhereItStan
   EXPECT_NEAR((h.in.position - Eigen::Vector3d(2, 1, 1)).norm(), 0.0, 0.15);
 }
 
+// A restarted agent whose first tick came while the world still flew the previous process's last commands: it
+// climbs where the vehicle stands, the previous process's failsafe begins under it, and it waits for the
+// vehicle to be handed back instead of giving up.
+TEST(MissionFsm, ARestartedProcessWhoseTakeOffTheFailsafeInterruptsWaitsForTheVehicle) {
+  Harness h;
+  h.in.world_running = true;
+  h.in.previous_process = true;
+  h.in.position = Eigen::Vector3d(2, 1, 1.1);  // still flying
+  h.in.on_ground = false;
+  h.tick();
+  ASSERT_EQ(h.fsm.state(), MissionState::kTakingOff);
+  for (int i = 0; i < 20; ++i) h.tick();
+  h.in.vehicle_out = true;  // the previous process's failsafe
+  for (int i = 0; i < 50; ++i) h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kStarting);
+  EXPECT_FALSE(h.out.fly);
+  EXPECT_NE(h.out.detail.find("hand the vehicle back"), std::string::npos) << h.out.detail;
+  h.in.position = Eigen::Vector3d(2.2, 1, 0.25);  // where the failsafe landed it
+  h.in.on_ground = true;
+  h.in.vehicle_out = false;  // handed back
+  h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kTakingOff);
+  h.runUntil(MissionState::kFlying, 20);
+  EXPECT_EQ(h.fsm.state(), MissionState::kFlying);
+}
+
+// The same failsafe during a first process's own take-off is that process's failure.
+TEST(MissionFsm, AFirstProcessWhoseTakeOffTheFailsafeInterruptsFails) {
+  Harness h;
+  h.in.world_running = true;
+  h.tick();
+  ASSERT_EQ(h.fsm.state(), MissionState::kTakingOff);
+  h.in.vehicle_out = true;
+  h.tick();
+  EXPECT_EQ(h.fsm.state(), MissionState::kFailed);
+}
+
 TEST(MissionFsm, BeforeTakeOffACrashedVehicleFails) {
   Harness h;
   h.in.world_running = true;

@@ -329,6 +329,33 @@ TEST(Setpoints, TheOnboardControllerTracksASetpointAndExtrapolatesAStaleOne) {
   EXPECT_EQ(world.state(0).mode, VehicleMode::kFlying);
 }
 
+// A dead agent's last setpoint, accelerating, with a long failsafe timeout: the world bridges it for 0.5 s,
+// then holds the vehicle where the bridge ended; extrapolating its acceleration for the whole 3 s would fly
+// the vehicle 4 m on at 3 m/s.
+TEST(Setpoints, AStaleSetpointIsBridgedForHalfASecondThenHeld) {
+  Scenario sc = emptyScenario();
+  sc.world.failsafe_timeout_s = 3.0;
+  WorldSim world(sc);
+  VehicleCommand c;
+  c.armed = true;
+  c.setpoint = VehicleCommand::Setpoint{0.0, {}};
+  c.setpoint->reference.position = Eigen::Vector3d(0, 0, 1.5);
+  for (int i = 0; i < 400; ++i) {
+    c.setpoint->time = world.time();
+    world.command(0, c);
+    world.advance();
+  }
+  c.setpoint->time = world.time();
+  c.setpoint->reference.velocity = Eigen::Vector3d(0.5, 0, 0);
+  c.setpoint->reference.acceleration = Eigen::Vector3d(1.0, 0, 0);
+  world.command(0, c);
+  for (int i = 0; i < 250; ++i) world.advance();  // 2.5 s without a command
+  ASSERT_EQ(world.state(0).mode, VehicleMode::kFlying);
+  const double bridge_end = 0.5 * 0.5 + 1.0 * 0.5 * 0.5 / 2;  // 0.375 m
+  EXPECT_NEAR(world.state(0).position.x(), bridge_end, 0.15);
+  EXPECT_LT(world.state(0).velocity.norm(), 0.2);
+}
+
 TEST(Vehicle, StartsLandedAndArmsIntoFlight) {
   const Scenario sc = emptyScenario();
   WorldSim world(sc);
