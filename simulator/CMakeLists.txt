@@ -12,7 +12,7 @@ skyswarm_library(swarm_sim
 # ODE's public header uses dSINGLE/dDOUBLE from its pkg-config flags; Debian builds double precision.
 
 skyswarm_library(swarm_world_node
-  SOURCES node/world_node.cpp
+  SOURCES node/world_node.cpp node/world_description.cpp
   DEPS swarm_sim swarm_dds spdlog::spdlog)
 
 skyswarm_executable(swarm-world SOURCES main.cpp DEPS swarm_world_node swarm_common CLI11::CLI11)

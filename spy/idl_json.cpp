@@ -190,6 +190,31 @@ json toJson(const CollisionEvent& s) {
   return j;
 }
 
+json toJson(const WorldDescription& s) {
+  json j = base(s.agent_id(), s.header());
+  j["scenario"] = text(s.scenario());
+  j["bounds_min"] = vec(s.bounds_min());
+  j["bounds_max"] = vec(s.bounds_max());
+  j["d_uav"] = s.d_uav();
+  j["flight_height"] = s.flight_height();
+  j["goal_tolerance"] = s.goal_tolerance();
+  j["vehicle_radius"] = s.vehicle_radius();
+  j["obstacles"] = json::array();
+  for (const ObstacleInfo& o : s.obstacles()) {
+    j["obstacles"].push_back({{"shape", o.shape() == OBSTACLE_BOX ? "OBSTACLE_BOX" : "OBSTACLE_CYLINDER"},
+                              {"center", vec(o.center())},
+                              {"size", vec(o.size())},
+                              {"radius", o.radius()},
+                              {"height", o.height()}});
+  }
+  j["agents"] = json::array();
+  for (const AgentInfo& a : s.agents()) {
+    j["agents"].push_back(
+        {{"agent_id", a.agent_id()}, {"priority", a.priority()}, {"start", vec(a.start())}, {"goal", vec(a.goal())}});
+  }
+  return j;
+}
+
 json toJson(const Pose& s) {
   json j = base(s.agent_id(), s.header());
   j["position"] = vec(s.position());

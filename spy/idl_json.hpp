@@ -19,5 +19,6 @@ nlohmann::json toJson(const Path& s);
 nlohmann::json toJson(const Priority& s);
 nlohmann::json toJson(const Trajectory& s);
 nlohmann::json toJson(const Status& s);
+nlohmann::json toJson(const WorldDescription& s);
 
 }  // namespace swarm::spy

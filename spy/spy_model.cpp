@@ -22,7 +22,7 @@ std::tuple<int, long, std::string> roleOrder(const ParticipantInfo& p) {
   if (role == "world") return {0, 0, p.name};
   if (role.rfind("agent ", 0) == 0) return {1, std::stol(role.substr(6)), p.name};
   if (role == "launcher") return {2, 0, p.name};
-  if (role == "spy") return {3, 0, p.name};
+  if (role == "spy" || role == "view") return {3, 0, p.name};
   return {4, 0, p.name};
 }
 
@@ -92,6 +92,7 @@ std::string roleOf(const std::string& name) {
   if (name == "swarm-world") return "world";
   if (name == "swarm-launch") return "launcher";
   if (name.rfind("swarm-spy", 0) == 0) return "spy";
+  if (name == "swarm-view") return "view";
   const std::string agent = "swarm-agent-";
   if (name.rfind(agent, 0) == 0 && name.size() > agent.size() &&
       std::all_of(name.begin() + static_cast<std::ptrdiff_t>(agent.size()), name.end(),

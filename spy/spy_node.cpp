@@ -74,11 +74,14 @@ std::string partitionsText(const fdds::PartitionQosPolicy& p) {
 
 std::string prefixOf(const rtps::GUID_t& guid) { return text(guid.guidPrefix); }
 
-// The topics whose last samples survive for late joiners: read reliably and transient local.
+}  // namespace
+
 bool latched(const std::string& topic) {
   return topic == "swarm/path" || topic == "swarm/priority" || topic == "swarm/trajectory" || topic == "swarm/status" ||
-         topic == "swarm/collision";
+         topic == "swarm/collision" || topic == "swarm/world";
 }
+
+namespace {
 
 template <class T>
 class TypedStream : public Stream {
@@ -127,7 +130,8 @@ struct SwarmTypes {
   static std::unique_ptr<Stream> open(const std::string& topic, Args&&... args);
 };
 using AllTypes =
-    SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority, Trajectory, Status>;
+    SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority, Trajectory, Status,
+               WorldDescription>;
 
 const std::vector<std::string>& swarmTopics() {
   static const std::vector<std::string> topics = AllTypes::topics();
@@ -252,7 +256,7 @@ std::vector<EndpointInfo> Spy::endpoints() const {
   for (EndpointInfo& e : out) {
     const bool ours = roleOf(e.participant) != "unknown";
     std::string profile = e.topic;
-    if (roleOf(e.participant) == "spy") profile = latched(e.topic) ? "spy-latched" : "spy";
+    if (roleOf(e.participant) == "spy" || roleOf(e.participant) == "view") profile = latched(e.topic) ? "spy-latched" : "spy";
     std::string history = "not announced in discovery";
     if (ours) {
       if (e.writer) {

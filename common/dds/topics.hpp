@@ -40,12 +40,14 @@ SKYSWARM_TOPIC(Path, "swarm/path", true)
 SKYSWARM_TOPIC(Priority, "swarm/priority", true)
 SKYSWARM_TOPIC(Trajectory, "swarm/trajectory", true)
 SKYSWARM_TOPIC(Status, "swarm/status", true)
+SKYSWARM_TOPIC(WorldDescription, "swarm/world", false)
 
 #undef SKYSWARM_TOPIC
 
 static_assert(::swarm::MAX_AGENTS == wire::kMaxAgents && ::swarm::MAX_SCAN_RAYS == wire::kMaxScanRays &&
                   ::swarm::MAX_WAYPOINTS == wire::kMaxWaypoints &&
-                  ::swarm::MAX_CONTROL_POINTS == wire::kMaxControlPoints,
+                  ::swarm::MAX_CONTROL_POINTS == wire::kMaxControlPoints &&
+                  ::swarm::MAX_OBSTACLES == wire::kMaxObstacles,
               "idl/common.idl and common/types/wire_limits.hpp must declare the same bounds");
 
 // Whether every sequence of `sample` is within its IDL bound. fastddsgen 2.3 reads and writes a bounded
@@ -61,6 +63,9 @@ inline bool withinBounds(const ::swarm::LidarScan& s) {
 }
 inline bool withinBounds(const ::swarm::Path& p) { return p.waypoints().size() <= MAX_WAYPOINTS; }
 inline bool withinBounds(const ::swarm::Trajectory& t) { return t.control_points().size() <= MAX_CONTROL_POINTS; }
+inline bool withinBounds(const ::swarm::WorldDescription& w) {
+  return w.obstacles().size() <= MAX_OBSTACLES && w.agents().size() <= MAX_AGENTS;
+}
 
 // The type support every reader and writer registers: the generated one, made safe for samples off the wire.
 // The generated deserialize() lets Fast CDR's BadParamException (a malformed encapsulation) escape, which

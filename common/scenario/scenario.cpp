@@ -430,7 +430,9 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
     Section f(source, "world.forest", world.get("forest"), 1);
     ForestSpec spec;
     const long long count = f.integer("count");
-    if (count < 0 || count > 100000) f.fail("count", f.get("count"), "must be in [0, 100000]");
+    if (count < 0 || count > static_cast<long long>(wire::kMaxObstacles)) {
+      f.fail("count", f.get("count"), "must be in [0, " + std::to_string(wire::kMaxObstacles) + "]");
+    }
     spec.count = static_cast<int>(count);
     spec.min = f.vector("min", 2);
     spec.max = f.vector("max", 2);
@@ -504,6 +506,11 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
   if (sc.forest) {
     std::vector<Obstacle> trees = generateForest(*sc.forest, sc.seed, sc.bounds, sc.agents, source);
     sc.obstacles.insert(sc.obstacles.end(), trees.begin(), trees.end());
+  }
+  if (sc.obstacles.size() > wire::kMaxObstacles) {
+    throw ScenarioError(source, 0, "world.obstacles",
+                        std::to_string(sc.obstacles.size()) + " obstacles with the forest's; at most " +
+                            std::to_string(wire::kMaxObstacles) + " are supported (swarm/world lists each)");
   }
   return sc;
 }

@@ -15,5 +15,6 @@ inline constexpr std::size_t kMaxAgents = 255;            // vehicles in a missi
 inline constexpr std::size_t kMaxScanRays = 32'768;       // rays of one lidar revolution (e.g. 16 x 2048, 32 x 1024)
 inline constexpr std::size_t kMaxWaypoints = 4'096;       // a front-end path's vertices
 inline constexpr std::size_t kMaxControlPoints = 1'024;   // a trajectory's B-spline control points
+inline constexpr std::size_t kMaxObstacles = 16'384;      // a scenario's obstacles (swarm/world lists each)
 
 }  // namespace swarm::wire

@@ -16,6 +16,7 @@
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
 #include "simulator/node/command_check.hpp"
+#include "simulator/node/world_description.hpp"
 #include "simulator/report/ground_truth_log.hpp"
 #include "simulator/report/mission_recorder.hpp"
 #include "simulator/sim/world_sim.hpp"
@@ -125,6 +126,7 @@ class WorldNode {
         participant_(dds_options.forAgents(sc.agentIds()).as(dds::kWorldIdentity), "swarm-world"),
         clock_w_(participant_),
         collision_w_(participant_),
+        world_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
         // In realtime best effort: a lost command must not hold back the ones after it.
         // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
@@ -142,6 +144,7 @@ class WorldNode {
     // Each vehicle's ground truth and scans go to its own partition: over the wire, agent K receives only its
     // own (a scan is ~50-100 kB, 10 Hz; every agent receiving every scan cost N times the lidar bandwidth).
     for (const AgentSpec& a : sc.agents) own_.push_back(std::make_unique<OwnWriters>(participant_, a.id));
+    sent(world_w_.write(describeWorld(sc)), "swarm/world");
     std::filesystem::create_directories(options.out_dir);
     writeJson(options.out_dir + "/world.json", worldJson(sc, recorder_));
     const std::string gt_path = options.out_dir + "/ground_truth.csv";
@@ -773,6 +776,7 @@ class WorldNode {
   };
   std::vector<std::unique_ptr<OwnWriters>> own_;  // by agent index
   dds::Writer<CollisionEvent> collision_w_;
+  dds::Writer<WorldDescription> world_w_;  // swarm/world, for watchers: written once, latched
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id

@@ -1,0 +1,273 @@
+#include "view/view_link.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <map>
+#include <thread>
+
+#include "common/core/wakeup.hpp"
+#include "common/dds/participant.hpp"
+#include "common/dds/reader.hpp"
+#include "common/dds/security.hpp"
+#include "spy/idl_json.hpp"
+#include "spy/spy_node.hpp"
+#include "view/channel_schemas.hpp"
+
+namespace swarm::view {
+namespace {
+
+using Steady = std::chrono::steady_clock;
+using nlohmann::json;
+
+// The channels, by id. The raw topics follow from kRawChannels on, in swarmTopics() order.
+enum : std::uint32_t {
+  kWorldScene = 1,
+  kVehicleScene,
+  kPlanScene,
+  kTransforms,
+  kScans,
+  kEvents,
+  kSummary,
+  kClient,
+  kRawChannels = 16
+};
+
+std::string schemaText(const std::string& name) { return schemaOf(name).dump(); }
+
+std::uint32_t rawChannel(const std::string& topic) {
+  const auto& topics = spy::swarmTopics();
+  for (std::size_t i = 0; i < topics.size(); ++i) {
+    if (topics[i] == topic) return kRawChannels + static_cast<std::uint32_t>(i);
+  }
+  throw std::logic_error("no raw channel for " + topic);
+}
+
+// A reader of one swarm topic with its raw channel.
+template <class T>
+struct Feed {
+  using Traits = dds::TopicTraits<T>;
+  Feed(dds::Participant& participant, Wakeup& wakeup)
+      : channel(rawChannel(Traits::kTopic)),
+        reader(std::make_unique<dds::Reader<T>>(participant, options(wakeup))) {}
+  static dds::ReaderOptions options(Wakeup& wakeup) {
+    dds::ReaderOptions o;
+    o.queue_capacity = 1 << 14;
+    o.wakeup = &wakeup;
+    o.profile = spy::latched(Traits::kTopic) ? "spy-latched" : "spy";
+    return o;
+  }
+  std::uint32_t channel;
+  std::unique_ptr<dds::Reader<T>> reader;
+};
+
+// A feed that exists only while `wanted` (a client subscribes to a channel that needs it).
+template <class T>
+struct OnDemand {
+  std::unique_ptr<Feed<T>> feed;
+  void want(bool wanted, dds::Participant& participant, Wakeup& wakeup) {
+    if (wanted && !feed) feed = std::make_unique<Feed<T>>(participant, wakeup);
+    if (!wanted && feed) feed.reset();
+  }
+};
+
+}  // namespace
+
+std::vector<Channel> viewChannels() {
+  std::vector<Channel> out = {
+      {kWorldScene, "/world", "foxglove.SceneUpdate", schemaText("foxglove.SceneUpdate"), true},
+      {kVehicleScene, "/vehicles", "foxglove.SceneUpdate", schemaText("foxglove.SceneUpdate"), true},
+      {kPlanScene, "/plans", "foxglove.SceneUpdate", schemaText("foxglove.SceneUpdate"), true},
+      {kTransforms, "/tf", "foxglove.FrameTransforms", schemaText("foxglove.FrameTransforms"), false},
+      {kScans, "/scans", "foxglove.PointCloud", schemaText("foxglove.PointCloud"), false},
+      {kEvents, "/events", "foxglove.Log", schemaText("foxglove.Log"), false},
+      {kSummary, "/summary", "skyswarm.ViewSummary", schemaText("skyswarm.ViewSummary"), true},
+      {kClient, "/view/client", "skyswarm.ViewClient", schemaText("skyswarm.ViewClient"), false},
+  };
+  // Every raw topic as its own channel, named like the topic, with the IDL type's name as its schema's.
+  const std::map<std::string, std::string> types = {
+      {"swarm/clock", "swarm::Clock"},         {"swarm/ground_truth", "swarm::GroundTruth"},
+      {"swarm/lidar", "swarm::LidarScan"},     {"swarm/control", "swarm::ControlCommand"},
+      {"swarm/collision", "swarm::CollisionEvent"}, {"swarm/pose", "swarm::Pose"},
+      {"swarm/path", "swarm::Path"},           {"swarm/priority", "swarm::Priority"},
+      {"swarm/trajectory", "swarm::Trajectory"}, {"swarm/status", "swarm::Status"},
+      {"swarm/world", "swarm::WorldDescription"}};
+  for (const std::string& topic : spy::swarmTopics()) {
+    const std::string& type = types.at(topic);
+    out.push_back({rawChannel(topic), topic, type, schemaText(type), spy::latched(topic)});
+  }
+  return out;
+}
+
+struct ViewLink::Impl {
+  Impl(const dds::DdsOptions& dds_options, FoxgloveServer& s, ViewOptions o)
+      : server(s),
+        options(o),
+        participant(dds_options.as(dds::kSpyIdentity), "swarm-view"),
+        world(participant, wakeup),
+        clock(participant, wakeup),
+        ground_truth(participant, wakeup),
+        path(participant, wakeup),
+        trajectory(participant, wakeup),
+        status(participant, wakeup),
+        collision(participant, wakeup) {}
+
+  FoxgloveServer& server;
+  ViewOptions options;
+  SceneModel model;
+  Wakeup wakeup;
+  dds::Participant participant;
+  Feed<WorldDescription> world;
+  Feed<Clock> clock;
+  Feed<GroundTruth> ground_truth;
+  Feed<Path> path;
+  Feed<Trajectory> trajectory;
+  Feed<Status> status;
+  Feed<CollisionEvent> collision;
+  OnDemand<LidarScan> lidar;
+  OnDemand<Pose> pose;
+  OnDemand<Priority> priority;
+  OnDemand<ControlCommand> control;
+  std::map<std::uint32_t, bool> subscribed;  // by channel, refreshed every loop
+  std::map<std::uint32_t, double> last_tf, last_scan;  // sim time, by agent id
+  bool vehicles_changed = false, plans_changed = false;
+
+  bool wanted(std::uint32_t channel) const {
+    const auto it = subscribed.find(channel);
+    return it != subscribed.end() && it->second;
+  }
+
+  // A sample on its raw channel, when a client subscribes to it; the latched topics' newest sample per agent is
+  // kept for later subscribers in any case (they are rare: plans, statuses, collisions, the world).
+  template <class T>
+  void raw(const Feed<T>& feed, const T& sample) {
+    const bool latch = spy::latched(dds::TopicTraits<T>::kTopic);
+    if (!latch && !wanted(feed.channel)) return;
+    server.publish(feed.channel, nanoseconds(sample.header().stamp()),
+                   spy::toJson(sample).dump(-1, ' ', false, json::error_handler_t::replace), latch, sample.agent_id());
+  }
+
+  template <class T, class F>
+  void drain(Feed<T>& feed, F handle) {
+    for (auto& r : feed.reader->takeReceived()) {
+      handle(r.sample, r.arrival);
+      raw(feed, r.sample);
+    }
+  }
+
+  template <class T>
+  void drainRaw(OnDemand<T>& on_demand) {
+    if (on_demand.feed) drain(*on_demand.feed, [](const T&, double) {});
+  }
+
+  void refreshSubscriptions() {
+    for (const Channel& c : channels) subscribed[c.id] = server.subscribed(c.id);
+    lidar.want(wanted(kScans) || wanted(rawChannel("swarm/lidar")), participant, wakeup);
+    pose.want(wanted(rawChannel("swarm/pose")), participant, wakeup);
+    priority.want(wanted(rawChannel("swarm/priority")), participant, wakeup);
+    control.want(wanted(rawChannel("swarm/control")), participant, wakeup);
+  }
+
+  void take() {
+    drain(world, [&](const WorldDescription& w, double) {
+      if (!model.world(w)) return;
+      spdlog::info("world of '{}': {} agents, {} obstacles", w.scenario(), w.agents().size(), w.obstacles().size());
+      server.publish(kWorldScene, 0, model.worldScene().dump(), true);
+      last_tf.clear();
+      last_scan.clear();
+      vehicles_changed = plans_changed = true;
+    });
+    drain(clock, [&](const Clock& c, double arrival) {
+      if (model.clock(c, arrival)) server.broadcastTime(nanoseconds(c.header().stamp()));
+    });
+    drain(ground_truth, [&](const GroundTruth& g, double) {
+      if (!model.groundTruth(g)) return;
+      vehicles_changed = true;
+      const double t = g.header().stamp();
+      const auto last = last_tf.find(g.agent_id());
+      if (last == last_tf.end() || t - last->second >= options.tf_period_s - 1e-9 || t < last->second) {
+        last_tf[g.agent_id()] = t;
+        server.publish(kTransforms, nanoseconds(t), model.transform(g.agent_id()).dump());
+      }
+    });
+    drain(path, [&](const Path& p, double) { plans_changed = model.path(p) || plans_changed; });
+    drain(trajectory, [&](const Trajectory& t, double) { plans_changed = model.trajectory(t) || plans_changed; });
+    drain(status, [&](const Status& s, double) { vehicles_changed = model.status(s) || vehicles_changed; });
+    drain(collision, [&](const CollisionEvent& c, double) { vehicles_changed = model.collision(c) || vehicles_changed; });
+    if (lidar.feed) {
+      drain(*lidar.feed, [&](const LidarScan& s, double) {
+        if (!wanted(kScans)) return;
+        const double t = s.header().stamp();
+        const auto last = last_scan.find(s.agent_id());
+        if (last != last_scan.end() && t - last->second < options.scan_period_s - 1e-9 && t >= last->second) return;
+        if (auto cloud = model.pointCloud(s)) {
+          last_scan[s.agent_id()] = t;
+          server.publish(kScans, nanoseconds(t), cloud->dump());
+        }
+      });
+    }
+    drainRaw(pose);
+    drainRaw(priority);
+    drainRaw(control);
+  }
+
+  void publishScenes(bool plans) {
+    const std::uint64_t now = nanoseconds(model.simTime());
+    if (vehicles_changed) {
+      server.publish(kVehicleScene, now, model.vehicleScene().dump(), true);
+      server.publish(kSummary, now, model.summary().dump(-1, ' ', false, json::error_handler_t::replace), true);
+      vehicles_changed = false;
+    }
+    for (const json& entry : model.takeLogs()) {
+      server.publish(kEvents, now, entry.dump(-1, ' ', false, json::error_handler_t::replace));
+    }
+    if (plans && plans_changed) {
+      server.publish(kPlanScene, now, model.planScene().dump(), true);
+      plans_changed = false;
+    }
+    if (plans) {
+      server.publishPerClient(kClient, now, [](const ClientStats& s) {
+        return json{{"dropped", s.dropped}, {"queued", s.queued}, {"sent", s.sent}}.dump();
+      });
+    }
+  }
+
+  std::vector<Channel> channels = viewChannels();
+};
+
+ViewLink::ViewLink(const dds::DdsOptions& dds, FoxgloveServer& server, ViewOptions options)
+    : impl_(std::make_unique<Impl>(dds, server, options)) {}
+
+ViewLink::~ViewLink() = default;
+
+void ViewLink::run(const std::atomic<bool>& stop) {
+  Impl& s = *impl_;
+  // Samples are taken in batches at most every kBatch: a ring per sample (1600 ground truths a second at 16
+  // vehicles) would cost more in wake-ups than in work, and 5 ms is well inside the latency a viewer notices.
+  constexpr auto kBatch = std::chrono::milliseconds(5);
+  auto next_scene = Steady::now();
+  auto next_plan = Steady::now();
+  auto next_subscriptions = Steady::now();
+  while (!stop) {
+    const auto started = Steady::now();
+    if (started >= next_subscriptions) {
+      s.refreshSubscriptions();
+      next_subscriptions = started + std::chrono::milliseconds(50);
+    }
+    s.take();
+    const auto now = Steady::now();
+    if (now >= next_scene) {
+      const bool plans = now >= next_plan;
+      s.publishScenes(plans);
+      next_scene = now + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(s.options.scene_period_s));
+      if (plans) {
+        next_plan = now + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(s.options.plan_period_s));
+      }
+    }
+    std::this_thread::sleep_until(started + kBatch);
+    bool rung = false;
+    s.wakeup.waitFor([&rung] { return std::exchange(rung, true); }, std::min(next_scene - Steady::now(), Steady::duration(std::chrono::milliseconds(50))));
+  }
+}
+
+}  // namespace swarm::view

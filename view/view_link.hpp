@@ -1,0 +1,42 @@
+#pragma once
+// swarm-view's DDS side: one read-only participant (the spy's identity under DDS Security: it may read every
+// topic and write none) whose readers are best effort where the spy's are, so that no writer ever waits for it
+// and a lockstep run replays byte for byte with viewers attached. Samples go into the SceneModel; what it makes
+// goes out on the server's channels. Readers of the busy topics only the raw channels or the scans need (lidar,
+// pose, priority, control) exist only while a client subscribes to them.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "common/dds/options.hpp"
+#include "view/foxglove_server.hpp"
+#include "view/scene_model.hpp"
+
+namespace swarm::view {
+
+struct ViewOptions {
+  double tf_period_s = 0.05;     // a vehicle's transform at most this often, in sim time (20 Hz)
+  double scan_period_s = 0.5;    // a vehicle's scan on /scans at most this often, in sim time
+  double scene_period_s = 0.1;   // /vehicles and /summary, in wall time
+  double plan_period_s = 0.5;    // /plans and /view/client, in wall time
+};
+
+// The channels swarm-view serves, with their schemas (ids are stable: the page and tests look them up by topic).
+std::vector<Channel> viewChannels();
+
+class ViewLink {
+ public:
+  ViewLink(const dds::DdsOptions& dds, FoxgloveServer& server, ViewOptions options = {});
+  ~ViewLink();
+  ViewLink(const ViewLink&) = delete;
+  ViewLink& operator=(const ViewLink&) = delete;
+  // Until `stop`.
+  void run(const std::atomic<bool>& stop);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace swarm::view
