@@ -144,8 +144,15 @@ skyswarm_test(test_docker SOURCES deploy/test_docker.cpp DEPS swarm_common nlohm
 add_dependencies(test_docker swarm-world skyswarm_share)
 # Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
 skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process faults
-  REALTIME "Faults.AnAgentKilled*:Faults.AKilledAgent*:Faults.AnAgentFrozen*:*WorldRestart*/1")
+  REALTIME "Faults.AnAgentKilled*:Faults.AKilledAgent*:Faults.ARestartedAgent*:Faults.AnAgentFrozen*:*WorldRestart*/1")
 add_dependencies(test_faults swarm-world swarm-agent)
+# The live view (view/): its scene and schemas without DDS; then whole missions watched by Foxglove's reference
+# client (Node) and by the page in headless Chromium (label view: needs node_modules from scripts/install-deps).
+skyswarm_test(test_scene_model SOURCES view/test_scene_model.cpp DEPS swarm_view_model LABELS unit)
+find_package(PNG REQUIRED)
+skyswarm_test(test_view SOURCES view/test_view.cpp DEPS swarm_common nlohmann_json::nlohmann_json PNG::PNG
+  LABELS process view REALTIME "*ThePageInChromium*")
+add_dependencies(test_view swarm-world swarm-agent swarm-view skyswarm_view_page)
 # The soak (scripts/swarm soak [MINUTES]; label soak, never in CI): random missions with random faults.
 skyswarm_executable(swarm_soak SOURCES soak/soak.cpp DEPS swarm_test_support swarm_common CLI11::CLI11)
 add_dependencies(swarm_soak swarm-world swarm-agent)

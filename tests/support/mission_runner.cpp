@@ -84,7 +84,7 @@ std::string makeTempDir(const std::string& prefix) {
 RunningMission startMission(const MissionSetup& setup) {
   RunningMission m;
   m.out_dir = makeTempDir("skyswarm-mission");
-  m.domain = claimDomain();
+  m.domain = setup.domain >= 0 ? setup.domain : claimDomain();
   m.wall_timeout_s = setup.wall_timeout_s;
   const std::string domain = std::to_string(m.domain);
   const std::string qos =

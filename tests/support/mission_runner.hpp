@@ -35,6 +35,7 @@ struct MissionSetup {
   double wall_timeout_s = 240.0;
   std::string qos_file;                       // the Fast DDS profile file (default: the shipped one)
   std::map<int, std::string> agent_qos_files;  // instead of qos_file, by agent id
+  int domain = -1;  // the DDS domain (claimDomain()'s, when < 0): a watcher started first can name it
 };
 
 MissionRun runMission(const MissionSetup& setup);
