@@ -6,8 +6,8 @@
 //   swarm-spy echo TOPIC              samples as YAML (or --json lines); --agent K --count N --field a.b --full
 //   swarm-spy hz TOPIC / bw TOPIC     rate / bandwidth per agent and in total
 //   swarm-spy info TOPIC [-v]         every endpoint with its QoS
-// Common options: --domain N (or SWARM_DOMAIN), --qos-profile (default localhost-udp: no shared memory, so a
-// killed spy leaves nothing behind), --qos-file. Exit status: 0, 1 when nothing arrived within --timeout, 2
+// Common options, before or after the verb: --domain N (or SWARM_DOMAIN), --qos-profile (default localhost-udp:
+// no shared memory, so a killed spy leaves nothing behind), --qos-file. Exit status: 0, 1 when nothing arrived within --timeout, 2
 // on bad arguments or a DDS error.
 #include <CLI/CLI.hpp>
 
@@ -61,6 +61,8 @@ bool knownTopic(const std::string& topic) {
 int main(int argc, char** argv) {
   CLI::App app("swarm-spy: inspect a running skyswarm (participants, topics, echo, hz, bw, info)");
   app.require_subcommand(1);
+  // The common options work before the verb and after it, as in `ros2 topic list --...`.
+  app.fallthrough();
   swarm::dds::DdsFlags dds_flags("localhost-udp");
   dds_flags.addTo(app);
 

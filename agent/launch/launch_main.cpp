@@ -3,7 +3,7 @@
 // participant profile asked for (--qos-profile, default localhost), shows progress, stops every process it started on
 // exit or Ctrl-C (by pid; the children also get SIGTERM from the kernel should the launcher die), cleans shared memory,
 // plots, prints a summary, and exits like the world: 0 success, 1 mission failed, 2 bad input or a process that could
-// not start.
+// not start. With --view it starts swarm-view first (the live view) and prints where to point a browser.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -145,6 +145,15 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "rotor-speeds", "setpoints"}));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   app.add_flag("--no-plot", no_plot, "do not draw trajectories.png");
+  bool view = false;
+  int view_port = 8765;
+  std::string view_bind = "127.0.0.1";
+  app.add_flag("--view", view,
+               "watch the mission live: start swarm-view with it and print the page's URL (Foxglove and Lichtblick "
+               "connect to the same port)");
+  app.add_option("--view-port", view_port, "with --view: the page's and the Foxglove protocol's port")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--view-bind", view_bind, "with --view: the address it listens on (127.0.0.1: this machine only)");
   std::string secure;
   app.add_option("--secure", secure,
                  "DDS Security with the swarm credentials in DIR, made there for the scenario if DIR is missing or "
@@ -155,6 +164,12 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   swarm::log::init("swarm-launch", log_level);
+  // A lockstep mission runs as fast as the host can (forest-3: 48 s of flight in 7 s): to be watched, a mission
+  // with --view flies in realtime unless --clock says otherwise.
+  if (view && app.count("--clock") == 0) {
+    clock = "realtime";
+    spdlog::info("--view: the mission flies in realtime, to be watched (--clock lockstep: as fast as it can)");
+  }
 
   // Everything that can be checked is checked before any process starts.
   swarm::Scenario sc;
@@ -172,7 +187,9 @@ int main(int argc, char** argv) {
   }
   if (out_dir.empty()) out_dir = "out/" + sc.name;
   const std::string bin = swarm::executableDir();
-  for (const char* exe : {"swarm-world", "swarm-agent"}) {
+  std::vector<std::string> exes = {"swarm-world", "swarm-agent"};
+  if (view) exes.push_back("swarm-view");
+  for (const std::string& exe : exes) {
     if (access((bin + "/" + exe).c_str(), X_OK) != 0) {
       spdlog::error("{}/{} is missing: build the project first", bin, exe);
       return 1;
@@ -235,6 +252,37 @@ int main(int argc, char** argv) {
                                         std::to_string(realtime_factor)};
   if (timeout > 0) world_cmd.insert(world_cmd.end(), {"--timeout", std::to_string(timeout)});
   world_cmd.insert(world_cmd.end(), common.begin(), common.end());
+
+  // The live view first, so that it sees the whole mission (a lockstep one takes no time to start).
+  std::unique_ptr<swarm::ChildProcess> viewer;
+  if (view) {
+    std::vector<std::string> cmd = {bin + "/swarm-view", "--port", std::to_string(view_port), "--bind", view_bind};
+    cmd.insert(cmd.end(), common.begin(), common.end());
+    // No shared memory for a watcher: nothing is left behind should it be killed.
+    for (std::size_t i = 0; i + 1 < cmd.size(); ++i) {
+      if (cmd[i] == "--qos-profile" && cmd[i + 1] == "localhost") cmd[i + 1] = "localhost-udp";
+    }
+    swarm::ChildProcess::Options vo;
+    vo.env = env;
+    vo.capture_stdout = true;  // its one line on stdout says where it serves; its log goes to stderr
+    std::string url;
+    try {
+      viewer = std::make_unique<swarm::ChildProcess>(cmd, vo);
+      while (auto line = viewer->readLine(std::chrono::seconds(10))) {
+        if (line->rfind("swarm-view: ", 0) == 0) {
+          url = line->substr(12);
+          break;
+        }
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+    }
+    if (url.empty()) {
+      spdlog::error("--view: swarm-view did not start (its messages are above); no mission was started");
+      return 1;
+    }
+    spdlog::info("live view: {}", url);
+  }
 
   std::unique_ptr<swarm::ChildProcess> world;
   std::vector<std::unique_ptr<swarm::ChildProcess>> agents;
@@ -337,6 +385,7 @@ int main(int argc, char** argv) {
   for (auto& a : agents) {
     if (!a->wait(std::chrono::seconds(aborted ? 2 : 10))) a->stop();
   }
+  if (viewer) viewer->stop();
   clock_reader.reset();
   truth.reset();
   participant.reset();

@@ -206,6 +206,31 @@ TEST(Security, AgentTwosCredentialsCannotPublishAsAgentThree) {
   EXPECT_GT(poses.foreign()[3], 0u);
 }
 
+// The world description (swarm/world) is the truth the agents must not have: no agent's permissions list it,
+// so an agent cannot even make a reader of it; the world writes it and a watcher (the spy's identity, which
+// swarm-view uses) reads it.
+TEST(Security, NoAgentMayReadTheWorldDescriptionButTheWorldWritesItAndAWatcherReadsIt) {
+  const int domain = test::claimDomain();
+  dds::Participant agent(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2");
+  try {
+    dds::Reader<WorldDescription> peek(agent);
+    ADD_FAILURE() << "agent 2 got a reader of swarm/world";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("permissions"), std::string::npos) << e.what();
+  }
+  dds::Participant world(secureOptions(domain, dds::kWorldIdentity), "swarm-world");
+  dds::Writer<WorldDescription> writer(world);
+  Wakeup wakeup;
+  dds::Participant spy(secureOptions(domain, dds::kSpyIdentity), "swarm-view");
+  dds::Reader<WorldDescription> reader(spy, {0, std::nullopt, "", &wakeup, "", "spy-latched"});
+  WorldDescription d;
+  d.scenario("the truth");
+  d.header().seq(1);
+  ASSERT_TRUE(writer.write(d));
+  ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(0).has_value(); }, 30s));
+  EXPECT_EQ(reader.latest(0)->scenario(), "the truth");
+}
+
 // What Participant's constructor says about bad credentials (std::invalid_argument: bad input).
 std::string refusal(const dds::DdsOptions& options) {
   try {

@@ -15,6 +15,7 @@ TEST(SpyModel, RolesComeFromTheParticipantNames) {
   EXPECT_EQ(roleOf("swarm-agent-12"), "agent 12");
   EXPECT_EQ(roleOf("swarm-launch"), "launcher");
   EXPECT_EQ(roleOf("swarm-spy"), "spy");
+  EXPECT_EQ(roleOf("swarm-view"), "view");
   EXPECT_EQ(roleOf("swarm-agent-"), "unknown");
   EXPECT_EQ(roleOf("swarm-agent-x"), "unknown");
   EXPECT_EQ(roleOf("crossing-spy"), "unknown");
@@ -203,6 +204,18 @@ TEST(SpyModel, EveryTopicTypeBecomesJsonWithItsIdlNames) {
   Trajectory t;
   t.order(6);
   EXPECT_EQ(toJson(t)["order"], 6);
+  WorldDescription w;
+  w.scenario("forest-3");
+  ObstacleInfo tree;
+  tree.shape(OBSTACLE_CYLINDER);
+  tree.radius(0.4);
+  w.obstacles({tree});
+  w.agents(std::vector<AgentInfo>(3));
+  const nlohmann::json wj = toJson(w);
+  EXPECT_EQ(wj["scenario"], "forest-3");
+  EXPECT_EQ(wj["obstacles"][0]["shape"], "OBSTACLE_CYLINDER");
+  EXPECT_DOUBLE_EQ(wj["obstacles"][0]["radius"].get<double>(), 0.4);
+  EXPECT_EQ(wj["agents"].size(), 3u);
 }
 
 // An agent's free text can hold any bytes; the spy shows them (invalid UTF-8 replaced) instead of throwing.

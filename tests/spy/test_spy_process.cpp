@@ -134,6 +134,18 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
                         "swarm/priority", "swarm/trajectory", "swarm/status", "swarm/collision"}) {
     EXPECT_NE(topics.text().find(t), std::string::npos) << t << "\n" << topics.text();
   }
+  // The common options also work after the verb (as in ros2 topic list --...), here --domain; and the world's
+  // description is there for watchers.
+  {
+    ChildProcess::Options o;
+    o.capture_stdout = true;
+    ChildProcess after({test::binPath("swarm-spy"), "topics", "--duration", "2", "--domain", std::to_string(m.domain)},
+                       o);
+    const SpyRun r = finish(after);
+    EXPECT_EQ(r.exit, 0) << r.text();
+    EXPECT_NE(lineOf(r, "swarm/world").find("swarm::WorldDescription"), std::string::npos) << r.text();
+    EXPECT_NE(r.text().find("swarm/clock"), std::string::npos) << r.text();
+  }
   std::istringstream pose_row(lineOf(topics, "swarm/pose"));
   std::string name, type;
   int writers = 0;
