@@ -334,34 +334,24 @@ void FoxgloveServer::publish(std::uint32_t channel, std::uint64_t ns, const std:
 
 void FoxgloveServer::publishPerClient(std::uint32_t channel, std::uint64_t ns,
                                       const std::function<std::string(const ClientStats&)>& payload) {
-  bool any = false;
-  {
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    for (auto& [h, client] : impl_->clients) {
-      for (const auto& [id, c] : client.subscriptions) {
-        if (c != channel) continue;
-        const ClientStats st{client.queue.dropped(), client.queue.sent(), client.queue.size()};
-        client.queue.push({Impl::messageFrame(id, ns, payload(st)), true});
-        any = true;
-      }
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  for (auto& [h, client] : impl_->clients) {
+    for (const auto& [id, c] : client.subscriptions) {
+      if (c != channel) continue;
+      const ClientStats st{client.queue.dropped(), client.queue.sent(), client.queue.size()};
+      client.queue.push({Impl::messageFrame(id, ns, payload(st)), true});
     }
   }
-  if (any) impl_->postFlush();
 }
+
+void FoxgloveServer::flush() { impl_->postFlush(); }
 
 void FoxgloveServer::broadcastTime(std::uint64_t ns) {
   std::string f;
   f.push_back(static_cast<char>(kTime));
   putLe(f, ns, 8);
-  bool any = false;
-  {
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    for (auto& [h, client] : impl_->clients) {
-      client.queue.push({f, true});
-      any = true;
-    }
-  }
-  if (any) impl_->postFlush();
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  for (auto& [h, client] : impl_->clients) client.queue.push({f, true});
 }
 
 std::vector<ClientStats> FoxgloveServer::stats() const {

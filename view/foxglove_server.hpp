@@ -4,7 +4,8 @@
 // and unsubscribes by channel, and gets each message as a binary frame (opcode 1: subscription id, timestamp in
 // ns, the JSON payload). Plain HTTP GETs on the same port serve the page's files from one folder.
 //
-// publish() may be called from any thread; the sockets are written on the server's own thread. Each client has
+// publish() may be called from any thread, and flush() sends what was published; the sockets are written on
+// the server's own thread. Each client has
 // a bounded queue (client_queue.hpp): what a slow client cannot take is dropped oldest first and counted.
 
 #include <cstdint>
@@ -56,6 +57,9 @@ class FoxgloveServer {
                         const std::function<std::string(const ClientStats&)>& payload);
   // The protocol's time message (the sim clock) to every client.
   void broadcastTime(std::uint64_t ns);
+  // Hands what was published since the last call to the sockets (on the server's thread). A loop that publishes
+  // many messages at once calls it once after them: one wake-up of the server's thread instead of one each.
+  void flush();
   // Every client's numbers so far (dropped and sent frames, what waits).
   std::vector<ClientStats> stats() const;
 

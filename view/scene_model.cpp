@@ -441,10 +441,10 @@ json SceneModel::planScene() const {
   return sceneUpdate(entities);
 }
 
-json SceneModel::transform(std::uint32_t id) const {
+json SceneModel::transforms(const std::vector<std::uint32_t>& ids) const {
   json transforms = json::array();
   for (const Vehicle& v : vehicles_) {
-    if (v.id != id || !v.seen) continue;
+    if (!v.seen || std::find(ids.begin(), ids.end(), v.id) == ids.end()) continue;
     transforms.push_back({{"timestamp", foxgloveTime(v.stamp)},
                           {"parent_frame_id", "world"},
                           {"child_frame_id", "agent_" + std::to_string(v.id)},

@@ -29,8 +29,8 @@ nlohmann::json foxgloveTime(double seconds);
 std::uint64_t nanoseconds(double seconds);
 
 struct SceneLimits {
-  std::size_t trail_points = 300;     // newest positions kept per vehicle
-  double trail_spacing = 0.1;         // a new trail point once the vehicle moved this far [m]
+  std::size_t trail_points = 200;     // newest positions kept per vehicle (50 m of flight)
+  double trail_spacing = 0.25;        // a new trail point once the vehicle moved this far [m]
   double trajectory_step = 0.1;       // the planned trajectory is drawn at this spacing in time [s]
   std::size_t scan_points = 1500;     // a scan is decimated to at most this many points for the page
 };
@@ -62,8 +62,9 @@ class SceneModel {
   nlohmann::json vehicleScene() const;
   // foxglove.SceneUpdate of every vehicle's trail, guidance path and planned trajectory.
   nlohmann::json planScene() const;
-  // foxglove.FrameTransforms: "world" -> "agent_K" for vehicle `id` at its newest ground truth.
-  nlohmann::json transform(std::uint32_t id) const;
+  // foxglove.FrameTransforms: "world" -> "agent_K" for each of `ids` at its newest ground truth.
+  nlohmann::json transforms(const std::vector<std::uint32_t>& ids) const;
+  nlohmann::json transform(std::uint32_t id) const { return transforms({id}); }
   // The status panel (skyswarm.ViewSummary): sim time, real-time factor, each agent's state and whether it is at
   // its goal, the pairs closer than d_uav, the minimum separation so far.
   nlohmann::json summary() const;

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <thread>
@@ -131,6 +132,7 @@ struct ViewLink::Impl {
   std::map<std::uint32_t, bool> subscribed;  // by channel, refreshed every loop
   std::map<std::uint32_t, double> last_tf, last_scan;  // sim time, by agent id
   bool vehicles_changed = false, plans_changed = false;
+  double last_time_sent = -1.0;  // steady seconds of the last time message
 
   bool wanted(std::uint32_t channel) const {
     const auto it = subscribed.find(channel);
@@ -161,7 +163,13 @@ struct ViewLink::Impl {
   }
 
   void refreshSubscriptions() {
-    for (const Channel& c : channels) subscribed[c.id] = server.subscribed(c.id);
+    for (const Channel& c : channels) {
+      const bool now = server.subscribed(c.id);
+      // A scene channel nobody watched is not kept up to date (its JSON is most of the bridge's work): a new
+      // subscriber gets the kept one at once and a fresh one with the next update.
+      if (now && !wanted(c.id)) vehicles_changed = plans_changed = true;
+      subscribed[c.id] = now;
+    }
     lidar.want(wanted(kScans) || wanted(rawChannel("swarm/lidar")), participant, wakeup);
     pose.want(wanted(rawChannel("swarm/pose")), participant, wakeup);
     priority.want(wanted(rawChannel("swarm/priority")), participant, wakeup);
@@ -178,8 +186,16 @@ struct ViewLink::Impl {
       vehicles_changed = plans_changed = true;
     });
     drain(clock, [&](const Clock& c, double arrival) {
-      if (model.clock(c, arrival)) server.broadcastTime(nanoseconds(c.header().stamp()));
+      // The protocol's time at most every 50 ms of wall time: a frame per tick would be a send per tick per client.
+      if (model.clock(c, arrival) && arrival - last_time_sent >= 0.05) {
+        last_time_sent = arrival;
+        server.broadcastTime(nanoseconds(c.header().stamp()));
+      }
     });
+    // The vehicles whose transform is due go out together, in one foxglove.FrameTransforms: the world writes
+    // every vehicle's ground truth at each tick, so that is one message per tf period, not one per vehicle.
+    std::vector<std::uint32_t> due;
+    double newest = 0.0;
     drain(ground_truth, [&](const GroundTruth& g, double) {
       if (!model.groundTruth(g)) return;
       vehicles_changed = true;
@@ -187,9 +203,13 @@ struct ViewLink::Impl {
       const auto last = last_tf.find(g.agent_id());
       if (last == last_tf.end() || t - last->second >= options.tf_period_s - 1e-9 || t < last->second) {
         last_tf[g.agent_id()] = t;
-        server.publish(kTransforms, nanoseconds(t), model.transform(g.agent_id()).dump());
+        if (std::find(due.begin(), due.end(), g.agent_id()) == due.end()) due.push_back(g.agent_id());
+        newest = std::max(newest, t);
       }
     });
+    if (!due.empty() && wanted(kTransforms)) {
+      server.publish(kTransforms, nanoseconds(newest), model.transforms(due).dump());
+    }
     drain(path, [&](const Path& p, double) { plans_changed = model.path(p) || plans_changed; });
     drain(trajectory, [&](const Trajectory& t, double) { plans_changed = model.trajectory(t) || plans_changed; });
     drain(status, [&](const Status& s, double) { vehicles_changed = model.status(s) || vehicles_changed; });
@@ -213,15 +233,17 @@ struct ViewLink::Impl {
 
   void publishScenes(bool plans) {
     const std::uint64_t now = nanoseconds(model.simTime());
-    if (vehicles_changed) {
-      server.publish(kVehicleScene, now, model.vehicleScene().dump(), true);
-      server.publish(kSummary, now, model.summary().dump(-1, ' ', false, json::error_handler_t::replace), true);
+    if (vehicles_changed && (wanted(kVehicleScene) || wanted(kSummary))) {
+      if (wanted(kVehicleScene)) server.publish(kVehicleScene, now, model.vehicleScene().dump(), true);
+      if (wanted(kSummary)) {
+        server.publish(kSummary, now, model.summary().dump(-1, ' ', false, json::error_handler_t::replace), true);
+      }
       vehicles_changed = false;
     }
     for (const json& entry : model.takeLogs()) {
       server.publish(kEvents, now, entry.dump(-1, ' ', false, json::error_handler_t::replace));
     }
-    if (plans && plans_changed) {
+    if (plans && plans_changed && wanted(kPlanScene)) {
       server.publish(kPlanScene, now, model.planScene().dump(), true);
       plans_changed = false;
     }
@@ -243,8 +265,8 @@ ViewLink::~ViewLink() = default;
 void ViewLink::run(const std::atomic<bool>& stop) {
   Impl& s = *impl_;
   // Samples are taken in batches at most every kBatch: a ring per sample (1600 ground truths a second at 16
-  // vehicles) would cost more in wake-ups than in work, and 5 ms is well inside the latency a viewer notices.
-  constexpr auto kBatch = std::chrono::milliseconds(5);
+  // vehicles) would cost more in wake-ups than in work, and 10 ms is well inside the latency a viewer notices.
+  constexpr auto kBatch = std::chrono::milliseconds(10);
   auto next_scene = Steady::now();
   auto next_plan = Steady::now();
   auto next_subscriptions = Steady::now();
@@ -254,6 +276,7 @@ void ViewLink::run(const std::atomic<bool>& stop) {
       s.refreshSubscriptions();
       next_subscriptions = started + std::chrono::milliseconds(50);
     }
+    const std::uint64_t rings = s.wakeup.rings();
     s.take();
     const auto now = Steady::now();
     if (now >= next_scene) {
@@ -264,9 +287,11 @@ void ViewLink::run(const std::atomic<bool>& stop) {
         next_plan = now + std::chrono::duration_cast<Steady::duration>(std::chrono::duration<double>(s.options.plan_period_s));
       }
     }
+    s.server.flush();
     std::this_thread::sleep_until(started + kBatch);
-    bool rung = false;
-    s.wakeup.waitFor([&rung] { return std::exchange(rung, true); }, std::min(next_scene - Steady::now(), Steady::duration(std::chrono::milliseconds(50))));
+    // Then at once if anything came since the take, else on the next arrival (or the next scene update).
+    s.wakeup.waitFor([&] { return s.wakeup.rings() != rings; },
+                     std::min(next_scene - Steady::now(), Steady::duration(std::chrono::milliseconds(50))));
   }
 }
 

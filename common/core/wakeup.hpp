@@ -35,6 +35,13 @@ class Wakeup {
     if (wake) cv_.notify_all();
   }
 
+  // How many rings so far: a loop that remembers it before taking its inputs knows after some other work
+  // whether anything came meanwhile (rings() != remembered) without sleeping on a ring it already missed.
+  std::uint64_t rings() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return total_;
+  }
+
   // Waits until `ready` is true or `timeout` passes; returns ready(). `ready` is checked after every ring, or,
   // when it takes (int& channel, std::uint64_t& samples) and sets them on returning false, only once that many
   // more samples came on that channel (a lower bound of what it still lacks: each missing input needs at

@@ -17,3 +17,7 @@ add_dependencies(bench_forest swarm-launch)
 # What DDS Security costs: round trips between two processes and the CPU per tick of missions, plain and secure.
 skyswarm_benchmark(bench_security SOURCES bench_security.cpp DEPS swarm_dds swarm_common nlohmann_json::nlohmann_json)
 add_dependencies(bench_security swarm-launch)
+# What watching costs: swarm-view's CPU and its ground-truth-to-frame latency at 16 vehicles, with 1 and 5 clients.
+skyswarm_executable(bench_view SOURCES bench_view.cpp DEPS swarm_world_node swarm_dds swarm_common nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_view PRIVATE ASIO_STANDALONE)
+add_dependencies(bench_view swarm-view skyswarm_share)

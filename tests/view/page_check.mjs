@@ -29,6 +29,7 @@ try {
   const problems = [];
   page.on("pageerror", (e) => problems.push(e.message));
   await page.goto(url);
+  await page.check("#scans");  // the scans too (off by default)
   const hook = (fn, arg) => page.evaluate(fn, arg);
   await page.waitForFunction((n) => window.skyswarmView && window.skyswarmView.vehicles().length >= n &&
       window.skyswarmView.entities().includes("obstacles"), vehicles, { timeout: 60000 });

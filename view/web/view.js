@@ -6,7 +6,9 @@
 import * as THREE from "three";
 import { OrbitControls } from "./three/OrbitControls.js";
 
-const WANTED = ["/world", "/vehicles", "/plans", "/tf", "/scans", "/events", "/summary", "/view/client"];
+// /scans only while its box is ticked: the bridge then reads every vehicle's lidar, which costs it more than
+// everything else together.
+const WANTED = ["/world", "/vehicles", "/plans", "/tf", "/events", "/summary", "/view/client"];
 const $ = (id) => document.getElementById(id);
 
 // --- three.js scene ----------------------------------------------------------------------------------
@@ -227,7 +229,24 @@ function showEvent(log) {
 let ws = null;
 let retry = 500;
 const topicsBySubscription = new Map();
+let nextSubscription = 1;
 let scanSlot = 0;
+let scanChannel = null;
+let scanSubscription = null;
+// Subscribes to /scans while the box is ticked, and unsubscribes when it is not.
+function subscribeScans() {
+  if (!ws || ws.readyState !== WebSocket.OPEN || scanChannel === null) return;
+  const want = $("scans").checked;
+  if (want && scanSubscription === null) {
+    scanSubscription = nextSubscription++;
+    topicsBySubscription.set(scanSubscription, "/scans");
+    ws.send(JSON.stringify({ op: "subscribe", subscriptions: [{ id: scanSubscription, channelId: scanChannel }] }));
+  } else if (!want && scanSubscription !== null) {
+    ws.send(JSON.stringify({ op: "unsubscribe", subscriptionIds: [scanSubscription] }));
+    topicsBySubscription.delete(scanSubscription);
+    scanSubscription = null;
+  }
+}
 function connect() {
   const url = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/`;
   ws = new WebSocket(url, ["foxglove.websocket.v1"]);
@@ -241,6 +260,7 @@ function connect() {
   ws.onclose = () => {
     connected = false;
     topicsBySubscription.clear();
+    scanSubscription = null;
     $("connection").textContent = "reconnecting…";
     $("connection").className = "down";
     setTimeout(connect, retry);
@@ -252,12 +272,14 @@ function connect() {
       if (msg.op === "advertise") {
         const subscriptions = [];
         for (const c of msg.channels) {
+          if (c.topic === "/scans") scanChannel = c.id;
           if (!WANTED.includes(c.topic)) continue;
-          const id = topicsBySubscription.size + 1;
+          const id = nextSubscription++;
           topicsBySubscription.set(id, c.topic);
           subscriptions.push({ id, channelId: c.id });
         }
         ws.send(JSON.stringify({ op: "subscribe", subscriptions }));
+        subscribeScans();
       }
       return;
     }
@@ -285,7 +307,10 @@ function connect() {
 }
 connect();
 
-$("scans").addEventListener("change", () => scans.forEach((p) => (p.visible = $("scans").checked)));
+$("scans").addEventListener("change", () => {
+  scans.forEach((p) => (p.visible = $("scans").checked));
+  subscribeScans();
+});
 
 // --- rendering and the cameras -----------------------------------------------------------------------
 let followed = null;
