@@ -277,7 +277,9 @@ bool SceneModel::trajectory(const Trajectory& t) {
 
 bool SceneModel::status(const Status& s) {
   Vehicle* v = find(s.agent_id());
-  if (v == nullptr || static_cast<int>(s.state()) < 0 || static_cast<int>(s.state()) > AGENT_FAILED) return reject();
+  if (v == nullptr || static_cast<int>(s.state()) < 0 || static_cast<int>(s.state()) > static_cast<int>(AGENT_FAILED)) {
+    return reject();
+  }
   const std::string detail = s.detail().c_str();
   if (v->agent_state != s.state()) {
     log(s.state() == AGENT_FAILED ? 4 : s.state() == AGENT_EMERGENCY ? 3 : 2, "agent " + std::to_string(v->id),

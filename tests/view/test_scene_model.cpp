@@ -225,7 +225,8 @@ TEST(ChannelSchemas, EveryChannelsSchemaIsAnObjectSchemaAndUnknownNamesAreRefuse
   SceneModel m;
   m.world(world());
   const json summary = m.summary();
-  for (const json& key : schemaOf("skyswarm.ViewSummary")["required"]) {
+  const json schema = schemaOf("skyswarm.ViewSummary");
+  for (const json& key : schema["required"]) {
     EXPECT_TRUE(summary.contains(key.get<std::string>())) << key;
   }
 }
