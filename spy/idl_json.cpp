@@ -215,6 +215,14 @@ json toJson(const WorldDescription& s) {
   return j;
 }
 
+json toJson(const FleetTruth& s) {
+  json j = base(s.agent_id(), s.header());
+  j["tick"] = s.tick();
+  j["vehicles"] = json::array();
+  for (const GroundTruth& g : s.vehicles()) j["vehicles"].push_back(toJson(g));
+  return j;
+}
+
 json toJson(const Pose& s) {
   json j = base(s.agent_id(), s.header());
   j["position"] = vec(s.position());

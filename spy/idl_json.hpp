@@ -20,5 +20,6 @@ nlohmann::json toJson(const Priority& s);
 nlohmann::json toJson(const Trajectory& s);
 nlohmann::json toJson(const Status& s);
 nlohmann::json toJson(const WorldDescription& s);
+nlohmann::json toJson(const FleetTruth& s);
 
 }  // namespace swarm::spy

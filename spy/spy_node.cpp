@@ -131,7 +131,7 @@ struct SwarmTypes {
 };
 using AllTypes =
     SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority, Trajectory, Status,
-               WorldDescription>;
+               WorldDescription, FleetTruth>;
 
 const std::vector<std::string>& swarmTopics() {
   static const std::vector<std::string> topics = AllTypes::topics();

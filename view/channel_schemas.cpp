@@ -177,6 +177,7 @@ json groundTruthSample() {
                                        "VEHICLE_LOST"})},
                  {"command_stamp", num()}});
 }
+json fleetSample() { return sample({{"tick", integer()}, {"vehicles", array(groundTruthSample())}}); }
 json lidarSample() {
   return sample({{"sensor_position", vec()},
                  {"sensor_orientation", quat()},
@@ -301,6 +302,7 @@ json schemaOf(const std::string& name) {
       {"swarm::Trajectory", trajectorySample},
       {"swarm::Status", statusSample},
       {"swarm::WorldDescription", worldSample},
+      {"swarm::FleetTruth", fleetSample},
   };
   const auto it = kSchemas.find(name);
   if (it == kSchemas.end()) throw std::invalid_argument("no schema named '" + name + "'");

@@ -60,6 +60,7 @@ struct FoxgloveServer::Impl {
   std::thread thread;
   int port = 0;
   std::atomic<bool> flush_posted{false};
+  std::atomic<bool> queued{false};  // a frame was queued since the last FoxgloveServer::flush()
   mutable std::mutex mutex;  // clients, latched
   std::map<Handle, Client, std::owner_less<Handle>> clients;
   // channel -> key -> (ns, payload)
@@ -340,11 +341,15 @@ void FoxgloveServer::publishPerClient(std::uint32_t channel, std::uint64_t ns,
       if (c != channel) continue;
       const ClientStats st{client.queue.dropped(), client.queue.sent(), client.queue.size()};
       client.queue.push({Impl::messageFrame(id, ns, payload(st)), true});
+      impl_->queued = true;
     }
   }
 }
 
-void FoxgloveServer::flush() { impl_->postFlush(); }
+// (A post wakes the server's thread: only when there is something to send.)
+void FoxgloveServer::flush() {
+  if (impl_->queued.exchange(false)) impl_->postFlush();
+}
 
 void FoxgloveServer::broadcastTime(std::uint64_t ns) {
   std::string f;
@@ -352,6 +357,7 @@ void FoxgloveServer::broadcastTime(std::uint64_t ns) {
   putLe(f, ns, 8);
   std::lock_guard<std::mutex> lock(impl_->mutex);
   for (auto& [h, client] : impl_->clients) client.queue.push({f, true});
+  impl_->queued = true;
 }
 
 std::vector<ClientStats> FoxgloveServer::stats() const {

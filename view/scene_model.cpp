@@ -214,6 +214,21 @@ bool SceneModel::world(const WorldDescription& w) {
 }
 
 bool SceneModel::groundTruth(const GroundTruth& g) {
+  if (!takeGroundTruth(g)) return false;
+  updateSeparation();
+  return true;
+}
+
+std::vector<std::uint32_t> SceneModel::fleet(const FleetTruth& f) {
+  std::vector<std::uint32_t> took;
+  for (const GroundTruth& g : f.vehicles()) {
+    if (takeGroundTruth(g)) took.push_back(g.agent_id());
+  }
+  if (!took.empty()) updateSeparation();  // once for the whole tick
+  return took;
+}
+
+bool SceneModel::takeGroundTruth(const GroundTruth& g) {
   Vehicle* v = find(g.agent_id());
   if (v == nullptr || !finite(g.position()) || !finite(g.orientation()) || !std::isfinite(g.header().stamp())) {
     return reject();
@@ -236,7 +251,6 @@ bool SceneModel::groundTruth(const GroundTruth& g) {
     while (v->trail.size() > limits_.trail_points) v->trail.pop_front();
   }
   sim_time_ = std::max(sim_time_, v->stamp);
-  updateSeparation();
   return true;
 }
 

@@ -42,6 +42,8 @@ class SceneModel {
   // Inputs. Each returns false (and counts the sample as rejected) when the sample fails its checks.
   bool world(const WorldDescription& w);
   bool groundTruth(const GroundTruth& g);
+  // Every vehicle of a swarm/fleet sample; the ids it took (each vehicle that failed its checks is rejected).
+  std::vector<std::uint32_t> fleet(const FleetTruth& f);
   bool path(const Path& p);
   bool trajectory(const Trajectory& t);
   bool status(const Status& s);
@@ -100,6 +102,7 @@ class SceneModel {
   bool reject();
   void log(int level, const std::string& name, const std::string& message);
   std::vector<ClosePair> closePairs() const;
+  bool takeGroundTruth(const GroundTruth& g);  // groundTruth() without the separation update
   void updateSeparation();
 
   SceneLimits limits_;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <map>
 #include <thread>
+#include <type_traits>
 
 #include "common/core/wakeup.hpp"
 #include "common/dds/participant.hpp"
@@ -44,17 +45,22 @@ std::uint32_t rawChannel(const std::string& topic) {
   throw std::logic_error("no raw channel for " + topic);
 }
 
-// A reader of one swarm topic with its raw channel.
+// A reader of one swarm topic with its raw channel. Only the topics a viewer should see at once ring the loop's
+// wakeup (the vehicles' positions, the world); the others wait for the next turn of the loop (at most 50 ms:
+// the scenes that show them go out at 5 Hz and 1 Hz).
 template <class T>
 struct Feed {
   using Traits = dds::TopicTraits<T>;
-  Feed(dds::Participant& participant, Wakeup& wakeup)
+  static constexpr bool kRings = std::is_same_v<T, FleetTruth> || std::is_same_v<T, WorldDescription>;
+  // `min_interval_s` > 0: one sample per agent per that much sim time, dropped before it is decoded.
+  Feed(dds::Participant& participant, Wakeup& wakeup, double min_interval_s = 0.0)
       : channel(rawChannel(Traits::kTopic)),
-        reader(std::make_unique<dds::Reader<T>>(participant, options(wakeup))) {}
-  static dds::ReaderOptions options(Wakeup& wakeup) {
+        reader(std::make_unique<dds::Reader<T>>(participant, options(wakeup, min_interval_s))) {}
+  static dds::ReaderOptions options(Wakeup& wakeup, double min_interval_s) {
     dds::ReaderOptions o;
+    o.min_interval_s = min_interval_s;
     o.queue_capacity = 1 << 14;
-    o.wakeup = &wakeup;
+    o.wakeup = kRings ? &wakeup : nullptr;
     o.profile = spy::latched(Traits::kTopic) ? "spy-latched" : "spy";
     return o;
   }
@@ -62,13 +68,16 @@ struct Feed {
   std::unique_ptr<dds::Reader<T>> reader;
 };
 
-// A feed that exists only while `wanted` (a client subscribes to a channel that needs it).
+// A feed that exists only while `wanted` (a client subscribes to a channel that needs it), decimated to one
+// sample per agent per `min_interval_s` of sim time when that is all its subscribers need.
 template <class T>
 struct OnDemand {
   std::unique_ptr<Feed<T>> feed;
-  void want(bool wanted, dds::Participant& participant, Wakeup& wakeup) {
-    if (wanted && !feed) feed = std::make_unique<Feed<T>>(participant, wakeup);
-    if (!wanted && feed) feed.reset();
+  double min_interval_s = 0.0;
+  void want(bool wanted, dds::Participant& participant, Wakeup& wakeup, double interval_s = 0.0) {
+    if (feed && (!wanted || interval_s != min_interval_s)) feed.reset();
+    if (wanted && !feed) feed = std::make_unique<Feed<T>>(participant, wakeup, interval_s);
+    min_interval_s = interval_s;
   }
 };
 
@@ -92,7 +101,7 @@ std::vector<Channel> viewChannels() {
       {"swarm/collision", "swarm::CollisionEvent"}, {"swarm/pose", "swarm::Pose"},
       {"swarm/path", "swarm::Path"},           {"swarm/priority", "swarm::Priority"},
       {"swarm/trajectory", "swarm::Trajectory"}, {"swarm/status", "swarm::Status"},
-      {"swarm/world", "swarm::WorldDescription"}};
+      {"swarm/world", "swarm::WorldDescription"}, {"swarm/fleet", "swarm::FleetTruth"}};
   for (const std::string& topic : spy::swarmTopics()) {
     const std::string& type = types.at(topic);
     out.push_back({rawChannel(topic), topic, type, schemaText(type), spy::latched(topic)});
@@ -107,7 +116,7 @@ struct ViewLink::Impl {
         participant(dds_options.as(dds::kSpyIdentity), "swarm-view"),
         world(participant, wakeup),
         clock(participant, wakeup),
-        ground_truth(participant, wakeup),
+        fleet(participant, wakeup),
         path(participant, wakeup),
         trajectory(participant, wakeup),
         status(participant, wakeup),
@@ -120,17 +129,19 @@ struct ViewLink::Impl {
   dds::Participant participant;
   Feed<WorldDescription> world;
   Feed<Clock> clock;
-  Feed<GroundTruth> ground_truth;
+  Feed<FleetTruth> fleet;
   Feed<Path> path;
   Feed<Trajectory> trajectory;
   Feed<Status> status;
   Feed<CollisionEvent> collision;
+  OnDemand<GroundTruth> ground_truth;  // the vehicles come from swarm/fleet; this is only the raw channel
   OnDemand<LidarScan> lidar;
   OnDemand<Pose> pose;
   OnDemand<Priority> priority;
   OnDemand<ControlCommand> control;
   std::map<std::uint32_t, bool> subscribed;  // by channel, refreshed every loop
-  std::map<std::uint32_t, double> last_tf, last_scan;  // sim time, by agent id
+  double last_tf = -1.0;                      // arrival (steady seconds) of the last /tf's fleet sample
+  std::map<std::uint32_t, double> last_scan;  // sim time, by agent id
   bool vehicles_changed = false, plans_changed = false;
   double last_time_sent = -1.0;  // steady seconds of the last time message
 
@@ -170,7 +181,10 @@ struct ViewLink::Impl {
       if (now && !wanted(c.id)) vehicles_changed = plans_changed = true;
       subscribed[c.id] = now;
     }
-    lidar.want(wanted(kScans) || wanted(rawChannel("swarm/lidar")), participant, wakeup);
+    // The page's scans are decimated by the reader's filter; the raw channel has every scan.
+    const bool raw_lidar = wanted(rawChannel("swarm/lidar"));
+    lidar.want(wanted(kScans) || raw_lidar, participant, wakeup, raw_lidar ? 0.0 : options.scan_period_s);
+    ground_truth.want(wanted(rawChannel("swarm/ground_truth")), participant, wakeup);
     pose.want(wanted(rawChannel("swarm/pose")), participant, wakeup);
     priority.want(wanted(rawChannel("swarm/priority")), participant, wakeup);
     control.want(wanted(rawChannel("swarm/control")), participant, wakeup);
@@ -181,7 +195,7 @@ struct ViewLink::Impl {
       if (!model.world(w)) return;
       spdlog::info("world of '{}': {} agents, {} obstacles", w.scenario(), w.agents().size(), w.obstacles().size());
       server.publish(kWorldScene, 0, model.worldScene().dump(), true);
-      last_tf.clear();
+      last_tf = -1.0;
       last_scan.clear();
       vehicles_changed = plans_changed = true;
     });
@@ -192,24 +206,21 @@ struct ViewLink::Impl {
         server.broadcastTime(nanoseconds(c.header().stamp()));
       }
     });
-    // The vehicles whose transform is due go out together, in one foxglove.FrameTransforms: the world writes
-    // every vehicle's ground truth at each tick, so that is one message per tf period, not one per vehicle.
-    std::vector<std::uint32_t> due;
-    double newest = 0.0;
-    drain(ground_truth, [&](const GroundTruth& g, double) {
-      if (!model.groundTruth(g)) return;
+    // Every vehicle at one tick, in one sample (swarm/fleet, 20 Hz of sim time): one foxglove.FrameTransforms
+    // per tf period, with every vehicle the model took.
+    // per tf period of wall time, with every vehicle the model took (a lockstep run faster than real time sends
+    // no more than a realtime one).
+    drain(fleet, [&](const FleetTruth& f, double arrival) {
+      const std::vector<std::uint32_t> took = model.fleet(f);
+      if (took.empty()) return;
       vehicles_changed = true;
-      const double t = g.header().stamp();
-      const auto last = last_tf.find(g.agent_id());
-      if (last == last_tf.end() || t - last->second >= options.tf_period_s - 1e-9 || t < last->second) {
-        last_tf[g.agent_id()] = t;
-        if (std::find(due.begin(), due.end(), g.agent_id()) == due.end()) due.push_back(g.agent_id());
-        newest = std::max(newest, t);
+      // (a little early counts: the fleet's own period is the tf period in realtime, and arrivals jitter)
+      if (last_tf >= 0 && arrival - last_tf < 0.8 * options.tf_period_s) return;
+      last_tf = arrival;
+      if (wanted(kTransforms)) {
+        server.publish(kTransforms, nanoseconds(f.header().stamp()), model.transforms(took).dump());
       }
     });
-    if (!due.empty() && wanted(kTransforms)) {
-      server.publish(kTransforms, nanoseconds(newest), model.transforms(due).dump());
-    }
     drain(path, [&](const Path& p, double) { plans_changed = model.path(p) || plans_changed; });
     drain(trajectory, [&](const Trajectory& t, double) { plans_changed = model.trajectory(t) || plans_changed; });
     drain(status, [&](const Status& s, double) { vehicles_changed = model.status(s) || vehicles_changed; });
@@ -226,6 +237,7 @@ struct ViewLink::Impl {
         }
       });
     }
+    drainRaw(ground_truth);
     drainRaw(pose);
     drainRaw(priority);
     drainRaw(control);
@@ -264,8 +276,8 @@ ViewLink::~ViewLink() = default;
 
 void ViewLink::run(const std::atomic<bool>& stop) {
   Impl& s = *impl_;
-  // Samples are taken in batches at most every kBatch: a ring per sample (1600 ground truths a second at 16
-  // vehicles) would cost more in wake-ups than in work, and 10 ms is well inside the latency a viewer notices.
+  // Samples are taken in batches at most every kBatch: a ring per sample would cost more in wake-ups than in
+  // work, and 10 ms is well inside the latency a viewer notices. Only swarm/fleet (20 Hz) and swarm/world ring.
   constexpr auto kBatch = std::chrono::milliseconds(10);
   auto next_scene = Steady::now();
   auto next_plan = Steady::now();

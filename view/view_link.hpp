@@ -16,7 +16,7 @@
 namespace swarm::view {
 
 struct ViewOptions {
-  double tf_period_s = 0.05;     // a vehicle's transform at most this often, in sim time (20 Hz)
+  double tf_period_s = 0.05;     // /tf at most this often, in wall time (swarm/fleet comes at 20 Hz of sim time)
   double scan_period_s = 0.5;    // a vehicle's scan on /scans at most this often, in sim time
   double scene_period_s = 0.2;   // /vehicles and /summary, in wall time (the vehicles move with /tf between)
   double plan_period_s = 1.0;    // /plans and /view/client, in wall time

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "agent/mission/reference_file.hpp"
@@ -314,16 +315,14 @@ int main(int argc, char** argv) {
   // Progress from the world's own topics.
   std::unique_ptr<swarm::dds::Participant> participant;
   std::unique_ptr<swarm::dds::Reader<swarm::Clock>> clock_reader;
-  std::unique_ptr<swarm::dds::Reader<swarm::GroundTruth>> truth;
+  std::unique_ptr<swarm::dds::Reader<swarm::FleetTruth>> fleet;  // every vehicle, 20 Hz: not 100 Hz per vehicle
   try {
     swarm::dds::DdsOptions watch = dds.forAgents(sc.agentIds());
     // No shared memory for the watcher: nothing is left behind should the launcher be killed.
     if (watch.profile == "localhost") watch.profile = "localhost-udp";
     participant = std::make_unique<swarm::dds::Participant>(watch.as(swarm::dds::kLauncherIdentity), "swarm-launch");
     clock_reader = std::make_unique<swarm::dds::Reader<swarm::Clock>>(*participant);
-    swarm::dds::ReaderOptions every_vehicle;
-    every_vehicle.partition = swarm::dds::kEveryPartition;
-    truth = std::make_unique<swarm::dds::Reader<swarm::GroundTruth>>(*participant, every_vehicle);
+    fleet = std::make_unique<swarm::dds::Reader<swarm::FleetTruth>>(*participant);
   } catch (const std::exception& e) {
     spdlog::warn("no progress display: {}", e.what());
   }
@@ -364,16 +363,18 @@ int main(int argc, char** argv) {
     if (clock_reader && now - last_print >= std::chrono::milliseconds(tty ? 500 : 5000)) {
       last_print = now;
       if (const auto c = clock_reader->latest(0)) {
-        int at_goal = 0;
-        for (const swarm::AgentSpec& a : sc.agents) {
-          const auto g = truth->latest(a.id);
-          if (g && (swarm::dds::toEigen(g->position()) - a.goal).norm() <= sc.mission.goal_tolerance_m) {
-            ++at_goal;
+        std::set<std::uint32_t> at_goal;  // of the scenario's ids (a NaN position is never within the tolerance)
+        if (const auto f = fleet->latest(0)) {
+          for (const swarm::GroundTruth& g : f->vehicles()) {
+            const swarm::AgentSpec* a = sc.findAgent(g.agent_id());
+            if (a != nullptr && (swarm::dds::toEigen(g.position()) - a->goal).norm() <= sc.mission.goal_tolerance_m) {
+              at_goal.insert(a->id);
+            }
           }
         }
         const double wall = std::chrono::duration<double>(now - wall_start).count();
-        std::printf("%st=%6.1f s  at goal %d/%zu  real-time factor %5.1fx  [%s]%s", tty ? "\r" : "",
-                    c->header().stamp(), at_goal, sc.agents.size(), wall > 0 ? c->header().stamp() / wall : 0.0,
+        std::printf("%st=%6.1f s  at goal %zu/%zu  real-time factor %5.1fx  [%s]%s", tty ? "\r" : "",
+                    c->header().stamp(), at_goal.size(), sc.agents.size(), wall > 0 ? c->header().stamp() / wall : 0.0,
                     c->phase() == swarm::PHASE_WAITING ? "waiting for agents" : clock.c_str(), tty ? "   " : "\n");
         std::fflush(stdout);
       }
@@ -387,7 +388,7 @@ int main(int argc, char** argv) {
   }
   if (viewer) viewer->stop();
   clock_reader.reset();
-  truth.reset();
+  fleet.reset();
   participant.reset();
   // What processes that died abruptly left in shared memory (common/dds/shm_ports.hpp).
   const swarm::dds::ShmRemoved orphans = swarm::dds::removeOrphanedShm(dds.domain);

@@ -310,11 +310,11 @@ fdds::Topic* Participant::topic(const std::string& topic_name, const std::string
   return t;
 }
 
-Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic) {
-  if (options_.agent_ids.empty()) return {};
+Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic, double min_interval_s) {
+  if (options_.agent_ids.empty() && min_interval_s <= 0.0) return {};
   FilteredTopic filtered;
   filtered.refused = std::make_shared<RefusedIds>();
-  const std::string expression = filter_factory_->expressionFor(options_.agent_ids, filtered.refused);
+  const std::string expression = filter_factory_->expressionFor(options_.agent_ids, filtered.refused, min_interval_s);
   std::lock_guard<std::mutex> lock(mutex_);
   const std::string name = topic->get_name() + "|agents-" + std::to_string(++filtered_);
   filtered.topic = participant_->create_contentfilteredtopic(name, topic, expression, {}, kAgentFilterClass);

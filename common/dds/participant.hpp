@@ -82,7 +82,7 @@ class Participant {
     eprosima::fastdds::dds::ContentFilteredTopic* topic = nullptr;
     std::shared_ptr<RefusedIds> refused;
   };
-  FilteredTopic agentFiltered(eprosima::fastdds::dds::Topic* topic);
+  FilteredTopic agentFiltered(eprosima::fastdds::dds::Topic* topic, double min_interval_s = 0.0);
   void deleteFiltered(const FilteredTopic& filtered);
 
   // Whether discovery announced `writer` (remote or in this process) in `partition`, by the exact name. Fast

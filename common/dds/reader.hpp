@@ -53,6 +53,9 @@ struct ReaderOptions {
   std::string profile;                    // data_reader profile; default: the one named after the topic
   WriterPin pin = WriterPin::kAny;        // samples of any other writer are dropped and counted (intruders())
   int wake_channel = 0;                   // the Wakeup channel rung (a loop can wait for one kind of input)
+  // > 0: at most one sample per agent per this much of header.stamp, dropped before it is decoded or stored
+  // (a watcher's decimation; agent_filter.hpp).
+  double min_interval_s = 0.0;
 };
 
 template <class T>
@@ -211,7 +214,7 @@ class Reader {
             const std::string& partition, std::optional<std::uint32_t> key) {
     auto slot = std::make_unique<Slot>(*this, partition, key);
     eprosima::fastdds::dds::Subscriber* subscriber = participant_.subscriber(partition);
-    slot->filtered = participant_.agentFiltered(topic);
+    slot->filtered = participant_.agentFiltered(topic, options_.min_interval_s);
     eprosima::fastdds::dds::TopicDescription* source = topic;
     if (slot->filtered.topic != nullptr) source = slot->filtered.topic;
     slot->reader = subscriber->create_datareader(source, qos, slot.get());

@@ -41,6 +41,7 @@ SKYSWARM_TOPIC(Priority, "swarm/priority", true)
 SKYSWARM_TOPIC(Trajectory, "swarm/trajectory", true)
 SKYSWARM_TOPIC(Status, "swarm/status", true)
 SKYSWARM_TOPIC(WorldDescription, "swarm/world", false)
+SKYSWARM_TOPIC(FleetTruth, "swarm/fleet", false)
 
 #undef SKYSWARM_TOPIC
 
@@ -66,6 +67,7 @@ inline bool withinBounds(const ::swarm::Trajectory& t) { return t.control_points
 inline bool withinBounds(const ::swarm::WorldDescription& w) {
   return w.obstacles().size() <= MAX_OBSTACLES && w.agents().size() <= MAX_AGENTS;
 }
+inline bool withinBounds(const ::swarm::FleetTruth& f) { return f.vehicles().size() <= MAX_AGENTS; }
 
 // The type support every reader and writer registers: the generated one, made safe for samples off the wire.
 // The generated deserialize() lets Fast CDR's BadParamException (a malformed encapsulation) escape, which

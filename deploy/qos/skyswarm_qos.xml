@@ -194,6 +194,25 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- swarm/fleet: every vehicle's ground truth at 20 Hz of sim time, for watchers (the view, the launcher);
+         best effort and volatile: the world never waits for or repairs a sample to a watcher. -->
+    <data_writer profile_name="swarm/fleet">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="swarm/fleet">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>4</max_samples><max_instances>1</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_reader>
+
     <!-- swarm/lidar: ~100 kB per scan (fragmented over UDP, whole over SHM); readers filter to their own key. -->
     <data_writer profile_name="swarm/lidar">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>

@@ -127,6 +127,7 @@ class WorldNode {
         clock_w_(participant_),
         collision_w_(participant_),
         world_w_(participant_),
+        fleet_w_(participant_),
         // Each agent id is its first process's (dds::WriterPin): a second one's samples are dropped and counted.
         // In realtime best effort: a lost command must not hold back the ones after it.
         // Only a well-formed command under a scenario id claims that id (garbage sent before the agent started
@@ -695,6 +696,10 @@ class WorldNode {
   void publishTick(MissionPhase phase) {
     if (phase == PHASE_RUNNING) castScansIfDue();
     const double t = sim_.time();
+    // The watchers' copy (swarm/fleet) every fleet period of sim time, and whenever tick 0 is repeated.
+    const auto fleet_every = static_cast<std::uint64_t>(std::max(1L, std::lround(kFleetPeriodS / sim_.dt())));
+    const bool fleet_due = phase != PHASE_RUNNING || sim_.tick() % fleet_every == 0;
+    fleet_.vehicles().clear();
     for (std::size_t i = 0; i < sim_.vehicleCount(); ++i) {
       const VehicleState s = sim_.state(i);
       GroundTruth g;
@@ -710,6 +715,13 @@ class WorldNode {
       g.state(toIdl(s.mode));
       g.command_stamp(slots_[i].applied_stamp);
       sent(own_[i]->ground_truth.write(g), "swarm/ground_truth");
+      if (fleet_due) fleet_.vehicles().push_back(g);
+    }
+    if (fleet_due) {
+      fleet_.header().stamp(t);
+      fleet_.header().seq(fleet_.header().seq() + 1);
+      fleet_.tick(sim_.tick());
+      sent(fleet_w_.write(fleet_), "swarm/fleet");
     }
     // Scans go out once when cast; while waiting for agents they are repeated for late joiners.
     if (scans_fresh_ || phase == PHASE_WAITING) {
@@ -777,6 +789,9 @@ class WorldNode {
   std::vector<std::unique_ptr<OwnWriters>> own_;  // by agent index
   dds::Writer<CollisionEvent> collision_w_;
   dds::Writer<WorldDescription> world_w_;  // swarm/world, for watchers: written once, latched
+  dds::Writer<FleetTruth> fleet_w_;        // swarm/fleet, for watchers
+  FleetTruth fleet_;                       // its sample, kept to reuse the vehicles' storage
+  static constexpr double kFleetPeriodS = 0.05;
   Wakeup wakeup_;
   dds::Reader<ControlCommand> command_r_;
   std::map<std::uint32_t, std::uint64_t> command_intruders_;  // counted so far, by agent id

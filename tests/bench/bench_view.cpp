@@ -3,9 +3,10 @@
 // core, and at most 20 ms median latency.
 //
 // The load is the world's traffic at 16 vehicles, written by this benchmark on a domain of its own (the forest
-// of forest-3 widened to 16 vehicles): swarm/world once; swarm/clock and swarm/ground_truth at 100 Hz; a scan
-// of 3000 returns per vehicle at 10 Hz; each vehicle's path, trajectory and status at 2 Hz. Every ground truth
-// carries its write time (steady clock) as its stamp, so a client knows each frame's latency. The clients are
+// of forest-3 widened to 16 vehicles): swarm/world once; swarm/clock and swarm/ground_truth at 100 Hz;
+// swarm/fleet (every vehicle's ground truth in one sample) at 20 Hz; a scan of 3000 returns per vehicle at 10 Hz;
+// each vehicle's path, trajectory and status at 2 Hz. Every ground truth carries its write time (steady clock)
+// as its stamp, so a client knows each frame's latency. The clients are
 // in this process too (websocketpp): each subscribes to what the page shows (/world, /vehicles, /plans, /tf,
 // /scans, /events, /summary, /view/client). swarm-view runs as its own process; its CPU is read from /proc.
 #include <websocketpp/client.hpp>
@@ -90,6 +91,7 @@ void publish(int domain, const swarm::Scenario& sc, const std::atomic<bool>& sto
   swarm::dds::Participant p(o, "swarm-world");
   swarm::dds::Writer<swarm::WorldDescription> world(p);
   swarm::dds::Writer<swarm::Clock> clock(p);
+  swarm::dds::Writer<swarm::FleetTruth> fleet(p);
   std::vector<std::unique_ptr<swarm::dds::Writer<swarm::GroundTruth>>> truth;
   std::vector<std::unique_ptr<swarm::dds::Writer<swarm::LidarScan>>> lidar;
   std::vector<std::unique_ptr<swarm::dds::Writer<swarm::Path>>> path;
@@ -114,6 +116,7 @@ void publish(int domain, const swarm::Scenario& sc, const std::atomic<bool>& sto
     c.tick(tick);
     c.phase(swarm::PHASE_RUNNING);
     clock.write(c);
+    swarm::FleetTruth f;
     for (std::size_t i = 0; i < sc.agents.size(); ++i) {
       const swarm::AgentSpec& a = sc.agents[i];
       const double x = a.start.x() + std::fmod(0.8 * t, 40.0);
@@ -125,6 +128,7 @@ void publish(int domain, const swarm::Scenario& sc, const std::atomic<bool>& sto
       g.orientation().w(1.0);
       g.state(swarm::VEHICLE_FLYING);
       truth[i]->write(g);
+      f.vehicles().push_back(g);
       if (tick % 10 == i % 10) {
         swarm::LidarScan s;
         s.agent_id(a.id);
@@ -166,6 +170,12 @@ void publish(int domain, const swarm::Scenario& sc, const std::atomic<bool>& sto
         st.detail("following the trajectory");
         status[i]->write(st);
       }
+    }
+    if (tick % 5 == 0) {
+      f.header().stamp(steadyNow());
+      f.header().seq(tick / 5);
+      f.tick(tick);
+      fleet.write(f);
     }
     next += std::chrono::milliseconds(10);
     std::this_thread::sleep_until(next);
@@ -250,7 +260,7 @@ struct Row {
 };
 
 Row measure(int clients, bool scans, const std::string& profile) {
-  const int domain = swarm::dds::claimFreeDomain(200, 232);
+  const int domain = swarm::dds::claimFreeDomain(200, 229);  // (above 229 the ports of 67 participants pass 65535)
   const swarm::Scenario sc = sixteen();
   swarm::ChildProcess::Options o;
   o.capture_stdout = true;
@@ -308,8 +318,8 @@ Row measure(int clients, bool scans, const std::string& profile) {
 int main() {
   // The bridge's default profile under swarm-launch --view (UDP: a killed viewer leaves no shared memory).
   const char* profile = std::getenv("VIEW_PROFILE") != nullptr ? std::getenv("VIEW_PROFILE") : "localhost-udp";
-  std::printf("swarm-view at %d vehicles (ground truth 100 Hz, scans 10 Hz, plans 2 Hz each; profile %s), %.0f s "
-              "per row\n",
+  std::printf("swarm-view at %d vehicles (ground truth 100 Hz, fleet 20 Hz, scans 10 Hz, plans 2 Hz each; profile "
+              "%s), %.0f s per row\n",
               kVehicles, profile, kSeconds);
   std::printf("%8s %6s %12s %14s %11s %11s %10s %10s\n", "clients", "scans", "CPU [%core]", "latency median",
               "p95 [ms]", "max [ms]", "frames", "tf frames");
@@ -321,7 +331,7 @@ int main() {
                 static_cast<unsigned long long>(r.tf_frames));
     std::fflush(stdout);
   }
-  std::printf("targets: CPU <= 5 %% of a core, latency median <= 20 ms (from the ground truth's write to the frame);\n"
+  std::printf("targets: CPU <= 5 %% of a core, latency median <= 20 ms (from swarm/fleet's write to the /tf frame);\n"
               "a client is the page: /world /vehicles /plans /tf /events /summary /view/client, and /scans when "
               "its box is ticked\n");
   return 0;

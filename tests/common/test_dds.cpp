@@ -13,6 +13,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -21,6 +22,8 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/core/LoanableSequence.hpp>
+#include <fastdds/dds/topic/IContentFilter.hpp>
 
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
@@ -324,6 +327,85 @@ TEST(Dds, IdsBeyondTheScenarioAreRefusedAndCountedAndDoNotStarveTheRealOnes) {
   EXPECT_EQ(unknown.count(100), 1u);
   EXPECT_EQ(unknown.at(139), 1u);
   EXPECT_EQ(reader.foreign(), (std::map<std::uint32_t, std::uint64_t>{{2, 1}})) << "dropped, counted, by its id";
+}
+
+// A watcher that asks for it (ReaderOptions::min_interval_s) gets one sample per agent per interval of
+// header.stamp, chosen by the same filter before the sample is decoded or stored; a stamp that goes back (a
+// new mission on the domain) starts again.
+TEST(Dds, AWatchersReaderTakesOneSamplePerAgentPerIntervalOfItsStamps) {
+  const dds::DdsOptions options = testOptions();
+  dds::Participant watcher(options, "test_dds_watcher");
+  Wakeup wakeup;
+  dds::ReaderOptions every_half_second{1024, std::nullopt, dds::kEveryPartition, &wakeup, "", ""};
+  every_half_second.min_interval_s = 0.5;
+  dds::Reader<Pose> reader(watcher, every_half_second);
+  dds::Participant writer_participant(options, "test_dds_poses");
+  dds::Writer<Pose> one(writer_participant, 1);
+  dds::Writer<Pose> two(writer_participant, 2);
+  ASSERT_TRUE(wakeup.waitFor([&] { return one.matchedReaders() >= 1 && two.matchedReaders() >= 1; }, 20s));
+  std::uint64_t seq = 0;
+  const auto write = [&](dds::Writer<Pose>& w, std::uint32_t id, double stamp) {
+    Pose p = makePose(id, ++seq);
+    p.header().stamp(stamp);
+    ASSERT_TRUE(w.write(p));
+    std::this_thread::sleep_for(2ms);
+  };
+  for (int k = 0; k <= 10; ++k) {
+    write(one, 1, 0.1 * k);
+    write(two, 2, 0.1 * k);
+  }
+  write(one, 1, 0.2);  // back in time
+  std::map<std::uint32_t, std::vector<double>> stamps;
+  const auto taken = [&] {
+    for (auto& r : reader.takeReceived()) stamps[r.sample.agent_id()].push_back(r.sample.header().stamp());
+    return stamps[1].size() >= 4 && stamps[2].size() >= 3;
+  };
+  ASSERT_TRUE(wakeup.waitFor(taken, 20s)) << stamps[1].size() << " and " << stamps[2].size() << " samples";
+  std::this_thread::sleep_for(200ms);
+  taken();
+  EXPECT_EQ(stamps[1], (std::vector<double>{0.0, 0.5, 0.1 * 10, 0.2}));
+  EXPECT_EQ(stamps[2], (std::vector<double>{0.0, 0.5, 0.1 * 10}));
+  EXPECT_TRUE(reader.unknownIds().empty()) << "a decimated sample is not an unknown id";
+}
+
+// Every filter runs in its reader's process: another participant's factory (a writer's, which Fast DDS asks
+// to filter for the reader when it registered the same class) declines the reader's expression.
+TEST(Dds, OnlyTheReadersOwnFactoryMakesItsFilter) {
+  dds::AgentFilterFactory reader_side, writer_side;
+  const std::string expression = reader_side.expressionFor({1, 2}, std::make_shared<dds::RefusedIds>(), 0.5);
+  // The writer's participant has readers of its own, numbered as the reader's are.
+  (void)writer_side.expressionFor({1, 2}, std::make_shared<dds::RefusedIds>(), 0.0);
+  eprosima::fastdds::dds::IContentFilter* filter = nullptr;
+  const eprosima::fastdds::dds::LoanableSequence<const char*> no_parameters;
+  EXPECT_EQ(writer_side.create_content_filter(dds::kAgentFilterClass, "swarm::Pose", nullptr, expression.c_str(),
+                                              no_parameters, filter),
+            ReturnCode_t::RETCODE_BAD_PARAMETER);
+  EXPECT_EQ(filter, nullptr);
+  ASSERT_EQ(reader_side.create_content_filter(dds::kAgentFilterClass, "swarm::Pose", nullptr, expression.c_str(),
+                                              no_parameters, filter),
+            ReturnCode_t::RETCODE_OK);
+  ASSERT_NE(filter, nullptr);
+  reader_side.delete_content_filter(dds::kAgentFilterClass, filter);
+}
+
+// The agent id and the stamp, read from a sample's first bytes as it travels (both byte orders).
+TEST(Dds, TheAgentIdAndStampAreReadFromTheSerializedSample) {
+  Pose p = makePose(7, 3);
+  p.header().stamp(12.25);
+  dds::TopicTraits<Pose>::PubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&p)());
+  ASSERT_TRUE(type.serialize(&p, &payload));
+  EXPECT_EQ(dds::serializedAgentId(payload.data, payload.length), std::optional<std::uint32_t>(7));
+  EXPECT_EQ(dds::serializedStamp(payload.data, payload.length), std::optional<double>(12.25));
+  // The same sample in big-endian CDR.
+  std::vector<unsigned char> big = {0x00, 0x00, 0x00, 0x00, 0, 0, 0, 7, 0, 0, 0, 0};
+  double stamp = 12.25;
+  unsigned char bytes[8];
+  std::memcpy(bytes, &stamp, 8);
+  for (int i = 7; i >= 0; --i) big.push_back(bytes[i]);
+  EXPECT_EQ(dds::serializedAgentId(big.data(), big.size()), std::optional<std::uint32_t>(7));
+  EXPECT_EQ(dds::serializedStamp(big.data(), big.size()), std::optional<double>(12.25));
+  EXPECT_FALSE(dds::serializedStamp(big.data(), 12).has_value());  // too short
 }
 
 // Discovery announces every DataReader to every participant, so a process reads an agent topic with one

@@ -206,10 +206,10 @@ TEST(Security, AgentTwosCredentialsCannotPublishAsAgentThree) {
   EXPECT_GT(poses.foreign()[3], 0u);
 }
 
-// The world description (swarm/world) is the truth the agents must not have: no agent's permissions list it,
-// so an agent cannot even make a reader of it; the world writes it and a watcher (the spy's identity, which
-// swarm-view uses) reads it.
-TEST(Security, NoAgentMayReadTheWorldDescriptionButTheWorldWritesItAndAWatcherReadsIt) {
+// The world description (swarm/world) and every vehicle's ground truth (swarm/fleet) are the truth the agents
+// must not have: no agent's permissions list them, so an agent cannot even make a reader of them; the world
+// writes them and the watchers read them (the spy's identity, which swarm-view uses, and the launcher's).
+TEST(Security, NoAgentMayReadTheWatchersTruthButTheWorldWritesItAndTheWatchersReadIt) {
   const int domain = test::claimDomain();
   dds::Participant agent(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2");
   try {
@@ -218,17 +218,36 @@ TEST(Security, NoAgentMayReadTheWorldDescriptionButTheWorldWritesItAndAWatcherRe
   } catch (const dds::DdsError& e) {
     EXPECT_NE(std::string(e.what()).find("permissions"), std::string::npos) << e.what();
   }
+  try {
+    dds::Reader<FleetTruth> peek(agent);
+    ADD_FAILURE() << "agent 2 got a reader of swarm/fleet";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("permissions"), std::string::npos) << e.what();
+  }
   dds::Participant world(secureOptions(domain, dds::kWorldIdentity), "swarm-world");
   dds::Writer<WorldDescription> writer(world);
+  dds::Writer<FleetTruth> fleet_writer(world);
   Wakeup wakeup;
   dds::Participant spy(secureOptions(domain, dds::kSpyIdentity), "swarm-view");
   dds::Reader<WorldDescription> reader(spy, {0, std::nullopt, "", &wakeup, "", "spy-latched"});
+  dds::Participant launcher(secureOptions(domain, dds::kLauncherIdentity), "swarm-launch");
+  dds::Reader<FleetTruth> fleet_reader(launcher, {0, std::nullopt, "", &wakeup, "", ""});
   WorldDescription d;
   d.scenario("the truth");
   d.header().seq(1);
   ASSERT_TRUE(writer.write(d));
   ASSERT_TRUE(wakeup.waitFor([&] { return reader.latest(0).has_value(); }, 30s));
   EXPECT_EQ(reader.latest(0)->scenario(), "the truth");
+  // Best effort and volatile: written until it arrives.
+  FleetTruth f;
+  f.vehicles().resize(3);
+  for (std::uint64_t seq = 1; seq <= 300 && !fleet_reader.latest(0); ++seq) {
+    f.header().seq(seq);
+    ASSERT_TRUE(fleet_writer.write(f));
+    wakeup.waitFor([&] { return fleet_reader.latest(0).has_value(); }, 100ms);
+  }
+  ASSERT_TRUE(fleet_reader.latest(0).has_value());
+  EXPECT_EQ(fleet_reader.latest(0)->vehicles().size(), 3u);
 }
 
 // What Participant's constructor says about bad credentials (std::invalid_argument: bad input).

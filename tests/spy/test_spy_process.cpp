@@ -144,6 +144,7 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
     const SpyRun r = finish(after);
     EXPECT_EQ(r.exit, 0) << r.text();
     EXPECT_NE(lineOf(r, "swarm/world").find("swarm::WorldDescription"), std::string::npos) << r.text();
+    EXPECT_NE(lineOf(r, "swarm/fleet").find("swarm::FleetTruth"), std::string::npos) << r.text();
     EXPECT_NE(r.text().find("swarm/clock"), std::string::npos) << r.text();
   }
   std::istringstream pose_row(lineOf(topics, "swarm/pose"));

@@ -114,6 +114,27 @@ TEST(SceneModel, APairCloserThanDuavIsHighlightedAndTheMinimumSeparationKept) {
   EXPECT_NEAR(m.summary()["min_separation"].get<double>(), 0.6, 1e-12);
 }
 
+// swarm/fleet: every vehicle at one tick in one sample. The good vehicles are taken, a bad one is rejected
+// alone, and the separation is that of the whole tick.
+TEST(SceneModel, AFleetSampleMovesEveryVehicleItCarriesAndRejectsOnlyItsBadOnes) {
+  SceneModel m;
+  m.world(world());
+  FleetTruth f;
+  f.header().stamp(2.0);
+  f.vehicles({truth(1, 2.0, 0, 0), truth(2, 2.0, 0.7, 0), truth(7, 2.0, 3, 3),
+              truth(3, 2.0, std::numeric_limits<double>::quiet_NaN(), 0)});
+  EXPECT_EQ(m.fleet(f), (std::vector<std::uint32_t>{1, 2}));
+  EXPECT_EQ(m.rejected(), 2u);  // agent 7 is not in the world; agent 3's position is not a number
+  EXPECT_DOUBLE_EQ(m.simTime(), 2.0);
+  EXPECT_NEAR(m.summary()["min_separation"].get<double>(), 0.7, 1e-12);
+  ASSERT_EQ(m.summary()["close_pairs"].size(), 1u);
+  const json tf = m.transforms(m.fleet(f));
+  ASSERT_EQ(tf["transforms"].size(), 2u);
+  EXPECT_EQ(tf["transforms"][1]["child_frame_id"], "agent_2");
+  EXPECT_DOUBLE_EQ(tf["transforms"][1]["translation"]["x"], 0.7);
+  EXPECT_TRUE(m.transform(3)["transforms"].empty());
+}
+
 TEST(SceneModel, BadSamplesAreDroppedCountedAndNeverDrawn) {
   SceneModel m;
   EXPECT_FALSE(m.groundTruth(truth(1, 1.0, 0, 0)));  // before the world: no agent is known
