@@ -35,6 +35,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(zstd REQUIRED)  # the recorder's MCAP chunks
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 # Data the binaries find relative to themselves (common/core/paths.hpp): <prefix>/share/skyswarm, laid out the

@@ -20,3 +20,8 @@ skyswarm_library(swarm_dds
     dds/agent_filter.cpp
     dds/security.cpp
   DEPS swarm_common swarm_idl fastrtps fastcdr CLI11::CLI11 OpenSSL::Crypto)
+
+# MCAP files (recording, playback, replay): the file format only, no DDS.
+skyswarm_library(swarm_record
+  SOURCES record/mcap.cpp
+  DEPS zstd::libzstd_shared)

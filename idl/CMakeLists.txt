@@ -31,7 +31,20 @@ add_custom_command(
   COMMENT "fastddsgen ${IDL_FILES}"
   VERBATIM)
 
-add_library(swarm_idl STATIC ${GEN_SOURCES} ${GEN_HEADERS})
+# Every type in one IDL text (idl/idl_text.hpp), for the omgidl schemas of recordings.
+set(IDL_SOURCES)
+foreach(idl ${IDL_FILES})
+  list(APPEND IDL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${idl})
+endforeach()
+add_custom_command(
+  OUTPUT ${GEN_DIR}/idl_text.hpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${GEN_DIR}/idl_text.hpp "-DSOURCES=${IDL_SOURCES}" -P
+          ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
+  DEPENDS ${IDL_FILES} embed_idl.cmake
+  COMMENT "embedding ${IDL_FILES}"
+  VERBATIM)
+
+add_library(swarm_idl STATIC ${GEN_SOURCES} ${GEN_HEADERS} ${GEN_DIR}/idl_text.hpp)
 # Consumers include "idl/world.h"; the generated files include each other by bare name.
 target_include_directories(swarm_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated ${GEN_DIR})
 target_link_libraries(swarm_idl PUBLIC fastrtps fastcdr)

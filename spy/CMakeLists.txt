@@ -9,4 +9,15 @@ skyswarm_library(swarm_spy_node
   SOURCES spy_node.cpp
   DEPS swarm_spy_model swarm_dds swarm_common)
 
-skyswarm_executable(swarm-spy SOURCES main.cpp DEPS swarm_spy_node swarm_dds CLI11::CLI11)
+# The recorder's file side (MCAP), free of DDS. The build's commit goes into every recording (at configure time).
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE SKYSWARM_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SKYSWARM_COMMIT)
+  set(SKYSWARM_COMMIT unknown)
+endif()
+skyswarm_library(swarm_spy_record
+  SOURCES recorder.cpp
+  DEPS swarm_record swarm_idl)
+target_compile_definitions(swarm_spy_record PRIVATE SKYSWARM_COMMIT="${SKYSWARM_COMMIT}")
+
+skyswarm_executable(swarm-spy SOURCES main.cpp DEPS swarm_spy_node swarm_spy_record swarm_dds CLI11::CLI11)

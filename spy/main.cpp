@@ -6,16 +6,22 @@
 //   swarm-spy echo TOPIC              samples as YAML (or --json lines); --agent K --count N --field a.b --full
 //   swarm-spy hz TOPIC / bw TOPIC     rate / bandwidth per agent and in total
 //   swarm-spy info TOPIC [-v]         every endpoint with its QoS
+//   swarm-spy record [--out F.mcap]   every topic to MCAP until Ctrl-C; --topics T.. --no-scans --duration S
+//                                     --scenario FILE (attached, for replay)
+//   swarm-spy play FILE.mcap          write a recording back onto the domain; --rate R, --wait S
 // Common options, before or after the verb: --domain N (or SWARM_DOMAIN), --qos-profile (default localhost-udp:
 // no shared memory, so a killed spy leaves nothing behind), --qos-file. Exit status: 0, 1 when nothing arrived within --timeout, 2
 // on bad arguments or a DDS error.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
@@ -24,6 +30,8 @@
 #include "common/dds/options.hpp"
 #include "common/dds/participant.hpp"
 #include "spy/spy_model.hpp"
+#include "common/record/mcap.hpp"
+#include "spy/recorder.hpp"
 #include "spy/spy_node.hpp"
 
 namespace {
@@ -54,6 +62,115 @@ bool knownTopic(const std::string& topic) {
     if (t == topic) return true;
   }
   return false;
+}
+
+// swarm-spy record: every chosen topic's samples, in CDR, into an MCAP file (spy/recorder.hpp).
+int recordMission(swarm::spy::Spy& spy, const swarm::dds::DdsOptions& options, const std::string& out,
+                  std::vector<std::string> topics, bool no_scans, std::optional<double> duration,
+                  const std::string& scenario_file) {
+  if (topics.empty()) topics = swarm::spy::swarmTopics();
+  if (no_scans) topics.erase(std::remove(topics.begin(), topics.end(), "swarm/lidar"), topics.end());
+  swarm::spy::RecordingInfo info;
+  info.qos_profile = options.profile;
+  info.domain = options.domain;
+  if (!scenario_file.empty()) {
+    std::ifstream in(scenario_file);
+    info.scenario_yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    info.scenario_name = "scenario.yaml";
+  }
+  std::unique_ptr<swarm::spy::Recorder> made;
+  try {
+    made = std::make_unique<swarm::spy::Recorder>(out, info);
+  } catch (const std::runtime_error& e) {  // --out names a file that cannot be made: bad input
+    std::fprintf(stderr, "swarm-spy: --out %s\n", e.what());
+    return 2;
+  }
+  swarm::spy::Recorder& recorder = *made;
+  std::vector<std::pair<std::string, std::unique_ptr<swarm::spy::Stream>>> streams;
+  for (const std::string& t : topics) streams.emplace_back(t, spy.open(t, true, swarm::spy::Content::kCdr));
+  // Arrivals are on the steady clock; log times on the system clock.
+  const auto system0 = std::chrono::system_clock::now();
+  const double steady0 = steadySeconds(Clock::now());
+  const auto systemNs = [&](double arrival) {
+    return static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(system0.time_since_epoch()).count() +
+        static_cast<std::int64_t>((arrival - steady0) * 1e9));
+  };
+  const auto drain = [&] {
+    for (auto& [name, stream] : streams) {
+      stream->take([&, &n = name, &st = *stream](swarm::spy::Sample&& s) { recorder.add(n, st, s, systemNs(s.arrival)); });
+    }
+  };
+  // On stdout: the line a launcher waits for.
+  std::printf("swarm-spy: recording %zu topics on domain %d to %s (Ctrl-C ends it)\n", topics.size(), options.domain,
+              out.c_str());
+  std::fflush(stdout);
+  runFor(spy, duration.value_or(1e12), drain);
+  drain();
+  recorder.close();
+  std::fprintf(stderr, "swarm-spy: %llu messages in %s\n", static_cast<unsigned long long>(recorder.messages()),
+               out.c_str());
+  return 0;
+}
+
+// swarm-spy play: a recording's samples written back onto a domain at their recorded pace (times `rate`).
+// Exit 2 for a file that is not a readable recording.
+int playRecording(const swarm::dds::DdsOptions& options, const std::string& file, double rate, double wait_s) {
+  std::unique_ptr<swarm::record::McapReader> reader;
+  try {
+    reader = std::make_unique<swarm::record::McapReader>(file);
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "swarm-spy: %s\n", e.what());
+    return 2;
+  }
+  const swarm::record::McapSummary& summary = reader->summary();
+  if (!summary.complete) std::fprintf(stderr, "swarm-spy: %s: %s; playing what is there\n", file.c_str(), summary.problem.c_str());
+  swarm::spy::Publisher publisher(options);
+  // Every writer first, and a moment for readers to match them: no sample goes out before they can take it.
+  for (const auto& [id, c] : summary.channels) {
+    if (!knownTopic(c.topic) || c.message_encoding != "cdr") {
+      std::fprintf(stderr, "swarm-spy: %s: channel %u (%s, %s) is not a swarm topic in CDR\n", file.c_str(), id,
+                   c.topic.c_str(), c.message_encoding.c_str());
+      return 2;
+    }
+    const auto agent = c.metadata.find("agent_id");
+    std::uint32_t agent_id = 0;
+    if (agent != c.metadata.end()) {
+      char* end = nullptr;
+      const unsigned long v = std::strtoul(agent->second.c_str(), &end, 10);
+      if (agent->second.empty() || *end != '\0' || v > 0xFFFFFFFFul) {
+        std::fprintf(stderr, "swarm-spy: %s: channel %u (%s): agent_id '%s' is not an agent id\n", file.c_str(), id,
+                     c.topic.c_str(), agent->second.c_str());
+        return 2;
+      }
+      agent_id = static_cast<std::uint32_t>(v);
+    }
+    publisher.prepare(c.topic, agent_id);
+  }
+  std::printf("swarm-spy: playing %s (%llu messages) on domain %d at %gx\n", file.c_str(),
+              static_cast<unsigned long long>(summary.statistics.message_count), options.domain, rate);
+  std::fflush(stdout);
+  std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
+  const auto wall0 = Clock::now();
+  std::optional<std::uint64_t> first;
+  std::uint64_t played = 0, refused = 0;
+  reader->forEachMessage([&](const swarm::record::McapMessage& m) {
+    if (g_stop) return;
+    if (!first) first = m.log_time;
+    const auto due = wall0 + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(static_cast<double>(m.log_time - std::min(m.log_time, *first)) * 1e-9 / rate));
+    std::this_thread::sleep_until(due);
+    const std::string& topic = summary.channels.at(m.channel_id).topic;
+    if (publisher.write(topic, m.data)) {
+      ++played;
+    } else {
+      ++refused;
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));  // the last samples reach their readers
+  std::fprintf(stderr, "swarm-spy: played %llu messages%s\n", static_cast<unsigned long long>(played),
+               refused > 0 ? (", " + std::to_string(refused) + " did not decode or were refused").c_str() : "");
+  return refused > 0 ? 1 : 0;
 }
 
 }  // namespace
@@ -107,6 +224,27 @@ int main(int argc, char** argv) {
   info->add_flag("-v,--verbose", verbose, "with GUIDs and locators");
   info->add_option("--duration", discovery_s, "listen this long before printing [s]")->check(CLI::PositiveNumber);
 
+  std::string out = "recording.mcap", scenario_file;
+  std::vector<std::string> record_topics;
+  bool no_scans = false;
+  auto* record = app.add_subcommand("record", "write every topic (or --topics) to an MCAP file until Ctrl-C or --duration");
+  record->add_option("--out", out, "the MCAP file (replaced)");
+  record->add_option("--topics", record_topics, "only these topics (default: every swarm topic)");
+  record->add_flag("--no-scans", no_scans, "leave swarm/lidar out (most of a recording's size)");
+  record->add_option("--duration", duration, "stop after this long [s]")->check(CLI::PositiveNumber);
+  record->add_option("--scenario", scenario_file, "attach this scenario file (what replay needs)")
+      ->check(CLI::ExistingFile);
+
+  std::string play_file;
+  double rate = 1.0, wait_s = 1.0;
+  auto* play = app.add_subcommand("play", "write a recording's samples back onto the domain at their recorded pace");
+  play->add_option("file", play_file, "an MCAP recording (swarm-spy record, swarm-launch --record)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  play->add_option("--rate", rate, "times the recorded pace")->check(CLI::PositiveNumber);
+  play->add_option("--wait", wait_s, "before the first sample and after the last, for readers to match [s]")
+      ->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -114,6 +252,9 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  for (const std::string& t : record_topics) {
+    if (!knownTopic(t)) topic = t;  // refused below, with the list
+  }
   if (!topic.empty() && !knownTopic(topic)) {
     std::string known;
     for (const std::string& t : swarm::spy::swarmTopics()) known += " " + t;
@@ -123,6 +264,7 @@ int main(int argc, char** argv) {
 
   try {
     swarm::dds::DdsOptions options = dds_flags.finish();
+    if (*play) return playRecording(options, play_file, rate, wait_s);
     options.super_client = true;  // through a discovery server, learn every endpoint (not only our matches)
     swarm::spy::Spy spy(options);
 
@@ -168,6 +310,7 @@ int main(int argc, char** argv) {
       std::cout << swarm::spy::topicsTable(swarm::spy::summarizeTopics(spy.endpoints(), rates)) << std::flush;
       return 0;
     }
+    if (*record) return recordMission(spy, options, out, record_topics, no_scans, duration, scenario_file);
     if (*info) {
       runFor(spy, discovery_s, [] {});
       std::cout << swarm::spy::infoText(topic, spy.endpoints(), verbose) << std::flush;

@@ -18,6 +18,7 @@
 
 #include "common/dds/participant.hpp"
 #include "common/dds/reader.hpp"
+#include "common/dds/writer.hpp"
 #include "common/dds/topics.hpp"
 #include "spy/idl_json.hpp"
 
@@ -86,20 +87,28 @@ namespace {
 template <class T>
 class TypedStream : public Stream {
  public:
-  TypedStream(dds::Participant& participant, Wakeup* wakeup, bool history)
-      : reader_(participant, options(wakeup, history)) {}
+  TypedStream(dds::Participant& participant, Wakeup* wakeup, bool history, Content content)
+      : content_(content), reader_(participant, options(wakeup, history)) {}
 
   void take(const std::function<void(Sample&&)>& on) override {
     for (auto& r : reader_.takeReceived()) {
       Sample out;
       out.arrival = r.arrival;
+      out.source_ns = r.source_ns;
+      out.stamp = r.sample.header().stamp();
       out.writer = text(r.writer);
       out.agent_id = r.sample.agent_id();
-      out.bytes = serializedSize(r.sample);
-      out.value = toJson(r.sample);
+      out.cdr = serialized(r.sample);
+      out.bytes = out.cdr.size();
+      if (content_ == Content::kJson) {
+        out.value = toJson(r.sample);
+        out.cdr.clear();
+      }
       on(std::move(out));
     }
   }
+  std::string typeName() const override { return Traits::kTypeName; }
+  bool perAgent() const override { return Traits::kPerAgent; }
 
  private:
   using Traits = dds::TopicTraits<T>;
@@ -111,10 +120,12 @@ class TypedStream : public Stream {
     // A vehicle's data is read in every agent's partition (kEveryPartition: the spy knows no scenario).
     return o;
   }
-  std::size_t serializedSize(T& s) {
+  std::vector<std::uint8_t> serialized(T& s) {
     rtps::SerializedPayload_t payload(type_.getSerializedSizeProvider(&s)());
-    return type_.serialize(&s, &payload) ? payload.length : 0;
+    if (!type_.serialize(&s, &payload)) return {};
+    return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
   }
+  Content content_;
   typename Traits::PubSubType type_;
   dds::Reader<T> reader_;
 };
@@ -290,8 +301,88 @@ std::unique_ptr<Stream> SwarmTypes<Types...>::open(const std::string& topic, Arg
   return stream;
 }
 
-std::unique_ptr<Stream> Spy::open(const std::string& topic, bool history) {
-  if (auto stream = AllTypes::open(topic, *participant_, &wakeup_, history)) return stream;
+namespace {
+
+// The writers of one type, by agent id, made as samples need them.
+class TypedWriters {
+ public:
+  virtual ~TypedWriters() = default;
+  virtual void prepare(dds::Participant& participant, std::uint32_t agent_id) = 0;
+  virtual bool write(dds::Participant& participant, const std::vector<std::uint8_t>& cdr) = 0;
+};
+
+template <class T>
+class TypedWritersOf final : public TypedWriters {
+ public:
+  bool write(dds::Participant& participant, const std::vector<std::uint8_t>& cdr) override {
+    rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
+    std::copy(cdr.begin(), cdr.end(), payload.data);
+    payload.length = static_cast<std::uint32_t>(cdr.size());
+    T sample;
+    if (!type_.deserialize(&payload, &sample)) return false;
+    return writer(participant, sample.agent_id()).write(sample);
+  }
+  void prepare(dds::Participant& participant, std::uint32_t agent_id) override { writer(participant, agent_id); }
+
+ private:
+  dds::Writer<T>& writer(dds::Participant& participant, std::uint32_t id) {
+    auto it = writers_.find(id);
+    if (it == writers_.end()) {
+      std::unique_ptr<dds::Writer<T>> w;
+      if constexpr (dds::TopicTraits<T>::kPerAgent) {
+        w = std::make_unique<dds::Writer<T>>(participant, id);
+      } else {
+        w = std::make_unique<dds::Writer<T>>(participant);
+      }
+      it = writers_.emplace(id, std::move(w)).first;
+    }
+    return *it->second;
+  }
+  dds::CheckedType<T> type_;
+  std::map<std::uint32_t, std::unique_ptr<dds::Writer<T>>> writers_;
+};
+
+template <class... Types>
+std::unique_ptr<TypedWriters> writersOf(const std::string& topic, SwarmTypes<Types...>*) {
+  std::unique_ptr<TypedWriters> w;
+  ((w == nullptr && topic == dds::TopicTraits<Types>::kTopic ? void(w = std::make_unique<TypedWritersOf<Types>>())
+                                                              : void()),
+   ...);
+  return w;
+}
+
+}  // namespace
+
+struct Publisher::Impl {
+  explicit Impl(const dds::DdsOptions& options) : participant(options, "swarm-spy-play") {}
+  TypedWriters& of(const std::string& topic);
+  dds::Participant participant;
+  std::map<std::string, std::unique_ptr<TypedWriters>> writers;  // by topic
+};
+
+Publisher::Publisher(const dds::DdsOptions& options) : impl_(std::make_unique<Impl>(options)) {}
+Publisher::~Publisher() = default;
+
+TypedWriters& Publisher::Impl::of(const std::string& topic) {
+  auto it = writers.find(topic);
+  if (it == writers.end()) {
+    auto w = writersOf(topic, static_cast<AllTypes*>(nullptr));
+    if (!w) throw std::invalid_argument("unknown topic '" + topic + "'");
+    it = writers.emplace(topic, std::move(w)).first;
+  }
+  return *it->second;
+}
+
+void Publisher::prepare(const std::string& topic, std::uint32_t agent_id) {
+  impl_->of(topic).prepare(impl_->participant, agent_id);
+}
+
+bool Publisher::write(const std::string& topic, const std::vector<std::uint8_t>& cdr) {
+  return impl_->of(topic).write(impl_->participant, cdr);
+}
+
+std::unique_ptr<Stream> Spy::open(const std::string& topic, bool history, Content content) {
+  if (auto stream = AllTypes::open(topic, *participant_, &wakeup_, history, content)) return stream;
   std::string known;
   for (const std::string& t : swarmTopics()) known += (known.empty() ? "" : ", ") + t;
   throw std::invalid_argument("unknown topic '" + topic + "' (the swarm's topics: " + known + ")");

@@ -32,13 +32,21 @@ const std::vector<std::string>& swarmTopics();
 // (QoS profile "spy-latched"), the others best effort and volatile ("spy"), so that no writer waits for it.
 bool latched(const std::string& topic);
 
+// What a stream hands over of each sample: its content as JSON (echo), or as it travelled, in CDR (record).
+enum class Content { kJson, kCdr };
+
 // A received sample: its agent_id, its serialized size, when it arrived, its content.
 struct Sample {
   std::uint32_t agent_id = 0;
   std::size_t bytes = 0;
-  double arrival = 0.0;  // steady clock, seconds since its epoch
-  std::string writer;    // GUID prefix (hex) of the participant that wrote it
-  nlohmann::json value;
+  double arrival = 0.0;        // steady clock, seconds since its epoch
+  std::int64_t source_ns = 0;  // DDS source timestamp: the writer's clock when it wrote the sample
+  double stamp = 0.0;          // header.stamp (sim time)
+  std::string writer;          // GUID prefix (hex) of the participant that wrote it
+  nlohmann::json value;        // Content::kJson
+  // Content::kCdr: the sample serialized by its type support, encapsulation header first. The swarm's types
+  // are final and plain CDR, so these are the bytes the writer sent.
+  std::vector<std::uint8_t> cdr;
 };
 
 // Samples of one topic, as they arrive.
@@ -47,6 +55,8 @@ class Stream {
   virtual ~Stream() = default;
   // Hands every sample that arrived since the last call to `on`, oldest first.
   virtual void take(const std::function<void(Sample&&)>& on) = 0;
+  virtual std::string typeName() const = 0;  // e.g. swarm::Pose
+  virtual bool perAgent() const = 0;         // written in its agent's partition
 };
 
 class Spy {
@@ -64,7 +74,7 @@ class Spy {
   // `history`, a topic whose writers keep their last samples for late joiners hands them over at once (the
   // "spy-latched" profile); without, every reader is best effort and volatile ("spy": live samples only, for
   // rates).
-  std::unique_ptr<Stream> open(const std::string& topic, bool history = true);
+  std::unique_ptr<Stream> open(const std::string& topic, bool history = true, Content content = Content::kJson);
   // Rung on every arrival of any open stream.
   Wakeup& wakeup() { return wakeup_; }
 
@@ -74,6 +84,27 @@ class Spy {
   Wakeup wakeup_;
   std::unique_ptr<Listener> listener_;
   std::unique_ptr<dds::Participant> participant_;
+};
+
+// swarm-spy play's DDS side: writes recorded samples back onto a domain, each in its agent's partition (the
+// world's topics in the default one), with the topic's own writer QoS, so that the spy and the live view see a
+// recording as they see a live swarm. One writer per topic and agent.
+class Publisher {
+ public:
+  explicit Publisher(const dds::DdsOptions& options);
+  ~Publisher();
+  Publisher(const Publisher&) = delete;
+  Publisher& operator=(const Publisher&) = delete;
+  // Makes the writer of `topic` for `agent_id` now, so that readers have matched it before its first sample.
+  void prepare(const std::string& topic, std::uint32_t agent_id);
+  // Writes a sample of `topic` given as its CDR bytes (encapsulation first). Throws std::invalid_argument for
+  // a topic that is not the swarm's; false when the bytes do not decode as the topic's type, or the middleware
+  // refused the sample.
+  bool write(const std::string& topic, const std::vector<std::uint8_t>& cdr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace swarm::spy

@@ -68,6 +68,7 @@ skyswarm_test(test_config SOURCES common/test_config.cpp DEPS swarm_common LABEL
 skyswarm_test(test_idl_roundtrip SOURCES common/test_idl_roundtrip.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_timing_stats SOURCES common/test_timing_stats.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_wakeup SOURCES common/test_wakeup.cpp DEPS swarm_common LABELS unit)
+skyswarm_test(test_mcap SOURCES common/test_mcap.cpp DEPS swarm_record LABELS unit)
 skyswarm_test(test_bspline SOURCES common/test_bspline.cpp DEPS swarm_common LABELS unit)
 skyswarm_test(test_shm_ports SOURCES common/test_shm_ports.cpp DEPS swarm_dds LABELS unit)
 skyswarm_test(test_dds SOURCES common/test_dds.cpp DEPS swarm_dds LABELS dds)
@@ -153,6 +154,11 @@ find_package(PNG REQUIRED)
 skyswarm_test(test_view SOURCES view/test_view.cpp DEPS swarm_common nlohmann_json::nlohmann_json PNG::PNG
   LABELS process view REALTIME "*ThePageInChromium*")
 add_dependencies(test_view swarm-world swarm-agent swarm-view skyswarm_view_page)
+# Recording (swarm-spy record, swarm-launch --record): whole missions recorded, read back by the project's
+# reader and by the format's own TypeScript reader (label view: needs node_modules from scripts/install-deps).
+skyswarm_test(test_record SOURCES record/test_record.cpp DEPS swarm_test_support swarm_record swarm_spy_model swarm_dds
+  LABELS process view)
+add_dependencies(test_record swarm-world swarm-agent swarm-spy swarm-launch)
 # The soak (scripts/swarm soak [MINUTES]; label soak, never in CI): random missions with random faults.
 skyswarm_executable(swarm_soak SOURCES soak/soak.cpp DEPS swarm_test_support swarm_common CLI11::CLI11)
 add_dependencies(swarm_soak swarm-world swarm-agent)

@@ -155,6 +155,10 @@ int main(int argc, char** argv) {
   app.add_option("--view-port", view_port, "with --view: the page's and the Foxglove protocol's port")
       ->check(CLI::Range(0, 65535));
   app.add_option("--view-bind", view_bind, "with --view: the address it listens on (127.0.0.1: this machine only)");
+  bool record = false;
+  app.add_flag("--record", record,
+               "record every topic to OUT/recording.mcap (swarm-spy record, with the scenario attached): open it in "
+               "Foxglove or Lichtblick, or play it back");
   std::string secure;
   app.add_option("--secure", secure,
                  "DDS Security with the swarm credentials in DIR, made there for the scenario if DIR is missing or "
@@ -190,6 +194,7 @@ int main(int argc, char** argv) {
   const std::string bin = swarm::executableDir();
   std::vector<std::string> exes = {"swarm-world", "swarm-agent"};
   if (view) exes.push_back("swarm-view");
+  if (record) exes.push_back("swarm-spy");
   for (const std::string& exe : exes) {
     if (access((bin + "/" + exe).c_str(), X_OK) != 0) {
       spdlog::error("{}/{} is missing: build the project first", bin, exe);
@@ -254,34 +259,61 @@ int main(int argc, char** argv) {
   if (timeout > 0) world_cmd.insert(world_cmd.end(), {"--timeout", std::to_string(timeout)});
   world_cmd.insert(world_cmd.end(), common.begin(), common.end());
 
-  // The live view first, so that it sees the whole mission (a lockstep one takes no time to start).
-  std::unique_ptr<swarm::ChildProcess> viewer;
-  if (view) {
-    std::vector<std::string> cmd = {bin + "/swarm-view", "--port", std::to_string(view_port), "--bind", view_bind};
-    cmd.insert(cmd.end(), common.begin(), common.end());
-    // No shared memory for a watcher: nothing is left behind should it be killed.
-    for (std::size_t i = 0; i + 1 < cmd.size(); ++i) {
-      if (cmd[i] == "--qos-profile" && cmd[i + 1] == "localhost") cmd[i + 1] = "localhost-udp";
+  // A watcher's command: no shared memory, so nothing is left behind should it be killed.
+  // (swarm-spy has no log: no --log-level for it)
+  const auto watcher = [&](std::vector<std::string> cmd) {
+    const bool logs = cmd[0] != bin + "/swarm-spy";
+    for (std::size_t i = 0; i < common.size(); ++i) {
+      if (!logs && common[i] == "--log-level") {
+        ++i;
+        continue;
+      }
+      cmd.push_back(common[i] == "localhost" && i > 0 && common[i - 1] == "--qos-profile" ? "localhost-udp" : common[i]);
     }
-    swarm::ChildProcess::Options vo;
-    vo.env = env;
-    vo.capture_stdout = true;  // its one line on stdout says where it serves; its log goes to stderr
-    std::string url;
+    return cmd;
+  };
+  // The recorder and the live view first, so that they see the whole mission (a lockstep one takes no time to
+  // start). Each says on stdout when it is ready.
+  const auto startWatcher = [&](const std::vector<std::string>& cmd, const std::string& ready) {
+    swarm::ChildProcess::Options o;
+    o.env = env;
+    o.capture_stdout = true;
+    std::pair<std::unique_ptr<swarm::ChildProcess>, std::string> started;
     try {
-      viewer = std::make_unique<swarm::ChildProcess>(cmd, vo);
-      while (auto line = viewer->readLine(std::chrono::seconds(10))) {
-        if (line->rfind("swarm-view: ", 0) == 0) {
-          url = line->substr(12);
+      started.first = std::make_unique<swarm::ChildProcess>(cmd, o);
+      while (auto line = started.first->readLine(std::chrono::seconds(10))) {
+        if (line->rfind(ready, 0) == 0) {
+          started.second = line->substr(ready.size());
           break;
         }
       }
     } catch (const std::exception& e) {
       spdlog::error("{}", e.what());
     }
+    return started;
+  };
+  std::unique_ptr<swarm::ChildProcess> recorder;
+  if (record) {
+    auto [process, line] = startWatcher(watcher({bin + "/swarm-spy", "record", "--out", out_dir + "/recording.mcap",
+                                                 "--scenario", scenario_file}),
+                                        "swarm-spy: recording ");
+    if (line.empty()) {
+      spdlog::error("--record: swarm-spy record did not start (its messages are above); no mission was started");
+      return 1;
+    }
+    recorder = std::move(process);
+    spdlog::info("recording to {}/recording.mcap", out_dir);
+  }
+  std::unique_ptr<swarm::ChildProcess> viewer;
+  if (view) {
+    // Its one line on stdout says where it serves; its log goes to stderr.
+    auto [process, url] = startWatcher(
+        watcher({bin + "/swarm-view", "--port", std::to_string(view_port), "--bind", view_bind}), "swarm-view: ");
     if (url.empty()) {
       spdlog::error("--view: swarm-view did not start (its messages are above); no mission was started");
       return 1;
     }
+    viewer = std::move(process);
     spdlog::info("live view: {}", url);
   }
 
@@ -387,6 +419,7 @@ int main(int argc, char** argv) {
     if (!a->wait(std::chrono::seconds(aborted ? 2 : 10))) a->stop();
   }
   if (viewer) viewer->stop();
+  if (recorder) recorder->stop(std::chrono::seconds(30));  // SIGTERM: it writes the file's summary and exits
   clock_reader.reset();
   fleet.reset();
   participant.reset();

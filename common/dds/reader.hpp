@@ -113,6 +113,7 @@ class Reader {
     std::uint64_t owners = 0;  // how many processes had held its key in turn when it arrived (with a pin):
                                // a count higher than that of the sample before means a process took the key over
     eprosima::fastrtps::rtps::GuidPrefix_t writer;  // its writer's participant
+    std::int64_t source_ns = 0;  // its DDS source timestamp: the writer's clock when it was written [ns]
   };
   // Removes and returns the queued samples, oldest first (needs queue_capacity > 0).
   std::vector<Received> takeReceived() {
@@ -268,7 +269,8 @@ class Reader {
         queue_.push_back({sample,
                           std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(),
                           owner == pins_.end() ? 0 : owner->second,
-                          eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix});
+                          eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle).guidPrefix,
+                          info.source_timestamp.to_ns()});
       }
       latest_[Traits::key(sample)] = std::move(sample);
       ++taken;

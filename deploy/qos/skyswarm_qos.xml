@@ -54,6 +54,9 @@
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
         <!-- initial peers probe this many participant ids per address: world + launcher + spy + 64 agents -->
         <maxInitialPeersRange>80</maxInitialPeersRange>
+        <!-- bursts of best-effort samples (a recording played back) overflowed the default 208 kB (the kernel caps
+             it at net.core.rmem_max) -->
+        <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>skyswarm_shm</transport_id>
