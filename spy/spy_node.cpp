@@ -98,7 +98,7 @@ class TypedStream : public Stream {
       out.stamp = r.sample.header().stamp();
       out.writer = text(r.writer);
       out.agent_id = r.sample.agent_id();
-      out.cdr = serialized(r.sample);
+      out.cdr = dds::toCdr(r.sample);
       out.bytes = out.cdr.size();
       if (content_ == Content::kJson) {
         out.value = toJson(r.sample);
@@ -120,13 +120,7 @@ class TypedStream : public Stream {
     // A vehicle's data is read in every agent's partition (kEveryPartition: the spy knows no scenario).
     return o;
   }
-  std::vector<std::uint8_t> serialized(T& s) {
-    rtps::SerializedPayload_t payload(type_.getSerializedSizeProvider(&s)());
-    if (!type_.serialize(&s, &payload)) return {};
-    return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
-  }
   Content content_;
-  typename Traits::PubSubType type_;
   dds::Reader<T> reader_;
 };
 
@@ -315,11 +309,8 @@ template <class T>
 class TypedWritersOf final : public TypedWriters {
  public:
   bool write(dds::Participant& participant, const std::vector<std::uint8_t>& cdr) override {
-    rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
-    std::copy(cdr.begin(), cdr.end(), payload.data);
-    payload.length = static_cast<std::uint32_t>(cdr.size());
     T sample;
-    if (!type_.deserialize(&payload, &sample)) return false;
+    if (!dds::fromCdr(cdr, sample)) return false;
     return writer(participant, sample.agent_id()).write(sample);
   }
   void prepare(dds::Participant& participant, std::uint32_t agent_id) override { writer(participant, agent_id); }
@@ -338,7 +329,6 @@ class TypedWritersOf final : public TypedWriters {
     }
     return *it->second;
   }
-  dds::CheckedType<T> type_;
   std::map<std::uint32_t, std::unique_ptr<dds::Writer<T>>> writers_;
 };
 

@@ -4,8 +4,10 @@
 
 #include <fastcdr/exceptions/Exception.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <mutex>
+#include <vector>
 
 #include "common/types/wire_limits.hpp"
 #include "idl/agent.h"
@@ -115,5 +117,23 @@ class CheckedType : public TopicTraits<T>::PubSubType {
  private:
   std::mutex key_mutex_;
 };
+
+// A sample as CDR bytes (encapsulation first), as the type support serializes it, and back. The decode is
+// CheckedType's: false for bytes that are not a well-formed sample of T within its bounds.
+template <class T>
+std::vector<std::uint8_t> toCdr(T& sample) {
+  thread_local CheckedType<T> type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&sample)());
+  if (!type.serialize(&sample, &payload)) return {};
+  return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
+}
+template <class T>
+bool fromCdr(const std::vector<std::uint8_t>& cdr, T& sample) {
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
+  std::copy(cdr.begin(), cdr.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(cdr.size());
+  thread_local CheckedType<T> type;
+  return type.deserialize(&payload, &sample);
+}
 
 }  // namespace swarm::dds

@@ -32,12 +32,8 @@ std::string script(const std::string& name) { return std::string(SKYSWARM_SOURCE
 // The spy's JSON (swarm-spy echo --json) of a recorded message, decoded with the type support of its topic.
 template <class T>
 json spyJson(const record::Bytes& cdr) {
-  typename dds::TopicTraits<T>::PubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
-  std::copy(cdr.begin(), cdr.end(), payload.data);
-  payload.length = static_cast<std::uint32_t>(cdr.size());
   T sample;
-  if (!type.deserialize(&payload, &sample)) return nullptr;
+  if (!dds::fromCdr(cdr, sample)) return nullptr;
   return spy::toJson(sample);
 }
 
