@@ -44,6 +44,7 @@ find_program(FASTDDSGEN fastddsgen REQUIRED)
 set(SKYSWARM_SHARE_FILES
   deploy/qos/skyswarm_qos.xml qos/skyswarm_qos.xml
   scripts/plot_mission.py plot_mission.py
+  scripts/plot_tick.py plot_tick.py
   scripts/make-certs make-certs)
 file(GLOB SKYSWARM_SCENARIOS RELATIVE ${CMAKE_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scripts/scenarios/*.yaml)
 set(SKYSWARM_SHARE_COPIES)

@@ -24,13 +24,15 @@ skyswarm_library(swarm_agent_core
   SOURCES core/agent_core.cpp
   DEPS swarm_planning swarm_mission swarm_mapping swarm_control swarm_common spdlog::spdlog)
 
-# The DDS boundary of the agent process (peer_samples and link_watch are its DDS-free logic).
+# The DDS boundary of the agent process (tick_barrier, own_samples, peer_samples and link_watch are its DDS-free
+# logic).
 skyswarm_library(swarm_agent_node
-  SOURCES node/agent_link.cpp node/link_watch.cpp node/peer_samples.cpp node/sample_checks.cpp
+  SOURCES node/agent_link.cpp node/link_watch.cpp node/peer_samples.cpp node/sample_checks.cpp node/tick_barrier.cpp
+          node/own_samples.cpp
   DEPS swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
 
 skyswarm_executable(swarm-agent SOURCES main.cpp
-  DEPS swarm_agent_node swarm_agent_core swarm_common CLI11::CLI11)
+  DEPS swarm_agent_replay swarm_agent_node swarm_agent_core swarm_common CLI11::CLI11)
 
 skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
   DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)
@@ -51,3 +53,9 @@ skyswarm_library(swarm_back_end
 skyswarm_library(swarm_planning
   SOURCES planning/agent_planner.cpp
   DEPS swarm_front_end swarm_back_end swarm_mapping swarm_common)
+
+# One agent re-run offline from a recording (swarm-agent --replay): no world, no DDS participant.
+skyswarm_library(swarm_agent_replay
+  SOURCES replay/replay.cpp replay/tick_dump.cpp
+  DEPS swarm_agent_node swarm_agent_core swarm_record swarm_spy_model swarm_dds swarm_common
+       nlohmann_json::nlohmann_json)

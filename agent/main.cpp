@@ -1,6 +1,7 @@
 // swarm-agent: one quadrotor. Wires the agent's core (agent/core: perception, planning, state machine,
 // controller; no DDS) to its DDS boundary (agent/node/agent_link): every tick of the world's clock, the link
-// hands the core what the tick depends on and publishes what the core answers.
+// hands the core what the tick depends on and publishes what the core answers. With --replay it re-runs one
+// agent's core offline from a recording instead (agent/replay), and says where it differs from the recording.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -17,6 +18,7 @@
 #include "agent/core/agent_core.hpp"
 #include "agent/mission/reference_file.hpp"
 #include "agent/node/agent_link.hpp"
+#include "agent/replay/replay.hpp"
 #include "common/core/paths.hpp"
 #include "common/core/process.hpp"
 #include "common/log/log.hpp"
@@ -34,6 +36,33 @@ double processCpuSeconds() {
          1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
 }
 
+// swarm-agent --replay: exit 0 when every output matched the recording, 1 at a divergence, 2 for a bad file.
+int replay(const std::string& file, const swarm::agent::ReplayOptions& options) {
+  const swarm::agent::ReplayResult r = swarm::agent::replayAgent(file, options);
+  if (!r.note.empty()) spdlog::warn("{}", r.note);
+  if (!r.stalled.empty()) spdlog::warn("{}", r.stalled);
+  if (r.unrecorded > 0) {
+    spdlog::warn("{} replayed samples were not compared: the recorder had not received them (it started after the "
+                 "agent)",
+                 r.unrecorded);
+  }
+  std::string matched;
+  for (const auto& [topic, n] : r.matched) matched += (matched.empty() ? "" : ", ") + std::to_string(n) + " " + topic;
+  if (r.dumped) spdlog::info("tick {}: the planner's internals are in {}", r.dump_tick, options.dump_file);
+  if (r.divergence) {
+    const swarm::agent::Divergence& d = *r.divergence;
+    std::printf("agent %u diverges at tick %llu (t = %.3f s): %s %s: recorded %s, replayed %s\n", options.id,
+                static_cast<unsigned long long>(d.tick), d.time, d.topic.c_str(), d.field.c_str(), d.recorded.c_str(),
+                d.replayed.c_str());
+    std::printf("before it, %s matched byte for byte\n", matched.empty() ? "nothing" : matched.c_str());
+    return 1;
+  }
+  std::printf("agent %u: %llu ticks replayed, every output identical to the recording (%s)%s\n", options.id,
+              static_cast<unsigned long long>(r.ticks), matched.c_str(),
+              r.lockstep ? "" : " (a realtime recording: exactness was not expected)");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -41,9 +70,26 @@ int main(int argc, char** argv) {
   std::string scenario_file, reference_file, out_dir, log_level = "info";
   std::uint32_t id = 0;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
-      ->required();
+  std::string replay_file, planner_override, dump_out;
+  std::optional<double> dump_tick;
+  auto* scenario_opt =
+      app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)");
   app.add_option("--id", id, "this agent's id in the scenario")->required();
+  auto* replay_opt = app.add_option("--replay", replay_file,
+                                    "re-run this agent offline from a recording (swarm-launch --record), with no world "
+                                    "and no DDS, and compare every output with the recorded one: exit 0 when all "
+                                    "match, 1 at the first divergence (printed), 2 for a bad file")
+                         ->check(CLI::ExistingFile)
+                         ->excludes(scenario_opt);
+  app.add_option("--planner", planner_override,
+                 "with --replay: planner parameters over the recorded scenario's, as YAML (\"{lambda_c: 10}\") or a "
+                 "file holding such a mapping (a what-if run)")
+      ->needs(replay_opt);
+  app.add_option("--dump-tick", dump_tick,
+                 "with --replay: write the planner's internals (RRT tree, guidance, min-snap, optimiser iterations, "
+                 "cost terms) at the first back-end run at or after this sim time [s] to --dump-out")
+      ->needs(replay_opt);
+  app.add_option("--dump-out", dump_out, "with --dump-tick: the JSON file (default tick-agent-K.json)");
   app.add_option("--reference", reference_file,
                  "fly this B-spline (JSON, see agent/mission/reference_file.hpp) instead of planning; the "
                  "front end still plans and shares paths");
@@ -64,6 +110,39 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (replay_file.empty() && scenario_file.empty()) {
+    std::fprintf(stderr, "--scenario is required (or --replay FILE)\n");
+    return 2;
+  }
+  if (!replay_file.empty()) {
+    swarm::log::init("swarm-agent-" + std::to_string(id) + "-replay", log_level);
+    try {
+      swarm::agent::ReplayOptions options;
+      options.id = id;
+      options.planner = planner_override;
+      options.dump_time = dump_tick;
+      options.dump_file = dump_out.empty() ? "tick-agent-" + std::to_string(id) + ".json" : dump_out;
+      if (app.count("--command") > 0) {
+        using Mode = swarm::agent::AgentCore::CommandMode;
+        options.command_given = true;
+        options.command = command == "setpoints" ? Mode::kSetpoints : command == "rotor-speeds" ? Mode::kRotorSpeeds : Mode::kAuto;
+      }
+      if (!reference_file.empty()) options.reference = swarm::agent::loadReferenceFile(reference_file);
+      return replay(replay_file, options);
+    } catch (const swarm::agent::ReplayInputError& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    } catch (const swarm::ScenarioError& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      return 1;
+    }
   }
   swarm::terminateWithLauncher();
   std::signal(SIGINT, onSignal);

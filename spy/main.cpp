@@ -27,6 +27,7 @@
 #include <set>
 #include <thread>
 
+#include "common/core/paths.hpp"
 #include "common/dds/options.hpp"
 #include "common/dds/participant.hpp"
 #include "spy/spy_model.hpp"
@@ -67,14 +68,26 @@ bool knownTopic(const std::string& topic) {
 // swarm-spy record: every chosen topic's samples, in CDR, into an MCAP file (spy/recorder.hpp).
 int recordMission(swarm::spy::Spy& spy, const swarm::dds::DdsOptions& options, const std::string& out,
                   std::vector<std::string> topics, bool no_scans, std::optional<double> duration,
-                  const std::string& scenario_file) {
+                  const std::string& scenario_file, const std::vector<std::string>& meta) {
   if (topics.empty()) topics = swarm::spy::swarmTopics();
   if (no_scans) topics.erase(std::remove(topics.begin(), topics.end(), "swarm/lidar"), topics.end());
   swarm::spy::RecordingInfo info;
   info.qos_profile = options.profile;
   info.domain = options.domain;
+  for (const std::string& kv : meta) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      std::fprintf(stderr, "swarm-spy: --meta %s: expected KEY=VALUE\n", kv.c_str());
+      return 2;
+    }
+    info.mission[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
   if (!scenario_file.empty()) {
-    std::ifstream in(scenario_file);
+    std::ifstream in(swarm::resolveScenario(scenario_file));
+    if (!in) {
+      std::fprintf(stderr, "swarm-spy: --scenario %s: no such file or shipped scenario\n", scenario_file.c_str());
+      return 2;
+    }
     info.scenario_yaml.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     info.scenario_name = "scenario.yaml";
   }
@@ -96,10 +109,22 @@ int recordMission(swarm::spy::Spy& spy, const swarm::dds::DdsOptions& options, c
         std::chrono::duration_cast<std::chrono::nanoseconds>(system0.time_since_epoch()).count() +
         static_cast<std::int64_t>((arrival - steady0) * 1e9));
   };
+  // Each turn's samples go into the file in the order they arrived, across topics (a replay feeds them in
+  // file order: swarm-agent --replay).
+  struct Taken {
+    const std::string* topic;
+    const swarm::spy::Stream* stream;
+    swarm::spy::Sample sample;
+  };
+  std::vector<Taken> taken;
   const auto drain = [&] {
+    taken.clear();
     for (auto& [name, stream] : streams) {
-      stream->take([&, &n = name, &st = *stream](swarm::spy::Sample&& s) { recorder.add(n, st, s, systemNs(s.arrival)); });
+      stream->take([&, &n = name, &st = *stream](swarm::spy::Sample&& s) { taken.push_back({&n, &st, std::move(s)}); });
     }
+    std::stable_sort(taken.begin(), taken.end(),
+                     [](const Taken& a, const Taken& b) { return a.sample.arrival < b.sample.arrival; });
+    for (const Taken& t : taken) recorder.add(*t.topic, *t.stream, t.sample, systemNs(t.sample.arrival));
   };
   // On stdout: the line a launcher waits for.
   std::printf("swarm-spy: recording %zu topics on domain %d to %s (Ctrl-C ends it)\n", topics.size(), options.domain,
@@ -232,8 +257,11 @@ int main(int argc, char** argv) {
   record->add_option("--topics", record_topics, "only these topics (default: every swarm topic)");
   record->add_flag("--no-scans", no_scans, "leave swarm/lidar out (most of a recording's size)");
   record->add_option("--duration", duration, "stop after this long [s]")->check(CLI::PositiveNumber);
-  record->add_option("--scenario", scenario_file, "attach this scenario file (what replay needs)")
-      ->check(CLI::ExistingFile);
+  record->add_option("--scenario", scenario_file,
+                     "attach this scenario file, or a shipped scenario by name (what swarm-agent --replay needs)");
+  std::vector<std::string> record_meta;
+  record->add_option("--meta", record_meta,
+                     "KEY=VALUE into the recording's skyswarm metadata (swarm-launch: clock, command, references)");
 
   std::string play_file;
   double rate = 1.0, wait_s = 1.0;
@@ -310,7 +338,7 @@ int main(int argc, char** argv) {
       std::cout << swarm::spy::topicsTable(swarm::spy::summarizeTopics(spy.endpoints(), rates)) << std::flush;
       return 0;
     }
-    if (*record) return recordMission(spy, options, out, record_topics, no_scans, duration, scenario_file);
+    if (*record) return recordMission(spy, options, out, record_topics, no_scans, duration, scenario_file, record_meta);
     if (*info) {
       runFor(spy, discovery_s, [] {});
       std::cout << swarm::spy::infoText(topic, spy.endpoints(), verbose) << std::flush;

@@ -12,11 +12,12 @@ const char* buildCommit() { return SKYSWARM_COMMIT; }
 
 Recorder::Recorder(const std::string& path, const RecordingInfo& info)
     : writer_(path, "", std::string("skyswarm swarm-spy record ") + buildCommit()) {
-  writer_.addMetadata({"skyswarm",
-                       {{"commit", buildCommit()},
-                        {"qos_profile", info.qos_profile},
-                        {"domain", std::to_string(info.domain)},
-                        {"recorder", "swarm-spy record"}}});
+  record::StringMap meta = {{"commit", buildCommit()},
+                            {"qos_profile", info.qos_profile},
+                            {"domain", std::to_string(info.domain)},
+                            {"recorder", "swarm-spy record"}};
+  for (const auto& [k, v] : info.mission) meta.emplace(k, v);
+  writer_.addMetadata({"skyswarm", meta});
   if (!info.scenario_yaml.empty()) {
     record::McapAttachment a;
     a.name = info.scenario_name.empty() ? "scenario.yaml" : info.scenario_name;

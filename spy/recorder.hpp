@@ -8,7 +8,8 @@
 //   for a vehicle's topics, "" for the world's) and writer (the writing participant's GUID prefix).
 // - log_time: when the sample arrived (the system clock, ns since the Unix epoch); publish_time: its DDS
 //   source timestamp (the writer's clock when it wrote it).
-// - A metadata record "skyswarm" (the build's commit, the QoS profile, the domain, the recorder), and the
+// - A metadata record "skyswarm" (the build's commit, the QoS profile, the domain, the recorder, and what the
+//   launcher flew the mission with: clock, command, references; swarm-agent --replay reads the command), and the
 //   scenario as flown as the attachment "scenario.yaml", when given.
 
 #include <cstdint>
@@ -27,6 +28,8 @@ struct RecordingInfo {
   int domain = 0;
   std::string scenario_name;  // the attachment's name: scenario.yaml
   std::string scenario_yaml;  // empty: no attachment
+  // More of the skyswarm metadata record: what the launcher ran the mission with (clock, command, ...).
+  std::map<std::string, std::string> mission;
 };
 
 class Recorder {

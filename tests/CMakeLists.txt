@@ -153,12 +153,16 @@ skyswarm_test(test_scene_model SOURCES view/test_scene_model.cpp DEPS swarm_view
 find_package(PNG REQUIRED)
 skyswarm_test(test_view SOURCES view/test_view.cpp DEPS swarm_common nlohmann_json::nlohmann_json PNG::PNG
   LABELS process view REALTIME "*ThePageInChromium*")
-add_dependencies(test_view swarm-world swarm-agent swarm-view skyswarm_view_page)
+add_dependencies(test_view swarm-world swarm-agent swarm-view swarm-spy swarm-launch skyswarm_view_page)
 # Recording (swarm-spy record, swarm-launch --record): whole missions recorded, read back by the project's
 # reader and by the format's own TypeScript reader (label view: needs node_modules from scripts/install-deps).
 skyswarm_test(test_record SOURCES record/test_record.cpp DEPS swarm_test_support swarm_record swarm_spy_model swarm_dds
   LABELS process view)
 add_dependencies(test_record swarm-world swarm-agent swarm-spy swarm-launch)
+# Offline replay (swarm-agent --replay): a recorded lockstep mission re-run agent by agent, byte for byte.
+skyswarm_test(test_replay SOURCES record/test_replay.cpp DEPS swarm_test_support swarm_record swarm_dds
+  LABELS process)
+add_dependencies(test_replay swarm-world swarm-agent swarm-spy swarm-launch)
 # The soak (scripts/swarm soak [MINUTES]; label soak, never in CI): random missions with random faults.
 skyswarm_executable(swarm_soak SOURCES soak/soak.cpp DEPS swarm_test_support swarm_common CLI11::CLI11)
 add_dependencies(swarm_soak swarm-world swarm-agent)

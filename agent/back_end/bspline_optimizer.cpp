@@ -385,6 +385,7 @@ struct ObjectiveData {
   double scale = 1.0;  // the cost NLopt sees is scale * Q (see optimize())
   double best_f = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
+  std::vector<double>* costs = nullptr;  // every evaluation's cost (unscaled), for a plot
 };
 
 double objective(unsigned n, const double* x, double* grad, void* data) {
@@ -401,6 +402,7 @@ double objective(unsigned n, const double* x, double* grad, void* data) {
       Eigen::Map<Eigen::Vector3d>(grad + 3 * k) = finite(g) ? Eigen::Vector3d(c.scale * g) : Eigen::Vector3d::Zero();
     }
   }
+  if (c.costs != nullptr) c.costs->push_back(f / c.scale);
   if (!std::isfinite(f)) return std::numeric_limits<double>::max();  // tells the line search to back off
   if (f < c.best_f) {
     c.best_f = f;
@@ -471,6 +473,7 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
   const auto start = std::chrono::steady_clock::now();
   OptimizationResult result;
   result.spline = problem.initial;
+  result.initial = problem.initial;
   result.min_obstacle_distance = std::numeric_limits<double>::infinity();
   result.min_peer_distance = std::numeric_limits<double>::infinity();
   const auto finish = [&](OptimizationResult& r) -> OptimizationResult& {
@@ -495,6 +498,7 @@ OptimizationResult BsplineOptimizer::optimize(const OptimizationProblem& problem
   data.points = initial.controlPoints();
   data.gradient.assign(data.points.size(), Eigen::Vector3d::Zero());
   data.fixed = fixed;
+  data.costs = &result.evaluation_costs;
   // Segment i hangs on points i..i+5: the ones before fixed - 5 are constant and left out of the search.
   data.first_segment = std::max(0, fixed - (kOrder - 1));
   result.initial_cost = eval.total(data.points.data(), nullptr, 0);

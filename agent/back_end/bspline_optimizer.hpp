@@ -80,6 +80,8 @@ struct OptimizationResult {
   std::array<double, 5> terms{};          // the cost of each term at the result, weighted, in CostTerm order
                                           // (Q_c is 0 without the reciprocal term; not in time_ms)
   std::string message;                    // why it stopped, or what went wrong
+  UniformBSpline initial;                 // where the search started
+  std::vector<double> evaluation_costs;   // the cost at every evaluation NLopt asked for, in order
 };
 
 class BsplineOptimizer {

@@ -142,6 +142,7 @@ TickOutput AgentCore::step(const TickInput& in) {
         planner_->freezeGuidance(std::move(frozen));
       }
       planner_->continueVersionsAfter(in.continue_after.path_version, in.continue_after.trajectory_version);
+      planner_->keepInternals(keep_internals_);
     }
     const double p0 = threadCpuMs();
     planning::PlanningInput pin;

@@ -111,6 +111,8 @@ class AgentCore {
     kSetpoints,
   };
   void commandMode(CommandMode mode) { command_mode_ = mode; }
+  // Keep the planner's internals (the front end's search trees) for a plot of one tick; before the first step.
+  void keepPlannerInternals(bool on) { keep_internals_ = on; }
 
   std::uint32_t id() const { return id_; }
   MissionState state() const { return fsm_.state(); }
@@ -137,6 +139,7 @@ class AgentCore {
   std::optional<UniformBSpline> trajectory_;  // what the state machine hands the controller
   bool trajectory_safe_ = true;
   CommandMode command_mode_ = CommandMode::kAuto;
+  bool keep_internals_ = false;
   bool setpoints_ = false;  // this tick's command is a setpoint (from command_mode_ and the clock)
   std::string last_planner_detail_;
   double last_status_ = -1e9;

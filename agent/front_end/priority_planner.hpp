@@ -75,6 +75,8 @@ class PriorityPlanner {
                                        const Path2D& path, const std::vector<PeerPath>& peers) const;
 
   bool priorityMode() const { return params_.front_end == "priority"; }
+  // Keep the search trees in the decisions' plans (RrtStar::keepTree).
+  void keepTrees(bool on) { rrt_.keepTree(on); }
 
  private:
   std::vector<Segment> forbiddenOf(const PeerPath& peer, const Eigen::Vector2d& position) const;

@@ -230,6 +230,12 @@ PlanResult RrtStar::plan(const mapping::Clearance& map, const PlanRequest& req) 
     if (goal_parent >= 0 && (!star || after_solution++ >= params_.refine_iterations)) break;
   }
   result.nodes = static_cast<int>(nodes.size());
+  if (keep_tree_) {
+    for (const Node& node : nodes) {
+      result.tree_nodes.push_back(node.p);
+      result.tree_parents.push_back(node.parent);
+    }
+  }
   if (goal_parent < 0) return finish(PlanStatus::kTimedOut);
   Path2D raw = {req.goal};
   for (int i = goal_parent; i >= 0; i = nodes[static_cast<std::size_t>(i)].parent)

@@ -44,6 +44,10 @@ struct PlanResult {
   double tree_length = 0.0;          // the tree's path before shortening [m]
   bool escaped = false;              // the start was inside the inflation: the path's first edge leads out
   double time_ms = 0.0;
+  // The search tree, when RrtStar::keepTree is on (for a plot of one tick: swarm-agent --dump-tick): every
+  // node and its parent's index (-1 for the root).
+  std::vector<Eigen::Vector2d> tree_nodes;
+  std::vector<int> tree_parents;
 };
 
 class RrtStar {
@@ -52,6 +56,8 @@ class RrtStar {
   RrtStar(const config::RrtParams& params, std::uint64_t seed, Variant variant = Variant::kRrtStar);
 
   PlanResult plan(const mapping::Clearance& map, const PlanRequest& request);
+  // Keep each search's tree in its result (costs a copy of the tree per search; off by default).
+  void keepTree(bool on) { keep_tree_ = on; }
 
   // True when the edge is free on the map and crosses no forbidden segment.
   static bool edgeValid(const mapping::Clearance& map, const PlanRequest& request, const Eigen::Vector2d& a,
@@ -63,6 +69,7 @@ class RrtStar {
   config::RrtParams params_;
   Rng rng_;
   Variant variant_;
+  bool keep_tree_ = false;
 };
 
 }  // namespace swarm::front_end

@@ -294,8 +294,10 @@ int main(int argc, char** argv) {
   };
   std::unique_ptr<swarm::ChildProcess> recorder;
   if (record) {
+    // What the agents need to be replayed from it (swarm-agent --replay): the scenario, and how they were run.
     auto [process, line] = startWatcher(watcher({bin + "/swarm-spy", "record", "--out", out_dir + "/recording.mcap",
-                                                 "--scenario", scenario_file}),
+                                                 "--scenario", scenario_file, "--meta", "clock=" + clock, "--meta",
+                                                 "command=" + command, "--meta", "references=" + references}),
                                         "swarm-spy: recording ");
     if (line.empty()) {
       spdlog::error("--record: swarm-spy record did not start (its messages are above); no mission was started");

@@ -1,9 +1,9 @@
 #pragma once
-// An agent's DDS boundary (the only DDS-aware layer of agent/): converts samples to plain structs after
-// validating them (finite numbers, sane sizes, the right agent id, newer sequence), hands them to the
-// agent's core (agent/core) as a TickInput, and publishes the TickOutput it produces. It also implements the
-// agent's side of the lockstep barrier: a tick is handed over only once everything the world listed for it
-// has arrived, and it then holds exactly the listed versions of what peers shared (peer_samples.hpp).
+// An agent's DDS boundary (the only DDS-aware layer of agent/): it feeds what its readers receive to the
+// agent's side of the lockstep barrier (tick_barrier.hpp: validation, and a tick handed over once everything
+// the world listed for it has arrived, with exactly the listed versions of what peers shared), hands the
+// tick to the agent's core (agent/core) as a TickInput, and writes the samples of the TickOutput it produces
+// (own_samples.hpp). What is left here is DDS: readers, writers, waiting, and a participant made anew.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -20,8 +20,8 @@
 
 #include "agent/core/agent_core.hpp"
 #include "agent/node/link_watch.hpp"
-#include "agent/node/peer_samples.hpp"
-#include "agent/node/sample_checks.hpp"
+#include "agent/node/own_samples.hpp"
+#include "agent/node/tick_barrier.hpp"
 #include "common/core/wakeup.hpp"
 #include "common/dds/options.hpp"
 
@@ -102,19 +102,16 @@ class AgentLink {
   void watchLink();
   template <class R>
   void countDropped(const R& reader, const char* topic);
-  void takePeerSamples();
-  // The peer a sample is from; null for our own and (rejected, counted) for a stranger.
-  PeerSamples* sender(std::uint32_t id, const char* topic);
-  PeerSamples* peer(std::uint32_t id);
   void reject(const std::string& what);
-  void continueAfterPreviousProcess(const ListedVersions& own);
-  template <class V>
-  std::uint32_t unsent(const char* topic, const std::string& why, V& announced, V previous);
+  void feedBarrier();
+  template <class S>
+  bool write(dds::Writer<S>& writer, const char* topic, const S& sample);
 
   std::uint32_t id_;
   dds::DdsOptions options_;      // this agent's, for connect()
   std::set<std::uint32_t> ids_;  // the scenario's agents
-  SampleLimits limits_;
+  TickBarrier barrier_;
+  OwnSamples samples_;
   Wakeup wakeup_;
   LinkWatch watch_;
   std::chrono::steady_clock::time_point watched_at_{};  // the last watchLink() that asked the rule
@@ -124,7 +121,6 @@ class AgentLink {
   // In realtime, besides clock_: best effort, so that a tick lost on the link does not hold back the newer ones
   // until it is repaired. Made once the world's clock says realtime.
   std::unique_ptr<dds::Reader<Clock>> clock_realtime_;
-  bool realtime_clock_seen_ = false;
   std::unique_ptr<dds::Reader<GroundTruth>> ground_truth_;
   std::unique_ptr<dds::Reader<LidarScan>> lidar_;
   std::unique_ptr<dds::Reader<Pose>> peer_poses_;
@@ -137,33 +133,7 @@ class AgentLink {
   std::unique_ptr<dds::Writer<Path>> path_;
   std::unique_ptr<dds::Writer<Priority>> priority_;
   std::unique_ptr<dds::Writer<Trajectory>> trajectory_;
-  struct PeerTick {
-    std::uint32_t id;
-    ListedVersions listed;
-  };
-  struct PendingTick {
-    std::uint64_t tick;
-    double stamp;
-    double dt;
-    bool lockstep;
-    int phase;               // swarm::MissionPhase
-    std::uint64_t scan_seq;  // own scan listed for this tick
-    ListedVersions own;      // what the world lists as announced by this agent
-    std::vector<PeerTick> peers;
-  };
-  std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
-  std::vector<PendingTick> pending_;
-  std::vector<PeerTick> listed_;  // the peers as the last tick examined lists them (watchLink)
-  std::uint64_t last_tick_ = 0;
-  bool have_tick_ = false;
-  std::uint64_t last_scan_seq_ = 0;
-  std::uint64_t bad_ground_truth_seq_ = 0;  // the last ground-truth sample rejected, so it counts once
-  std::uint64_t command_seq_ = 0, pose_seq_ = 0, status_seq_ = 0, path_seq_ = 0, priority_seq_ = 0, trajectory_seq_ = 0;
-  std::uint32_t status_version_ = 0, path_version_ = 0, priority_version_ = 0, trajectory_version_ = 0;
-  // A restarted agent's first pose and priority sample are numbered above these (continueAfterPreviousProcess).
-  std::uint64_t pose_floor_ = 0;
-  std::uint32_t priority_floor_ = 0;
-  TickInput::Versions continue_after_;
+  std::uint64_t fed_ground_truth_ = 0, fed_scan_ = 0;  // the newest own samples fed to the barrier
   bool first_tick_seen_ = false;
   std::uint64_t rejected_ = 0;
   std::uint64_t overflowed_ = 0;                       // in the readers' queues (their sum at the last countDropped())

@@ -221,6 +221,7 @@ void AgentPlanner::runFrontEnd(const PlanningInput& in, const std::vector<front_
                         fresh || path2d_.empty() ? nullptr : &path2d_, avoid);
   }
   ++replans_;
+  last_frontend_run_ = {in.time, trigger, d};
   if (fresh) best_distance_time_ = in.time;
   std::ostringstream log;
   log << "front end (" << trigger << "): " << d.reason;

@@ -76,6 +76,13 @@ struct BackEndRun {
   back_end::HorizonResult result;
 };
 
+// The newest run of the front end (what it searched and decided).
+struct FrontEndRun {
+  double time = -1.0;  // sim time it ran at (-1: never) [s]
+  std::string trigger;
+  front_end::PriorityDecision decision;  // its plan holds the search tree when keepInternals is on
+};
+
 class AgentPlanner {
  public:
   AgentPlanner(const config::PlannerParams& params, const AgentGoal& me, std::uint64_t seed,
@@ -99,6 +106,9 @@ class AgentPlanner {
   const std::string& detail() const { return detail_; }
   std::uint64_t replans() const { return replans_; }
   const BackEndRun& lastBackEnd() const { return last_backend_; }
+  const FrontEndRun& lastFrontEnd() const { return last_frontend_run_; }
+  // Keep the front end's search trees in lastFrontEnd() (for one tick's plot; off by default).
+  void keepInternals(bool on) { front_end_.keepTrees(on); }
 
  private:
   std::string frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers);
@@ -119,6 +129,7 @@ class AgentPlanner {
   AgentGoal me_;
   std::optional<front_end::Path2D> frozen_path_;
   BackEndRun last_backend_;
+  FrontEndRun last_frontend_run_;
   PeerFailsafe failsafe_;
   front_end::PriorityPlanner front_end_;
   back_end::RecedingHorizon horizon_;

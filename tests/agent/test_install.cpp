@@ -28,7 +28,8 @@ TEST(Install, TheInstalledTreeIsRelocatableAndFliesAShippedScenario) {
   ChildProcess install({"cmake", "--install", SKYSWARM_BUILD_DIR, "--prefix", (tmp / "a").string()}, quiet);
   ASSERT_EQ(install.wait(std::chrono::seconds(120)), 0) << slurp(tmp / "install.log");
   for (const char* f : {"bin/swarm-world", "bin/swarm-agent", "bin/swarm-launch", "bin/swarm-spy",
-                        "share/skyswarm/qos/skyswarm_qos.xml", "share/skyswarm/plot_mission.py", "share/skyswarm/make-certs",
+                        "share/skyswarm/qos/skyswarm_qos.xml", "share/skyswarm/plot_mission.py", "share/skyswarm/plot_tick.py",
+                        "share/skyswarm/make-certs",
                         "share/skyswarm/scenarios/forest-3.yaml", "share/skyswarm/scenarios/head-on-2.yaml"}) {
     EXPECT_TRUE(fs::exists(tmp / "a" / f)) << f;
   }

@@ -1,0 +1,482 @@
+#include "agent/replay/replay.hpp"
+
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include <deque>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include "agent/node/own_samples.hpp"
+#include "agent/node/tick_barrier.hpp"
+#include "agent/replay/tick_dump.hpp"
+#include "common/dds/topics.hpp"
+#include "common/record/mcap.hpp"
+#include "common/scenario/scenario.hpp"
+#include "spy/idl_json.hpp"
+
+namespace swarm::agent {
+namespace {
+
+using record::McapChannel;
+using record::McapMessage;
+using record::McapReader;
+
+// `over` laid onto `base`, mapping by mapping (a key `over` names replaces that key only).
+void merge(YAML::Node base, const YAML::Node& over) {
+  for (const auto& kv : over) {
+    const std::string key = kv.first.as<std::string>();
+    if (kv.second.IsMap() && base[key] && base[key].IsMap()) {
+      merge(base[key], kv.second);
+    } else {
+      base[key] = kv.second;
+    }
+  }
+}
+
+// The recorded scenario with `planner` (a YAML mapping, or a file holding one) laid over its planner section.
+Scenario recordedScenario(const std::string& file, const std::string& yaml, const std::string& planner) {
+  const std::string source = file + " (attachment scenario.yaml)";
+  if (planner.empty()) return parseScenario(yaml, source);
+  std::string text = planner;
+  if (std::ifstream in(planner); in) text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  YAML::Node over;
+  try {
+    over = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError("--planner " + planner, e.mark.line + 1, "", std::string("not YAML: ") + e.what());
+  }
+  if (!over.IsMap()) throw ScenarioError("--planner " + planner, 0, "", "expected a mapping such as \"{lambda_c: 10}\"");
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(source, e.mark.line + 1, "", std::string("not YAML: ") + e.what());
+  }
+  if (!root["planner"]) root["planner"] = YAML::Node(YAML::NodeType::Map);
+  merge(root["planner"], over);
+  YAML::Emitter out;
+  out << root;
+  return parseScenario(out.c_str(), source + " with --planner " + planner);
+}
+
+// The first field where two JSON trees differ: its path and both values; nullopt when they are equal.
+std::optional<std::tuple<std::string, std::string, std::string>> firstDifference(const nlohmann::json& a,
+                                                                                 const nlohmann::json& b,
+                                                                                 const std::string& path = "") {
+  if (a.is_object() && b.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it) {
+      const std::string p = path.empty() ? it.key() : path + "." + it.key();
+      if (!b.contains(it.key())) return std::make_tuple(p, it.value().dump(), std::string("(none)"));
+      if (auto d = firstDifference(it.value(), b.at(it.key()), p)) return d;
+    }
+    return std::nullopt;
+  }
+  if (a.is_array() && b.is_array()) {
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+      if (auto d = firstDifference(a[i], b[i], path + "[" + std::to_string(i) + "]")) return d;
+    }
+    if (a.size() != b.size()) {
+      return std::make_tuple(path + ".size()", std::to_string(a.size()), std::to_string(b.size()));
+    }
+    return std::nullopt;
+  }
+  if (a == b) return std::nullopt;
+  return std::make_tuple(path, a.dump(), b.dump());
+}
+
+// Which sample of its topic a sample is: commands and poses by sequence number, plans by version.
+std::uint64_t keyOf(const ControlCommand& s) { return s.header().seq(); }
+std::uint64_t keyOf(const Pose& s) { return s.header().seq(); }
+std::uint64_t keyOf(const Path& s) { return s.version(); }
+std::uint64_t keyOf(const Priority& s) { return s.version(); }
+std::uint64_t keyOf(const Trajectory& s) { return s.version(); }
+
+template <class T>
+nlohmann::json decodeJson(const std::vector<std::uint8_t>& cdr) {
+  T sample;
+  if (!dds::fromCdr(cdr, sample)) return nlohmann::json("(bytes that do not decode)");
+  return spy::toJson(sample);
+}
+template <class T>
+std::uint64_t decodeKey(const std::vector<std::uint8_t>& cdr) {
+  T sample;
+  return dds::fromCdr(cdr, sample) ? keyOf(sample) : 0;
+}
+
+// One sample of K's, recorded or replayed.
+struct Numbered {
+  std::uint64_t key;
+  std::uint64_t tick;  // replayed: the tick it answered
+  double time;
+  std::vector<std::uint8_t> cdr;
+};
+
+// K's samples on one topic: the recorded ones and the replayed ones, matched by sequence number or version.
+// A replayed sample the recording lacks while it holds later ones was not received by the recorder (one that
+// started after the agent did, say): counted, not compared. A recorded one the replay skipped is a divergence.
+class TopicMatch {
+ public:
+  template <class T>
+  static TopicMatch of(std::string topic) {
+    TopicMatch m;
+    m.topic_ = std::move(topic);
+    m.json_ = &decodeJson<T>;
+    m.key_ = &decodeKey<T>;
+    return m;
+  }
+  void recorded(std::vector<std::uint8_t> cdr) {
+    const std::uint64_t key = key_(cdr);
+    recorded_.push_back({key, 0, 0.0, std::move(cdr)});
+  }
+  template <class T>
+  void replayed(std::uint64_t tick, double time, T& sample) {
+    replayed_.push_back({keyOf(sample), tick, time, dds::toCdr(sample)});
+  }
+  // Matches what both sides hold; the first pair that differs is a divergence.
+  std::optional<Divergence> match(std::uint64_t& matched, std::uint64_t& unrecorded) {
+    while (!recorded_.empty() && !replayed_.empty()) {
+      const Numbered& rec = recorded_.front();
+      const Numbered& rep = replayed_.front();
+      if (rep.key < rec.key) {
+        ++unrecorded;
+        replayed_.pop_front();
+        continue;
+      }
+      if (rec.key < rep.key) {
+        return Divergence{rep.tick, rep.time, topic_, "(not replayed)", json_(rec.cdr).dump(), "the next one: " + json_(rep.cdr).dump()};
+      }
+      if (rep.cdr != rec.cdr) {
+        Divergence d{rep.tick, rep.time, topic_, "", "", ""};
+        if (auto diff = firstDifference(json_(rec.cdr), json_(rep.cdr))) {
+          std::tie(d.field, d.recorded, d.replayed) = *diff;
+        } else {
+          d.field = "(bytes)";  // the same values, other bytes
+        }
+        return d;
+      }
+      ++matched;
+      recorded_.pop_front();
+      replayed_.pop_front();
+    }
+    return std::nullopt;
+  }
+  // At the end: what one side has and the other never got. Replayed samples after `last_tick` (the recording
+  // ended before K's answer to them was received) are not a divergence.
+  std::optional<Divergence> leftover(std::uint64_t last_tick) const {
+    if (!replayed_.empty() && replayed_.front().tick <= last_tick) {
+      const Numbered& r = replayed_.front();
+      return Divergence{r.tick, r.time, topic_, "(not in the recording)", "nothing", json_(r.cdr).dump()};
+    }
+    if (!recorded_.empty()) {
+      return Divergence{last_tick, 0.0, topic_, "(not replayed)", json_(recorded_.front().cdr).dump(), "nothing"};
+    }
+    return std::nullopt;
+  }
+
+ private:
+  std::string topic_;
+  nlohmann::json (*json_)(const std::vector<std::uint8_t>&) = nullptr;
+  std::uint64_t (*key_)(const std::vector<std::uint8_t>&) = nullptr;
+  std::deque<Numbered> recorded_, replayed_;
+};
+
+template <class T>
+bool decode(const McapMessage& m, T& out) {
+  return dds::fromCdr(m.data, out);
+}
+
+AgentCore::CommandMode commandModeOf(const std::string& name, const std::string& file) {
+  if (name.empty() || name == "auto") return AgentCore::CommandMode::kAuto;
+  if (name == "rotor-speeds") return AgentCore::CommandMode::kRotorSpeeds;
+  if (name == "setpoints") return AgentCore::CommandMode::kSetpoints;
+  throw ReplayInputError(file + ": metadata skyswarm.command: unknown command mode \"" + name + "\"");
+}
+
+}  // namespace
+
+ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) {
+  std::unique_ptr<McapReader> reader;
+  try {
+    reader = std::make_unique<McapReader>(file);
+  } catch (const std::exception& e) {
+    throw ReplayInputError(file + ": not a readable recording: " + e.what());
+  }
+  const record::McapSummary& summary = reader->summary();
+  if (!summary.complete) spdlog::warn("{}: {}; replaying what is there", file, summary.problem);
+  const record::McapAttachment* attached = nullptr;
+  for (const record::McapAttachment& a : summary.attachments) {
+    if (a.name == "scenario.yaml") attached = &a;
+  }
+  if (attached == nullptr) {
+    throw ReplayInputError(file +
+                           ": no scenario.yaml attachment (record with swarm-launch --record, or swarm-spy record "
+                           "--scenario FILE)");
+  }
+  const Scenario sc = recordedScenario(file, std::string(attached->data.begin(), attached->data.end()), options.planner);
+  const std::uint32_t id = options.id;
+  if (sc.findAgent(id) == nullptr) throw ReplayInputError(file + ": the recorded scenario has no agent " + std::to_string(id));
+  std::string command_name;
+  for (const record::McapMetadata& m : summary.metadata) {
+    if (m.name != "skyswarm") continue;
+    if (auto it = m.metadata.find("command"); it != m.metadata.end()) command_name = it->second;
+    if (auto it = m.metadata.find("references"); it != m.metadata.end() && !it->second.empty() && !options.reference) {
+      spdlog::warn("{}: the recorded agents flew reference files ({}): without --reference the replay plans instead",
+                   file, it->second);
+    }
+  }
+
+  // The channels: by topic and agent. K's own samples count from its first process's writer only: the one
+  // whose command channel the recorder made first.
+  struct ChannelRole {
+    std::string topic;
+    std::uint32_t agent = 0;
+    std::string writer;
+    bool own_output = false;  // one of K's samples, to compare
+    bool input = false;       // fed to the barrier
+  };
+  std::map<std::uint16_t, ChannelRole> roles;
+  std::optional<std::uint16_t> first_command;  // K's first swarm/control channel
+  std::set<std::string> writers_of_k;
+  const std::set<std::string> outputs = {"swarm/control", "swarm/pose", "swarm/path", "swarm/priority",
+                                         "swarm/trajectory", "swarm/status"};
+  for (const auto& [cid, ch] : summary.channels) {
+    ChannelRole r;
+    r.topic = ch.topic;
+    if (auto it = ch.metadata.find("agent_id"); it != ch.metadata.end()) {
+      try {
+        r.agent = static_cast<std::uint32_t>(std::stoul(it->second));
+      } catch (const std::exception&) {
+        throw ReplayInputError(file + ": channel " + std::to_string(cid) + " (" + ch.topic + "): agent_id \"" +
+                               it->second + "\" is not a number");
+      }
+    }
+    if (auto w = ch.metadata.find("writer"); w != ch.metadata.end()) r.writer = w->second;
+    if (r.agent == id && r.topic == "swarm/control") {
+      if (!first_command || cid < *first_command) first_command = cid;
+      writers_of_k.insert(r.writer);
+    }
+    roles[cid] = r;
+  }
+  if (!first_command) {
+    throw ReplayInputError(file + ": agent " + std::to_string(id) + " sent no swarm/control sample in this recording");
+  }
+  const std::string first_process = roles[*first_command].writer;
+  for (auto& [cid, r] : roles) {
+    if (r.agent == id && outputs.count(r.topic) > 0) {
+      r.own_output = r.writer == first_process;
+    } else {
+      r.input = r.topic == "swarm/clock" || (r.agent == id && (r.topic == "swarm/ground_truth" || r.topic == "swarm/lidar")) ||
+                (r.agent != id && (r.topic == "swarm/pose" || r.topic == "swarm/path" ||
+                                   r.topic == "swarm/trajectory" || r.topic == "swarm/priority"));
+    }
+  }
+  ReplayResult result;
+  if (writers_of_k.size() > 1) {
+    result.note = "agent " + std::to_string(id) + " ran as " + std::to_string(writers_of_k.size()) +
+                  " processes in this recording; only the first one is replayed";
+  }
+
+  // First pass: the waiting phase's tick, the first running tick and the clock mode, and how many times K
+  // answered the waiting phase.
+  std::optional<std::uint64_t> first_running, waiting_tick;
+  std::map<std::uint64_t, std::uint64_t> last_seq;  // of K's commands for the first ticks, by tick
+  // A first process announces at most one pose per command; a restarted one numbers its poses after its
+  // previous process's, with a gap (kRestartGap), from its first command on.
+  bool restarted = false;
+  reader->forEachMessage([&](const McapMessage& m) {
+    const ChannelRole& r = roles[m.channel_id];
+    if (r.topic == "swarm/clock" && !first_running) {
+      Clock c;
+      if (!decode(m, c)) return;
+      if (c.phase() == PHASE_WAITING) waiting_tick = c.tick();
+      if (c.phase() == PHASE_RUNNING) {
+        first_running = c.tick();
+        result.lockstep = c.mode() == CLOCK_MODE_LOCKSTEP;
+      }
+    } else if (r.own_output && r.topic == "swarm/control") {
+      ControlCommand c;
+      // Commands are numbered from 1 per process: the one that answered the first running tick says how
+      // many waiting ticks were answered before it, even when the recorder missed those.
+      // (The first running tick is the waiting phase's or the next one.)
+      if (!decode(m, c)) return;
+      restarted = restarted || c.pose_seq() > c.header().seq();
+      if (!first_running || c.tick() <= *first_running) {
+        last_seq[c.tick()] = std::max<std::uint64_t>(last_seq[c.tick()], c.header().seq());
+      }
+    }
+  });
+  if (!first_running) throw ReplayInputError(file + ": the recording holds no running tick of the mission");
+  if (!waiting_tick) {
+    throw ReplayInputError(file + ": the recording starts after the mission did; replay needs it from its first tick");
+  }
+  const std::uint64_t first_running_seq = last_seq.count(*first_running) > 0 ? last_seq[*first_running] : 0;
+  if (first_running_seq == 0) {
+    throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s answer to the first running tick (" +
+                           std::to_string(*first_running) + ") is not in the recording");
+  }
+  const std::uint64_t waiting_answers = first_running_seq - 1;
+  if (!result.lockstep) {
+    spdlog::warn("{}: a realtime recording: the agent took the newest samples as they arrived, which the file does not "
+                 "say; the replay is not exact",
+                 file);
+  }
+
+  AgentCore core(sc, id, options.reference);
+  core.commandMode(options.command_given ? options.command : commandModeOf(command_name, file));
+  core.keepPlannerInternals(options.dump_time.has_value());
+  std::uint64_t rejected = 0;
+  TickBarrier barrier(id, sc, [&](const std::string& why) {
+    if (++rejected <= 10) spdlog::warn("recorded sample rejected (as the live agent did): {}", why);
+  });
+  if (!restarted) barrier.firstProcess();
+  OwnSamples samples(id, sc.vehicle.rotor_speed_max);
+  std::map<std::string, TopicMatch> match;
+  match.emplace("swarm/control", TopicMatch::of<ControlCommand>("swarm/control"));
+  match.emplace("swarm/pose", TopicMatch::of<Pose>("swarm/pose"));
+  match.emplace("swarm/path", TopicMatch::of<Path>("swarm/path"));
+  match.emplace("swarm/priority", TopicMatch::of<Priority>("swarm/priority"));
+  match.emplace("swarm/trajectory", TopicMatch::of<Trajectory>("swarm/trajectory"));
+  std::uint64_t last_recorded_command = 0;
+
+  std::optional<TickInput> waiting;  // the newest waiting-phase tick handed over
+  std::optional<Clock> waiting_clock;  // the newest waiting-phase clock
+  bool running_seen = false, first = true;
+  const auto answer = [&](const TickInput& in) {
+    if (first) {
+      first = false;
+      if (const auto& previous = barrier.previousProcess()) samples.continueAfter(*previous);
+    }
+    TickOutput o = core.step(in);
+    ++result.ticks;
+    if (options.dump_time && !result.dumped && in.running && in.time >= *options.dump_time - 1e-9) {
+      if (auto j = dumpTick(core, in)) {
+        std::ofstream f(options.dump_file);
+        f << j->dump(1) << "\n";
+        if (!f) throw std::runtime_error("--dump-tick: could not write " + options.dump_file);
+        result.dumped = true;
+        result.dump_tick = in.tick;
+      }
+    }
+    const auto put = [&](const char* topic, auto sample) { match.at(topic).replayed(in.tick, in.time, sample); };
+    if (o.share_pose) put("swarm/pose", samples.pose(o.estimate.stamp, o.estimate, o.position_sigma));
+    if (o.path) put("swarm/path", samples.path(in.time, *o.path));
+    for (const planning::PriorityMessage& m : o.messages) put("swarm/priority", samples.priority(in.time, m));
+    if (o.trajectory) put("swarm/trajectory", samples.trajectory(in.time, *o.trajectory));
+    if (o.status) samples.status(in.time, *o.status, {});  // numbered as sent; CPU times are not compared
+    bool fault = false;
+    put("swarm/control", samples.command(in, o.rotor_speed, o.armed, o.setpoint, fault));
+  };
+  const auto compare = [&] {
+    for (auto& [topic, m] : match) {
+      std::uint64_t& n = result.matched[topic];
+      if (auto d = m.match(n, result.unrecorded)) {
+        if (!result.divergence || d->tick < result.divergence->tick) result.divergence = d;
+      }
+    }
+  };
+  reader->forEachMessage([&](const McapMessage& m) {
+    if (result.divergence) return;
+    const ChannelRole& r = roles[m.channel_id];
+    if (r.own_output) {
+      if (r.topic == "swarm/status") return;
+      match.at(r.topic).recorded(m.data);
+      if (r.topic == "swarm/control") {
+        ControlCommand c;
+        if (decode(m, c)) last_recorded_command = std::max(last_recorded_command, c.tick());
+      }
+      compare();
+      return;
+    }
+    if (!r.input) return;
+    bool fed = false;
+    if (r.topic == "swarm/clock") {
+      Clock c;
+      if (!decode(m, c)) return;
+      // The end: the live agent stopped here, after answering every tick before it (lockstep). The file may
+      // hold a peer's last samples after it, so the ticks before are still handed over as they complete.
+      if (c.phase() == PHASE_ENDED) return;
+      fed = barrier.clock(c);
+      if (fed && c.phase() == PHASE_WAITING) waiting_clock = c;
+    } else if (r.topic == "swarm/ground_truth") {
+      GroundTruth g;
+      fed = decode(m, g) && barrier.groundTruth(g);
+    } else if (r.topic == "swarm/lidar") {
+      LidarScan s;
+      fed = decode(m, s) && barrier.scan(s);
+    } else if (r.topic == "swarm/pose") {
+      Pose p;
+      fed = decode(m, p) && barrier.pose(p);
+    } else if (r.topic == "swarm/path") {
+      Path p;
+      fed = decode(m, p) && barrier.path(p);
+    } else if (r.topic == "swarm/trajectory") {
+      Trajectory t;
+      fed = decode(m, t) && barrier.trajectory(t);
+    } else if (r.topic == "swarm/priority") {
+      Priority p;
+      fed = decode(m, p) && barrier.priority(p);
+    }
+    if (!fed) return;
+    TickInput in;
+    TickBarrier::Lack lack;
+    for (TickBarrier::Result got; (got = barrier.next(in, lack)) != TickBarrier::Result::kWaiting;) {
+      if (got == TickBarrier::Result::kEnded) break;  // not fed: cannot happen
+      if (!in.running) {
+        waiting = in;
+        continue;
+      }
+      if (!running_seen) {
+        running_seen = true;
+        // The barrier hands a waiting tick only while it is the newest clock, so which ones the live agent
+        // answered depended on arrival times. Its answers depend on nothing but the tick and the own state.
+        if (!waiting && waiting_clock && waiting_answers > 0) {
+          TickInput w;
+          w.tick = waiting_clock->tick();
+          w.time = waiting_clock->header().stamp();
+          w.dt = waiting_clock->dt();
+          w.lockstep = waiting_clock->mode() == CLOCK_MODE_LOCKSTEP;
+          w.running = false;
+          w.continue_after = in.continue_after;
+          if (const auto own = barrier.groundTruthAt(w.time)) {
+            w.own = *own;
+            waiting = w;
+          }
+        }
+        if (waiting_answers > 0 && !waiting) {
+          throw ReplayInputError(file + ": agent " + std::to_string(id) +
+                                 "'s ground truth of the waiting phase is not in the recording");
+        }
+        for (std::uint64_t i = 0; i < waiting_answers; ++i) answer(*waiting);
+      }
+      answer(in);
+      compare();
+      if (result.divergence) break;
+    }
+  });
+  compare();
+  {
+    TickInput in;
+    TickBarrier::Lack lack;
+    if (barrier.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {
+      result.stalled = "the recording ends with tick " + std::to_string(barrier.waitingTick()) + " waiting for " + lack.why;
+    }
+  }
+  if (!result.divergence) {
+    for (const auto& [topic, m] : match) {
+      if (auto d = m.leftover(last_recorded_command)) {
+        if (!result.divergence || d->tick < result.divergence->tick) result.divergence = d;
+      }
+    }
+  }
+  if (options.dump_time && !result.dumped) {
+    spdlog::warn("--dump-tick {}: the planner did not run at or after that time before the replay ended", *options.dump_time);
+  }
+  return result;
+}
+
+}  // namespace swarm::agent
