@@ -6,8 +6,8 @@ skyswarm_library(swarm_view_model
   DEPS swarm_idl swarm_common nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 skyswarm_library(swarm_view_node
-  SOURCES foxglove_server.cpp view_link.cpp
-  DEPS swarm_view_model swarm_spy_node swarm_dds swarm_common spdlog::spdlog)
+  SOURCES foxglove_server.cpp view_link.cpp recording_player.cpp
+  DEPS swarm_view_model swarm_spy_node swarm_record swarm_dds swarm_common spdlog::spdlog)
 target_compile_definitions(swarm_view_node PRIVATE ASIO_STANDALONE)
 
 skyswarm_executable(swarm-view SOURCES main.cpp DEPS swarm_view_node swarm_dds swarm_common CLI11::CLI11)

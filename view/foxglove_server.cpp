@@ -93,7 +93,27 @@ struct FoxgloveServer::Impl {
     WsServer::connection_ptr con = ws.get_con_from_hdl(h);
     const std::string method = con->get_request().get_method();
     std::string path = con->get_resource();
-    if (const auto q = path.find('?'); q != std::string::npos) path.resize(q);
+    std::string query;
+    if (const auto q = path.find('?'); q != std::string::npos) {
+      query = path.substr(q + 1);
+      path.resize(q);
+    }
+    if (path.rfind("/api/", 0) == 0) {
+      HttpReply r;
+      r.body = "{\"error\": \"no API here\"}\n";
+      if (options.api) {
+        try {
+          r = options.api({method, path, query, con->get_request_body()});
+        } catch (const std::exception& e) {
+          r = {500, "application/json", json{{"error", e.what()}}.dump() + "\n"};
+        }
+      }
+      con->set_status(static_cast<websocketpp::http::status_code::value>(r.status));
+      con->append_header("Content-Type", r.content_type);
+      con->append_header("Cache-Control", "no-cache");
+      con->set_body(r.body);
+      return;
+    }
     if (method != "GET" && method != "HEAD") {
       con->set_status(websocketpp::http::status_code::method_not_allowed);
       con->set_body("only GET\n");
@@ -262,6 +282,7 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, std::vector<Channel> chann
   s.ws.clear_access_channels(websocketpp::log::alevel::all);
   s.ws.clear_error_channels(websocketpp::log::elevel::all);
   s.ws.set_max_message_size(1 << 20);
+  s.ws.set_max_http_body_size(s.options.max_body_bytes);
   s.ws.init_asio();
   s.ws.set_reuse_addr(true);
   s.ws.set_http_handler([&s](Handle h) { s.onHttp(h); });

@@ -2,7 +2,8 @@
 // The Foxglove WebSocket protocol (foxglove.websocket.v1) and the page, on one port. On connect a client gets
 // serverInfo (with the "time" capability: the sim clock) and the advertisement of every channel; it subscribes
 // and unsubscribes by channel, and gets each message as a binary frame (opcode 1: subscription id, timestamp in
-// ns, the JSON payload). Plain HTTP GETs on the same port serve the page's files from one folder.
+// ns, the JSON payload). Plain HTTP GETs on the same port serve the page's files from one folder, and requests
+// under /api/ go to ServerOptions::api.
 //
 // publish() may be called from any thread, and flush() sends what was published; the sockets are written on
 // the server's own thread. Each client has
@@ -24,12 +25,25 @@ struct Channel {
   bool latched = false;  // its last message goes to every new subscriber at once
 };
 
+// A request under /api/ on the page's port, and its answer (the page's timeline of a recording).
+struct HttpRequest {
+  std::string method, path, query, body;  // query: what follows '?', undecoded
+};
+struct HttpReply {
+  int status = 404;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
 struct ServerOptions {
   std::string bind = "127.0.0.1";
   int port = 8765;            // 0: any free port (port() tells which)
   std::string web_root;       // the page's folder ("" or missing: no page, the protocol only)
   std::size_t queue_frames = 1024;
   std::string name = "swarm-view";
+  // Answers the requests under /api/ (GET and POST), on the server's thread; none: 404.
+  std::function<HttpReply(const HttpRequest&)> api;
+  std::size_t max_body_bytes = std::size_t(2) << 30;  // a POST's body (an uploaded recording)
 };
 
 struct ClientStats {

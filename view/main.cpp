@@ -1,7 +1,9 @@
 // swarm-view: watch a running swarm live. A read-only DDS participant (like swarm-spy: it never slows the
 // swarm, and a lockstep run replays byte for byte with it attached) that serves, on one port, the Foxglove
 // WebSocket protocol (Foxglove or Lichtblick draw the swarm in their 3-D panel) and a self-contained page
-// (three.js, no CDN) at http://BIND:PORT/. See view/view_link.hpp and docs/design.md ("The live view").
+// (three.js, no CDN) at http://BIND:PORT/. The page can also open a recording (MCAP) and scrub through it
+// (view/recording_player.hpp; --recording FILE opens one at start). See view/view_link.hpp and docs/design.md
+// ("The live view").
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -9,10 +11,13 @@
 #include <csignal>
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "common/core/paths.hpp"
 #include "common/core/process.hpp"
 #include "common/log/log.hpp"
 #include "view/foxglove_server.hpp"
+#include "view/recording_player.hpp"
 #include "view/view_link.hpp"
 
 namespace {
@@ -33,6 +38,11 @@ int main(int argc, char** argv) {
   app.add_option("--queue", server.queue_frames, "frames each client may have waiting; older ones are dropped")
       ->check(CLI::Range(16, 1 << 20));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  std::string recording;
+  app.add_option("--recording", recording,
+                 "show this recording (swarm-launch --record, swarm-spy record) with a timeline instead of the live "
+                 "swarm, until the page closes it")
+      ->check(CLI::ExistingFile);
   dds_flags.addTo(app);
   try {
     app.parse(argc, argv);
@@ -48,7 +58,24 @@ int main(int argc, char** argv) {
                    "copies it); the Foxglove protocol is served all the same",
                    server.web_root);
     }
+    // Recordings the page uploads are spooled here, and removed at the end.
+    const std::filesystem::path spool =
+        std::filesystem::temp_directory_path() / ("swarm-view-" + std::to_string(::getpid()));
+    swarm::view::RecordingService* service = nullptr;
+    server.api = [&service](const swarm::view::HttpRequest& r) {
+      return service ? service->handle(r) : swarm::view::HttpReply{503, "application/json", "{}\n"};
+    };
     swarm::view::FoxgloveServer ws(server, swarm::view::viewChannels());
+    swarm::view::RecordingService recordings(ws, spool.string());
+    if (!recording.empty()) {
+      try {
+        recordings.open(recording, std::filesystem::path(recording).filename().string());
+      } catch (const std::runtime_error& e) {  // not a recording: bad input
+        spdlog::error("--recording {}", e.what());
+        return 2;
+      }
+    }
+    service = &recordings;
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -57,7 +84,8 @@ int main(int argc, char** argv) {
     std::printf("swarm-view: http://%s:%d/ (Foxglove: ws://%s:%d) on DDS domain %d\n", server.bind.c_str(), ws.port(),
                 server.bind.c_str(), ws.port(), dds.domain);
     std::fflush(stdout);
-    link.run(g_stop);
+    link.run(g_stop, [&recordings] { return recordings.active(); });
+    std::filesystem::remove_all(spool, ec);
     return 0;
   } catch (const std::invalid_argument& e) {  // a bad flag or file
     spdlog::error("{}", e.what());

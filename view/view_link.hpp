@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 
 #include "common/dds/options.hpp"
@@ -22,6 +23,19 @@ struct ViewOptions {
   double plan_period_s = 1.0;    // /plans and /view/client, in wall time
 };
 
+// The scene channels' ids; the raw topics follow from kRawChannels on, in spy::swarmTopics() order.
+enum ViewChannel : std::uint32_t {
+  kWorldScene = 1,
+  kVehicleScene,
+  kPlanScene,
+  kTransforms,
+  kScans,
+  kEvents,
+  kSummary,
+  kClient,
+  kRawChannels = 16
+};
+
 // The channels swarm-view serves, with their schemas (ids are stable: the page and tests look them up by topic).
 std::vector<Channel> viewChannels();
 
@@ -31,8 +45,9 @@ class ViewLink {
   ~ViewLink();
   ViewLink(const ViewLink&) = delete;
   ViewLink& operator=(const ViewLink&) = delete;
-  // Until `stop`.
-  void run(const std::atomic<bool>& stop);
+  // Until `stop`. While `paused()` says so (a recording is open in the page), nothing is published; the samples
+  // are still taken, and the live scene goes out again once it is over.
+  void run(const std::atomic<bool>& stop, const std::function<bool()>& paused = {});
 
  private:
   struct Impl;

@@ -245,5 +245,48 @@ TEST(View, ThePageInChromiumShowsEveryVehicleWhereTheGroundTruthIsAndComesBackAf
   expectNotBlank(shot);
 }
 
+// A recording opened in the page (through its file input) and scrubbed forward, then back: the page shows every
+// vehicle where the recorded ground truth has it at that sim time, with the obstacles and the plans; a file that
+// is not a recording is refused with the reason.
+TEST(View, ThePageInChromiumOpensARecordingAndItsTimelineShowsTheSwarmAtTheTimeScrubbedTo) {
+  const test::Launch recorded = test::runLaunch(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml",
+                                                {"--no-plot", "--record"});
+  ASSERT_EQ(recorded.exit, 0) << recorded.output;
+  int port = 0;
+  auto view = startView(test::claimDomain(), port);  // no swarm on its domain: the recording is all it shows
+  ASSERT_GT(port, 0);
+  const std::string dir = test::makeTempDir("skyswarm-view-recording");
+  const std::string shot = dir + "/recording.png";
+  auto page = startNode({script("recording_check.mjs"), "http://127.0.0.1:" + std::to_string(port) + "/",
+                         recorded.out + "/recording.mcap", "3", "30", "12.5", dir, shot});
+  std::string seen;
+  const bool done = waitForLine(*page, "done", 240s, seen);
+  EXPECT_EQ(page->wait(20s).value_or(-1), 0) << seen;
+  view->stop();
+  ASSERT_TRUE(done) << seen;
+
+  const json refused = readJson(dir + "/refused.json");
+  EXPECT_NE(refused["status"].get<std::string>().find("not an MCAP file"), std::string::npos) << refused.dump();
+  EXPECT_TRUE(refused["recording"].is_null());
+  const std::string csv = test::slurp(recorded.out + "/ground_truth.csv");
+  for (const auto& [name, t] : {std::pair<std::string, double>{"at-T1.json", 30.0}, {"at-T2.json", 12.5}}) {
+    const json at = readJson(dir + "/" + name);
+    ASSERT_TRUE(at.is_object()) << name;
+    EXPECT_TRUE(at["problems"].empty()) << at["problems"].dump();
+    EXPECT_EQ(at["recording"]["name"], "recording.mcap");
+    EXPECT_NEAR(at["recording"]["time"].get<double>(), t, 1e-9) << name;
+    EXPECT_GT(at["recording"]["end"].get<double>(), 40.0);
+    EXPECT_EQ(at["vehicles"].size(), 3u) << at.dump();
+    EXPECT_EQ(expectAtGroundTruth(at["vehicles"], csv, "page at " + name), 3);
+    for (const json& v : at["vehicles"]) EXPECT_NEAR(v["t"].get<double>(), t, 0.0501) << v.dump();
+    for (const char* id : {"obstacles", "goals", "bounds", "vehicle/1", "vehicle/3", "plan/2"}) {
+      EXPECT_NE(std::find(at["entities"].begin(), at["entities"].end(), id), at["entities"].end())
+          << name << ": the page's scene lacks " << id;
+    }
+    EXPECT_NEAR(at["summary"]["sim_time"].get<double>(), t, 0.0501);
+  }
+  expectNotBlank(shot);
+}
+
 }  // namespace
 }  // namespace swarm

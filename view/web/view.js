@@ -256,6 +256,7 @@ function connect() {
     retry = 500;
     $("connection").textContent = "connected";
     $("connection").className = "up";
+    api("GET", "/api/recording").then(showRecording).catch(() => {});
   };
   ws.onclose = () => {
     connected = false;
@@ -312,6 +313,86 @@ $("scans").addEventListener("change", () => {
   subscribeScans();
 });
 
+// --- a recording, with a timeline (the bridge's /api/recording: it plays the file through its own scene) ---
+let recording = null; // the bridge's timeline: { name, start, end, time }, or null for the live swarm
+let playing = false;
+let seeking = false;
+let pendingSeek = null;
+async function api(method, path, body) {
+  const r = await fetch(path, { method, body });
+  const j = await r.json();
+  if (!r.ok) throw new Error(j.error || r.statusText);
+  return j;
+}
+function showRecording(info) {
+  if (recording && info.open && info.time < recording.time) {
+    events.length = 0; // the bridge sends the events again from the start
+    $("events").textContent = "";
+  }
+  recording = info.open ? info : null;
+  $("timeline").hidden = !recording;
+  if (!recording) return;
+  $("recording-name").textContent = info.name;
+  $("scrub").min = String(info.start);
+  $("scrub").max = String(info.end);
+  if (!seeking || pendingSeek === null) $("scrub").value = String(info.time);
+  $("scrub-time").textContent = fmt(info.time);
+  $("scrub-end").textContent = fmt(info.end);
+}
+// One seek at a time; the newest asked for while one runs goes next.
+async function seek(t) {
+  if (seeking) {
+    pendingSeek = t;
+    return;
+  }
+  seeking = true;
+  try {
+    showRecording(await api("GET", `/api/recording/seek?t=${t}`));
+    $("recording-status").textContent = "";
+  } catch (e) {
+    $("recording-status").textContent = e.message;
+  }
+  seeking = false;
+  if (pendingSeek !== null) {
+    const next = pendingSeek;
+    pendingSeek = null;
+    seek(next);
+  }
+}
+$("open-recording").addEventListener("change", async () => {
+  const file = $("open-recording").files[0];
+  if (!file) return;
+  $("recording-status").textContent = `opening ${file.name} (${(file.size / 1e6).toFixed(1)} MB)…`;
+  try {
+    playing = false;
+    vehicles.clear();
+    showRecording(await api("POST", `/api/recording?name=${encodeURIComponent(file.name)}`, file));
+    $("recording-status").textContent = "";
+  } catch (e) {
+    $("recording-status").textContent = `${file.name}: ${e.message}`;
+  }
+});
+$("scrub").addEventListener("input", () => seek(Number($("scrub").value)));
+$("play").addEventListener("click", () => {
+  playing = !playing;
+  $("play").textContent = playing ? "pause" : "play";
+});
+setInterval(() => { // play: 0.1 s of sim time every 0.1 s of wall time
+  if (!playing || !recording || seeking) return;
+  if (recording.time >= recording.end) {
+    playing = false;
+    $("play").textContent = "play";
+    return;
+  }
+  seek(Math.min(recording.end, recording.time + 0.1));
+}, 100);
+$("close-recording").addEventListener("click", async () => {
+  playing = false;
+  vehicles.clear();
+  showRecording(await api("POST", "/api/recording/close"));
+});
+api("GET", "/api/recording").then(showRecording).catch(() => {});
+
 // --- rendering and the cameras -----------------------------------------------------------------------
 let followed = null;
 $("camera").addEventListener("change", () => {
@@ -337,5 +418,6 @@ window.skyswarmView = {
   vehicles: () => [...vehicles.entries()].map(([id, v]) => ({ id, ...v })),
   entities: () => [...entities.keys()],
   summary: () => summary,
+  recording: () => recording,
   follow: (id) => { $("camera").value = String(id); followed = id; },
 };
