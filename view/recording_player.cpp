@@ -22,9 +22,11 @@ enum class Kind { kWorld, kClock, kFleet, kGroundTruth, kPath, kTrajectory, kSta
 
 std::optional<Kind> kindOf(const std::string& topic) {
   static const std::map<std::string, Kind> kinds = {
-      {"swarm/world", Kind::kWorld},       {"swarm/clock", Kind::kClock},           {"swarm/fleet", Kind::kFleet},
-      {"swarm/ground_truth", Kind::kGroundTruth}, {"swarm/path", Kind::kPath}, {"swarm/trajectory", Kind::kTrajectory},
-      {"swarm/status", Kind::kStatus},     {"swarm/collision", Kind::kCollision}, {"swarm/lidar", Kind::kScan}};
+      {"swarm/world", Kind::kWorld},   {"swarm/clock", Kind::kClock},
+      {"swarm/fleet", Kind::kFleet},   {"swarm/ground_truth", Kind::kGroundTruth},
+      {"swarm/path", Kind::kPath},     {"swarm/trajectory", Kind::kTrajectory},
+      {"swarm/status", Kind::kStatus}, {"swarm/collision", Kind::kCollision},
+      {"swarm/lidar", Kind::kScan}};
   const auto it = kinds.find(topic);
   return it == kinds.end() ? std::nullopt : std::optional<Kind>(it->second);
 }
@@ -39,15 +41,24 @@ std::optional<double> stampOf(const record::Bytes& cdr) {
 
 std::optional<double> stampOf(Kind kind, const record::Bytes& cdr) {
   switch (kind) {
-    case Kind::kWorld: return 0.0;
-    case Kind::kClock: return stampOf<Clock>(cdr);
-    case Kind::kFleet: return stampOf<FleetTruth>(cdr);
-    case Kind::kGroundTruth: return stampOf<GroundTruth>(cdr);
-    case Kind::kPath: return stampOf<Path>(cdr);
-    case Kind::kTrajectory: return stampOf<Trajectory>(cdr);
-    case Kind::kStatus: return stampOf<Status>(cdr);
-    case Kind::kCollision: return stampOf<CollisionEvent>(cdr);
-    case Kind::kScan: return stampOf<LidarScan>(cdr);
+    case Kind::kWorld:
+      return 0.0;
+    case Kind::kClock:
+      return stampOf<Clock>(cdr);
+    case Kind::kFleet:
+      return stampOf<FleetTruth>(cdr);
+    case Kind::kGroundTruth:
+      return stampOf<GroundTruth>(cdr);
+    case Kind::kPath:
+      return stampOf<Path>(cdr);
+    case Kind::kTrajectory:
+      return stampOf<Trajectory>(cdr);
+    case Kind::kStatus:
+      return stampOf<Status>(cdr);
+    case Kind::kCollision:
+      return stampOf<CollisionEvent>(cdr);
+    case Kind::kScan:
+      return stampOf<LidarScan>(cdr);
   }
   return std::nullopt;
 }
@@ -105,7 +116,8 @@ RecordingPlayer::RecordingPlayer(const std::string& path, std::string name) : na
     const auto kind = kindOf(c.topic);
     if (!kind) continue;
     std::uint32_t agent = 0;
-    if (auto it = c.metadata.find("agent_id"); it != c.metadata.end()) agent = static_cast<std::uint32_t>(std::atoll(it->second.c_str()));
+    if (auto it = c.metadata.find("agent_id"); it != c.metadata.end())
+      agent = static_cast<std::uint32_t>(std::atoll(it->second.c_str()));
     channels[id] = {*kind, agent};
     fleet_ = fleet_ || *kind == Kind::kFleet;
   }
@@ -130,10 +142,12 @@ RecordingPlayer::RecordingPlayer(const std::string& path, std::string name) : na
   });
   if (undecodable > 0) spdlog::warn("{}: {} samples that do not decode were left out", path, undecodable);
   std::stable_sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) { return a.stamp < b.stamp; });
-  const bool has_world = std::any_of(entries_.begin(), entries_.end(), [](const Entry& e) { return e.kind == Kind::kWorld; });
+  const bool has_world =
+      std::any_of(entries_.begin(), entries_.end(), [](const Entry& e) { return e.kind == Kind::kWorld; });
   if (!has_world) throw std::runtime_error(path + ": no swarm/world sample: not a recording of a mission");
   for (const Entry& e : entries_) {
-    if (e.kind == Kind::kClock || e.kind == Kind::kFleet || e.kind == Kind::kGroundTruth) end_ = std::max(end_, e.stamp);
+    if (e.kind == Kind::kClock || e.kind == Kind::kFleet || e.kind == Kind::kGroundTruth)
+      end_ = std::max(end_, e.stamp);
   }
   start_ = 0.0;
 }
@@ -188,7 +202,8 @@ void RecordingPlayer::feed(const Entry& e) {
       if (dds::fromCdr(e.cdr, c)) m.collision(c);
       break;
     }
-    case Kind::kScan: break;  // drawn by seek()
+    case Kind::kScan:
+      break;  // drawn by seek()
   }
 }
 
@@ -208,7 +223,8 @@ void RecordingPlayer::seek(double t, FoxgloveServer& server) {
   server.publish(kPlanScene, ns, m.planScene().dump(), true);
   server.publish(kTransforms, ns, m.transforms(m.agentIds()).dump());
   server.publish(kSummary, ns, m.summary().dump(-1, ' ', false, json::error_handler_t::replace), true);
-  for (const json& entry : m.takeLogs()) server.publish(kEvents, ns, entry.dump(-1, ' ', false, json::error_handler_t::replace));
+  for (const json& entry : m.takeLogs())
+    server.publish(kEvents, ns, entry.dump(-1, ' ', false, json::error_handler_t::replace));
   if (server.subscribed(kScans)) {
     std::map<std::uint32_t, const Entry*> newest;  // each vehicle's newest scan within the last second
     for (std::size_t i = next_; i-- > 0;) {

@@ -41,7 +41,8 @@ const PeerSamples* TickBarrier::peer(std::uint32_t id) const { return const_cast
 PeerSamples* TickBarrier::sender(std::uint32_t id, const char* topic) {
   if (id == id_) return nullptr;  // our own, echoed by the middleware
   PeerSamples* ps = peerSamples(id);
-  if (ps == nullptr) reject_(std::string(topic) + " from agent " + std::to_string(id) + ", which is not in the scenario");
+  if (ps == nullptr)
+    reject_(std::string(topic) + " from agent " + std::to_string(id) + ", which is not in the scenario");
   return ps;
 }
 
@@ -217,7 +218,8 @@ TickBarrier::Result TickBarrier::next(TickInput& out, Lack& lack) {
     // the newest.
     auto s = scans_.empty() ? scans_.end() : std::prev(scans_.end());
     if (p.lockstep) {
-      const auto listed = std::find_if(scans_.begin(), scans_.end(), [&](const ScanEntry& e) { return e.seq == p.scan_seq; });
+      const auto listed =
+          std::find_if(scans_.begin(), scans_.end(), [&](const ScanEntry& e) { return e.seq == p.scan_seq; });
       if (listed != scans_.end()) s = listed;
     }
     // In realtime a running tick does not wait for a late scan (repairs on a lossy link): the control loop goes

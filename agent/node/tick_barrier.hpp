@@ -110,7 +110,7 @@ class TickBarrier {
   std::vector<PeerSamples> peers_;  // every other agent of the scenario, in scenario order
   std::vector<PendingTick> pending_;
   std::vector<PeerTick> listed_;
-  std::deque<OwnState> ground_truth_;  // the own valid ground truth, oldest first (the last kGroundTruthKept)
+  std::deque<OwnState> ground_truth_;   // the own valid ground truth, oldest first (the last kGroundTruthKept)
   std::uint64_t ground_truth_seq_ = 0;  // the last one fed
   std::deque<ScanEntry> scans_;         // the own scans, oldest first (a few)
   std::uint64_t last_scan_seq_ = 0;     // handed over (or skipped) up to this one

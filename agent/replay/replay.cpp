@@ -50,7 +50,8 @@ Scenario recordedScenario(const std::string& file, const std::string& yaml, cons
   } catch (const YAML::Exception& e) {
     throw ScenarioError("--planner " + planner, e.mark.line + 1, "", std::string("not YAML: ") + e.what());
   }
-  if (!over.IsMap()) throw ScenarioError("--planner " + planner, 0, "", "expected a mapping such as \"{lambda_c: 10}\"");
+  if (!over.IsMap())
+    throw ScenarioError("--planner " + planner, 0, "", "expected a mapping such as \"{lambda_c: 10}\"");
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
@@ -148,7 +149,12 @@ class TopicMatch {
         continue;
       }
       if (rec.key < rep.key) {
-        return Divergence{rep.tick, rep.time, topic_, "(not replayed)", json_(rec.cdr).dump(), "the next one: " + json_(rep.cdr).dump()};
+        return Divergence{rep.tick,
+                          rep.time,
+                          topic_,
+                          "(not replayed)",
+                          json_(rec.cdr).dump(),
+                          "the next one: " + json_(rep.cdr).dump()};
       }
       if (rep.cdr != rec.cdr) {
         Divergence d{rep.tick, rep.time, topic_, "", "", ""};
@@ -217,9 +223,11 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
                            ": no scenario.yaml attachment (record with swarm-launch --record, or swarm-spy record "
                            "--scenario FILE)");
   }
-  const Scenario sc = recordedScenario(file, std::string(attached->data.begin(), attached->data.end()), options.planner);
+  const Scenario sc =
+      recordedScenario(file, std::string(attached->data.begin(), attached->data.end()), options.planner);
   const std::uint32_t id = options.id;
-  if (sc.findAgent(id) == nullptr) throw ReplayInputError(file + ": the recorded scenario has no agent " + std::to_string(id));
+  if (sc.findAgent(id) == nullptr)
+    throw ReplayInputError(file + ": the recorded scenario has no agent " + std::to_string(id));
   std::string command_name;
   for (const record::McapMetadata& m : summary.metadata) {
     if (m.name != "skyswarm") continue;
@@ -242,8 +250,8 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
   std::map<std::uint16_t, ChannelRole> roles;
   std::optional<std::uint16_t> first_command;  // K's first swarm/control channel
   std::set<std::string> writers_of_k;
-  const std::set<std::string> outputs = {"swarm/control", "swarm/pose", "swarm/path", "swarm/priority",
-                                         "swarm/trajectory", "swarm/status"};
+  const std::set<std::string> outputs = {"swarm/control",  "swarm/pose",       "swarm/path",
+                                         "swarm/priority", "swarm/trajectory", "swarm/status"};
   for (const auto& [cid, ch] : summary.channels) {
     ChannelRole r;
     r.topic = ch.topic;
@@ -270,7 +278,8 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
     if (r.agent == id && outputs.count(r.topic) > 0) {
       r.own_output = r.writer == first_process;
     } else {
-      r.input = r.topic == "swarm/clock" || (r.agent == id && (r.topic == "swarm/ground_truth" || r.topic == "swarm/lidar")) ||
+      r.input = r.topic == "swarm/clock" ||
+                (r.agent == id && (r.topic == "swarm/ground_truth" || r.topic == "swarm/lidar")) ||
                 (r.agent != id && (r.topic == "swarm/pose" || r.topic == "swarm/path" ||
                                    r.topic == "swarm/trajectory" || r.topic == "swarm/priority"));
     }
@@ -321,9 +330,10 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
   }
   const std::uint64_t waiting_answers = first_running_seq - 1;
   if (!result.lockstep) {
-    spdlog::warn("{}: a realtime recording: the agent took the newest samples as they arrived, which the file does not "
-                 "say; the replay is not exact",
-                 file);
+    spdlog::warn(
+        "{}: a realtime recording: the agent took the newest samples as they arrived, which the file does not "
+        "say; the replay is not exact",
+        file);
   }
 
   AgentCore core(sc, id, options.reference);
@@ -343,7 +353,7 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
   match.emplace("swarm/trajectory", TopicMatch::of<Trajectory>("swarm/trajectory"));
   std::uint64_t last_recorded_command = 0;
 
-  std::optional<TickInput> waiting;  // the newest waiting-phase tick handed over
+  std::optional<TickInput> waiting;    // the newest waiting-phase tick handed over
   std::optional<Clock> waiting_clock;  // the newest waiting-phase clock
   bool running_seen = false, first = true;
   const auto answer = [&](const TickInput& in) {
@@ -379,49 +389,8 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
       }
     }
   };
-  reader->forEachMessage([&](const McapMessage& m) {
-    if (result.divergence) return;
-    const ChannelRole& r = roles[m.channel_id];
-    if (r.own_output) {
-      if (r.topic == "swarm/status") return;
-      match.at(r.topic).recorded(m.data);
-      if (r.topic == "swarm/control") {
-        ControlCommand c;
-        if (decode(m, c)) last_recorded_command = std::max(last_recorded_command, c.tick());
-      }
-      compare();
-      return;
-    }
-    if (!r.input) return;
-    bool fed = false;
-    if (r.topic == "swarm/clock") {
-      Clock c;
-      if (!decode(m, c)) return;
-      // The end: the live agent stopped here, after answering every tick before it (lockstep). The file may
-      // hold a peer's last samples after it, so the ticks before are still handed over as they complete.
-      if (c.phase() == PHASE_ENDED) return;
-      fed = barrier.clock(c);
-      if (fed && c.phase() == PHASE_WAITING) waiting_clock = c;
-    } else if (r.topic == "swarm/ground_truth") {
-      GroundTruth g;
-      fed = decode(m, g) && barrier.groundTruth(g);
-    } else if (r.topic == "swarm/lidar") {
-      LidarScan s;
-      fed = decode(m, s) && barrier.scan(s);
-    } else if (r.topic == "swarm/pose") {
-      Pose p;
-      fed = decode(m, p) && barrier.pose(p);
-    } else if (r.topic == "swarm/path") {
-      Path p;
-      fed = decode(m, p) && barrier.path(p);
-    } else if (r.topic == "swarm/trajectory") {
-      Trajectory t;
-      fed = decode(m, t) && barrier.trajectory(t);
-    } else if (r.topic == "swarm/priority") {
-      Priority p;
-      fed = decode(m, p) && barrier.priority(p);
-    }
-    if (!fed) return;
+  // Steps the core with every tick the barrier hands over.
+  const auto handTicks = [&] {
     TickInput in;
     TickBarrier::Lack lack;
     for (TickBarrier::Result got; (got = barrier.next(in, lack)) != TickBarrier::Result::kWaiting;) {
@@ -457,13 +426,76 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
       compare();
       if (result.divergence) break;
     }
+  };
+  // Realtime: the live agent acted on the newest tick when it got to it, so the replay hands the barrier the
+  // clocks up to the tick K answered only when K's answer comes in the file.
+  std::deque<Clock> held_clocks;
+  reader->forEachMessage([&](const McapMessage& m) {
+    if (result.divergence) return;
+    const ChannelRole& r = roles[m.channel_id];
+    if (r.own_output) {
+      if (r.topic == "swarm/status") return;
+      match.at(r.topic).recorded(m.data);
+      if (r.topic == "swarm/control") {
+        ControlCommand c;
+        if (decode(m, c)) {
+          last_recorded_command = std::max(last_recorded_command, c.tick());
+          if (!result.lockstep) {
+            while (!held_clocks.empty() && held_clocks.front().tick() <= c.tick()) {
+              if (barrier.clock(held_clocks.front()) && held_clocks.front().phase() == PHASE_WAITING) {
+                waiting_clock = held_clocks.front();
+              }
+              held_clocks.pop_front();
+            }
+            handTicks();
+          }
+        }
+      }
+      compare();
+      return;
+    }
+    if (!r.input) return;
+    bool fed = false;
+    if (r.topic == "swarm/clock") {
+      Clock c;
+      if (!decode(m, c)) return;
+      // The end: the live agent stopped here, after answering every tick before it (lockstep). The file may
+      // hold a peer's last samples after it, so the ticks before are still handed over as they complete.
+      if (c.phase() == PHASE_ENDED) return;
+      if (!result.lockstep) {
+        held_clocks.push_back(std::move(c));
+        return;
+      }
+      fed = barrier.clock(c);
+      if (fed && c.phase() == PHASE_WAITING) waiting_clock = c;
+    } else if (r.topic == "swarm/ground_truth") {
+      GroundTruth g;
+      fed = decode(m, g) && barrier.groundTruth(g);
+    } else if (r.topic == "swarm/lidar") {
+      LidarScan s;
+      fed = decode(m, s) && barrier.scan(s);
+    } else if (r.topic == "swarm/pose") {
+      Pose p;
+      fed = decode(m, p) && barrier.pose(p);
+    } else if (r.topic == "swarm/path") {
+      Path p;
+      fed = decode(m, p) && barrier.path(p);
+    } else if (r.topic == "swarm/trajectory") {
+      Trajectory t;
+      fed = decode(m, t) && barrier.trajectory(t);
+    } else if (r.topic == "swarm/priority") {
+      Priority p;
+      fed = decode(m, p) && barrier.priority(p);
+    }
+    if (fed && result.lockstep) handTicks();
   });
   compare();
   {
     TickInput in;
     TickBarrier::Lack lack;
     if (barrier.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {
-      result.stalled = "the recording ends with tick " + std::to_string(barrier.waitingTick()) + " waiting for " + lack.why;
+      result.stalled =
+          "the recording ends with tick " + std::to_string(barrier.waitingTick()) + " waiting for " + lack.why;
     }
   }
   if (!result.divergence) {
@@ -474,7 +506,8 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
     }
   }
   if (options.dump_time && !result.dumped) {
-    spdlog::warn("--dump-tick {}: the planner did not run at or after that time before the replay ended", *options.dump_time);
+    spdlog::warn("--dump-tick {}: the planner did not run at or after that time before the replay ended",
+                 *options.dump_time);
   }
   return result;
 }

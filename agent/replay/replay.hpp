@@ -36,8 +36,8 @@ struct ReplayOptions {
   // run). Checked like the scenario's own `planner:` section.
   std::string planner;
   AgentCore::CommandMode command = AgentCore::CommandMode::kAuto;  // the recorded run's, from its metadata
-  bool command_given = false;                                       // false: take it from the recording
-  std::optional<UniformBSpline> reference;                          // --reference, as the recorded run had it
+  bool command_given = false;                                      // false: take it from the recording
+  std::optional<UniformBSpline> reference;                         // --reference, as the recorded run had it
   // Write the planner's internals at this tick (the first replan at or after it) as JSON to dump_file.
   std::optional<double> dump_time;
   std::string dump_file;
@@ -53,12 +53,12 @@ struct Divergence {
 
 struct ReplayResult {
   bool lockstep = true;
-  std::uint64_t ticks = 0;                     // ticks stepped (waiting-phase answers included)
+  std::uint64_t ticks = 0;                       // ticks stepped (waiting-phase answers included)
   std::map<std::string, std::uint64_t> matched;  // samples byte-identical, by topic
   std::uint64_t unrecorded = 0;  // replayed samples the recorder had not received (it started late), not compared
   std::optional<Divergence> divergence;
   std::string stalled;  // where the inputs ran out (a tick whose barrier never opened), or ""
-  std::string note;  // what was not replayed (a second process of the agent), or ""
+  std::string note;     // what was not replayed (a second process of the agent), or ""
   bool dumped = false;
   std::uint64_t dump_tick = 0;  // the tick dumped
 };
