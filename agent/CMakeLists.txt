@@ -1,7 +1,9 @@
 # agent/: swarm-agent. Algorithms are plain libraries; only agent/node/ touches DDS.
-skyswarm_library(swarm_control
-  SOURCES control/controller.cpp control/latency_predictor.cpp
-  DEPS swarm_common Eigen3::Eigen)
+# The agent's side of control: the latency predictor (the controller itself is common/control, shared with the
+# world).
+skyswarm_library(swarm_agent_control
+  SOURCES control/latency_predictor.cpp
+  DEPS swarm_control swarm_common Eigen3::Eigen)
 
 
 skyswarm_library(swarm_mission
@@ -22,7 +24,7 @@ target_compile_definitions(swarm_mapping PUBLIC ${PCL_DEFINITIONS})
 # The agent's tick without DDS: perception, planning, state machine, controller.
 skyswarm_library(swarm_agent_core
   SOURCES core/agent_core.cpp
-  DEPS swarm_planning swarm_mission swarm_mapping swarm_control swarm_common spdlog::spdlog)
+  DEPS swarm_planning swarm_mission swarm_mapping swarm_agent_control swarm_control swarm_common spdlog::spdlog)
 
 # The DDS boundary of the agent process (tick_barrier, own_samples, peer_samples and link_watch are its DDS-free
 # logic).

@@ -10,6 +10,12 @@ skyswarm_library(swarm_common
     math/bspline.cpp
   DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog)
 
+# The cascaded controller: the agent's, and the world's for setpoint commands (the controller next to the
+# vehicle).
+skyswarm_library(swarm_control
+  SOURCES control/controller.cpp
+  DEPS swarm_common Eigen3::Eigen)
+
 skyswarm_library(swarm_dds
   SOURCES
     dds/options.cpp

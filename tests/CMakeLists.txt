@@ -96,7 +96,7 @@ skyswarm_test(test_world_process SOURCES simulator/test_world_process.cpp DEPS s
 add_dependencies(test_world_process swarm-world swarm_scripted_agent)
 add_subdirectory(bench)
 skyswarm_test(test_controller SOURCES agent/test_controller.cpp DEPS swarm_control swarm_sim LABELS unit)
-skyswarm_test(test_latency_predictor SOURCES agent/test_latency_predictor.cpp DEPS swarm_control swarm_sim LABELS unit)
+skyswarm_test(test_latency_predictor SOURCES agent/test_latency_predictor.cpp DEPS swarm_agent_control swarm_sim LABELS unit)
 skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
 skyswarm_test(test_mapping SOURCES agent/test_mapping.cpp DEPS swarm_mapping swarm_sim LABELS unit)
 skyswarm_test(test_front_end SOURCES agent/test_front_end.cpp DEPS swarm_front_end LABELS unit)

@@ -10,7 +10,7 @@
 #include <array>
 #include <deque>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "common/config/vehicle_params.hpp"
 
 namespace swarm::control {

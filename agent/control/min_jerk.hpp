@@ -7,7 +7,7 @@
 
 #include <algorithm>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 
 namespace swarm::control {
 

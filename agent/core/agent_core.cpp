@@ -94,9 +94,9 @@ TickOutput AgentCore::step(const TickInput& in) {
   mi.velocity = est.velocity;
   mi.yaw = yawOf(est.orientation);
   mi.state_age = in.time - in.own.stamp;
-  mi.vehicle_out = in.own.condition == VehicleCondition::kCrashed || in.own.condition == VehicleCondition::kLost ||
-                   in.own.condition == VehicleCondition::kFailsafe;
-  mi.vehicle_crashed = in.own.condition == VehicleCondition::kCrashed;
+  mi.vehicle_out = in.own.condition == VehicleMode::kCrashed || in.own.condition == VehicleMode::kLost ||
+                   in.own.condition == VehicleMode::kFailsafe;
+  mi.vehicle_crashed = in.own.condition == VehicleMode::kCrashed;
   mi.previous_process = in.continue_after.path_version > 0;  // 0 only on a first start (AgentLink)
   mi.on_ground = est.position.z() < mission_config_.ground_z + 0.05;
 

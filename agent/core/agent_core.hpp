@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "agent/control/latency_predictor.hpp"
 #include "agent/mapping/grid2d.hpp"
 #include "agent/mapping/perception.hpp"
@@ -33,10 +33,9 @@
 #include "common/math/bspline.hpp"
 #include "common/scenario/scenario.hpp"
 #include "common/types/lidar_scan.hpp"
+#include "common/types/vehicle_mode.hpp"
 
 namespace swarm::agent {
-
-enum class VehicleCondition { kLanded, kFlying, kFailsafe, kCrashed, kLost };
 
 // The own vehicle's state as the world reported it (the agent's localisation, docs/design.md).
 struct OwnState {
@@ -48,7 +47,7 @@ struct OwnState {
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();       // body [rad/s]
   std::array<double, 4> rotor_speed{};                              // actual, after motor lag [rad/s]
   double command_stamp = -1.0;  // stamp of the command in effect for this state (-1: none yet)
-  VehicleCondition condition = VehicleCondition::kLanded;
+  VehicleMode condition = VehicleMode::kLanded;
 };
 
 using planning::PeerState;

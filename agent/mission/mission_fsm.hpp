@@ -13,7 +13,7 @@
 
 #include <string>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "common/math/bspline.hpp"
 
 namespace swarm::agent {

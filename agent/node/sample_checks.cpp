@@ -58,7 +58,8 @@ std::string checkGroundTruth(const GroundTruth& g, const SampleLimits& limits, O
   }
   const Eigen::Quaterniond q = toEigen(g.orientation());
   if (std::abs(q.norm() - 1.0) > 1e-3) return "swarm/ground_truth with a non-unit quaternion";
-  if (g.state() > VEHICLE_LOST) return "swarm/ground_truth with an unknown vehicle state";
+  const std::optional<VehicleMode> mode = dds::vehicleModeOf(g.state());
+  if (!mode) return "swarm/ground_truth with an unknown vehicle state";
   for (double w : g.rotor_speed()) {
     if (!std::isfinite(w) || w < 0.0 || w > 1.5 * limits.rotor_speed_max) {
       return "swarm/ground_truth with an impossible rotor speed";
@@ -75,7 +76,7 @@ std::string checkGroundTruth(const GroundTruth& g, const SampleLimits& limits, O
   out.angular_velocity = toEigen(g.angular_velocity());
   for (std::size_t i = 0; i < 4; ++i) out.rotor_speed[i] = g.rotor_speed()[i];
   out.command_stamp = g.command_stamp();
-  out.condition = static_cast<VehicleCondition>(g.state());
+  out.condition = *mode;
   return "";
 }
 

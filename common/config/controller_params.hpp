@@ -1,5 +1,5 @@
 #pragma once
-// The cascaded controller's gains and limits (agent/control/controller.hpp), scenario section
+// The cascaded controller's gains and limits (common/control/controller.hpp), scenario section
 // `planner: {controller: {...}}`. The world's failsafe autopilot flies with the defaults.
 
 namespace swarm::config {

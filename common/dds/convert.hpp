@@ -5,8 +5,11 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <optional>
 
+#include "common/types/vehicle_mode.hpp"
 #include "idl/common.h"
+#include "idl/world.h"
 
 namespace swarm::dds {
 
@@ -33,6 +36,29 @@ inline Eigen::Quaterniond toEigen(const Quat& q) { return {q.w(), q.x(), q.y(), 
 inline bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 inline bool finite(const Quat& q) {
   return std::isfinite(q.w()) && std::isfinite(q.x()) && std::isfinite(q.y()) && std::isfinite(q.z());
+}
+
+// A vehicle's mode on the wire (swarm/ground_truth's state) and back, by name; nullopt for a value the IDL does
+// not name (a received sample's is checked with it).
+inline VehicleState toIdl(VehicleMode m) {
+  switch (m) {
+    case VehicleMode::kLanded: return VEHICLE_LANDED;
+    case VehicleMode::kFlying: return VEHICLE_FLYING;
+    case VehicleMode::kFailsafe: return VEHICLE_FAILSAFE;
+    case VehicleMode::kCrashed: return VEHICLE_CRASHED;
+    case VehicleMode::kLost: return VEHICLE_LOST;
+  }
+  return VEHICLE_LOST;
+}
+inline std::optional<VehicleMode> vehicleModeOf(VehicleState s) {
+  switch (s) {
+    case VEHICLE_LANDED: return VehicleMode::kLanded;
+    case VEHICLE_FLYING: return VehicleMode::kFlying;
+    case VEHICLE_FAILSAFE: return VehicleMode::kFailsafe;
+    case VEHICLE_CRASHED: return VehicleMode::kCrashed;
+    case VEHICLE_LOST: return VehicleMode::kLost;
+  }
+  return std::nullopt;
 }
 
 }  // namespace swarm::dds

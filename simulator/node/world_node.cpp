@@ -33,22 +33,6 @@ using WallClock = std::chrono::steady_clock;
 using dds::toEigen;
 using dds::toIdl;
 
-::swarm::VehicleState toIdl(VehicleMode m) {
-  switch (m) {
-    case VehicleMode::kLanded:
-      return VEHICLE_LANDED;
-    case VehicleMode::kFlying:
-      return VEHICLE_FLYING;
-    case VehicleMode::kFailsafe:
-      return VEHICLE_FAILSAFE;
-    case VehicleMode::kCrashed:
-      return VEHICLE_CRASHED;
-    case VehicleMode::kLost:
-      return VEHICLE_LOST;
-  }
-  return VEHICLE_LOST;
-}
-
 double seconds(WallClock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }

@@ -13,6 +13,7 @@
 #include <tuple>
 #include <vector>
 
+#include "common/types/vehicle_mode.hpp"
 #include "common/config/vehicle_params.hpp"
 #include "common/scenario/scenario.hpp"
 
@@ -24,13 +25,6 @@ struct dxJointGroup;
 
 namespace swarm::sim {
 
-enum class VehicleMode {
-  kLanded,    // on the ground, rotors stopped
-  kFlying,
-  kFailsafe,  // hovering then landing on its own (no commands)
-  kCrashed,   // hit something: rotors stopped, out of the mission
-  kLost       // its agent was declared lost: failsafe behaviour, out of the mission
-};
 
 struct VehicleState {
   std::uint32_t id = 0;

@@ -15,7 +15,7 @@ constexpr const char* kHeader = "t,id,x,y,z,vx,vy,vz,qw,qx,qy,qz,mode";
 bool modeFromName(const std::string& name, VehicleMode& out) {
   for (VehicleMode m : {VehicleMode::kLanded, VehicleMode::kFlying, VehicleMode::kFailsafe, VehicleMode::kCrashed,
                         VehicleMode::kLost}) {
-    if (name == modeName(m)) {
+    if (name == vehicleModeName(m)) {
       out = m;
       return true;
     }
@@ -30,7 +30,7 @@ void writeGroundTruthHeader(std::FILE* out) { std::fprintf(out, "%s\n", kHeader)
 void writeGroundTruthRow(std::FILE* out, double t, const VehicleState& s) {
   std::fprintf(out, "%.17g,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s\n", t, s.id,
                s.position.x(), s.position.y(), s.position.z(), s.velocity.x(), s.velocity.y(), s.velocity.z(),
-               s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(), modeName(s.mode));
+               s.orientation.w(), s.orientation.x(), s.orientation.y(), s.orientation.z(), vehicleModeName(s.mode));
 }
 
 GroundTruthLog readGroundTruthLog(const std::string& path, const Scenario& sc) {

@@ -21,17 +21,6 @@ nlohmann::json timingJson(const TimingStats& s) {
 
 }  // namespace
 
-const char* modeName(VehicleMode mode) {
-  switch (mode) {
-    case VehicleMode::kLanded: return "landed";
-    case VehicleMode::kFlying: return "flying";
-    case VehicleMode::kFailsafe: return "failsafe";
-    case VehicleMode::kCrashed: return "crashed";
-    case VehicleMode::kLost: return "lost";
-  }
-  return "unknown";
-}
-
 MissionRecorder::MissionRecorder(const Scenario& scenario) : scenario_(scenario) {
   for (const AgentSpec& a : scenario.agents) {
     Track t;
@@ -155,7 +144,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
     }
     a["takeoff_time_s"] = k.takeoff_time ? nlohmann::json(*k.takeoff_time) : nlohmann::json(nullptr);
     a["collisions"] = k.collisions;
-    a["final_state"] = modeName(k.last_mode);
+    a["final_state"] = vehicleModeName(k.last_mode);
     a["rejected_commands"] = k.rejected;
     if (auto it = agent_drops_.find(k.id); it != agent_drops_.end()) {
       a["agent_rejected_samples"] = it->second.rejected;

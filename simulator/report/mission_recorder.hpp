@@ -119,6 +119,4 @@ class MissionRecorder {
 // Writes `j` to `path` atomically (temporary file, then rename), so a reader never sees half a report.
 void writeJson(const std::string& path, const nlohmann::json& j);
 
-const char* modeName(VehicleMode mode);
-
 }  // namespace swarm::sim

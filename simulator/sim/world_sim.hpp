@@ -9,7 +9,7 @@
 #include <optional>
 #include <vector>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "common/core/random.hpp"
 #include "common/scenario/scenario.hpp"
 #include "common/types/lidar_scan.hpp"

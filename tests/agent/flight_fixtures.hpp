@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "common/scenario/scenario.hpp"
 
 namespace swarm::test {

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <functional>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "common/math/bspline.hpp"
 #include "simulator/physics/physics_world.hpp"
 #include "tests/agent/flight_fixtures.hpp"
@@ -35,7 +35,7 @@ TrackingResult track(const std::function<Reference(double)>& ref, double duratio
   sim::PhysicsWorld world(heavier);
   const Reference r0 = ref(0.0);
   world.teleport(0, r0.position, Eigen::Quaterniond::Identity(), r0.velocity, sc.vehicle.hoverRotorSpeed());
-  world.setMode(0, sim::VehicleMode::kFlying);
+  world.setMode(0, VehicleMode::kFlying);
   CascadedController controller(ControllerParams(), sc.vehicle);
   TrackingResult out;
   double sum2 = 0.0;

@@ -8,7 +8,7 @@
 #include <functional>
 #include <map>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "agent/control/latency_predictor.hpp"
 #include "simulator/physics/physics_world.hpp"
 #include "tests/agent/flight_fixtures.hpp"
@@ -41,7 +41,7 @@ Flight flyDelayed(int down, int up, bool predict, double payload = 0.0) {
   sim::PhysicsWorld world(heavier);
   world.teleport(0, circle(0).position, Eigen::Quaterniond::Identity(), circle(0).velocity,
                  sc.vehicle.hoverRotorSpeed());
-  world.setMode(0, sim::VehicleMode::kFlying);
+  world.setMode(0, VehicleMode::kFlying);
   CascadedController controller(ControllerParams(), sc.vehicle);
   LatencyPredictor predictor(sc.vehicle);
   std::map<int, Sample> published;                // by tick
@@ -123,7 +123,7 @@ TEST(LatencyPredictor, ItsModelFollowsTheWorldsPhysicsOverFiftyMilliseconds) {
   const double hover = sc.vehicle.hoverRotorSpeed();
   world.teleport(0, Eigen::Vector3d(0, 0, 3), Eigen::Quaterniond(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX())),
                  Eigen::Vector3d(1.0, -0.5, 0.2), hover);
-  world.setMode(0, sim::VehicleMode::kFlying);
+  world.setMode(0, VehicleMode::kFlying);
   LatencyPredictor p(sc.vehicle);
   const std::array<double, 4> before = {hover, hover, hover, hover};
   world.setRotorCommand(0, before);

@@ -47,7 +47,7 @@ void BM_WorldTick(benchmark::State& state) {
     const auto& a = sc.agents[static_cast<std::size_t>(i)];
     world.physics().teleport(static_cast<std::size_t>(i), a.start, Eigen::Quaterniond::Identity(),
                              Eigen::Vector3d::Zero(), hover);
-    world.physics().setMode(static_cast<std::size_t>(i), swarm::sim::VehicleMode::kFlying);
+    world.physics().setMode(static_cast<std::size_t>(i), swarm::VehicleMode::kFlying);
   }
   swarm::LidarScanData scan;
   std::int64_t ticks = 0;

@@ -13,7 +13,7 @@
 #include <cmath>
 #include <limits>
 
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 #include "agent/control/min_jerk.hpp"
 #include "agent/node/agent_link.hpp"
 #include "common/dds/writer.hpp"

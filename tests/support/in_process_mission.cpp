@@ -8,22 +8,6 @@
 namespace swarm::test {
 namespace {
 
-agent::VehicleCondition conditionOf(sim::VehicleMode m) {
-  switch (m) {
-    case sim::VehicleMode::kLanded:
-      return agent::VehicleCondition::kLanded;
-    case sim::VehicleMode::kFlying:
-      return agent::VehicleCondition::kFlying;
-    case sim::VehicleMode::kFailsafe:
-      return agent::VehicleCondition::kFailsafe;
-    case sim::VehicleMode::kCrashed:
-      return agent::VehicleCondition::kCrashed;
-    case sim::VehicleMode::kLost:
-      return agent::VehicleCondition::kLost;
-  }
-  return agent::VehicleCondition::kLost;
-}
-
 // What peers know of an agent: its last published pose, path, trajectory and priority.
 struct Shared {
   planning::PeerState peer;
@@ -47,7 +31,7 @@ InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObs
   auto castScans = [&] {
     if (!world.scanDue()) return;
     for (std::size_t i = 0; i < n; ++i) {
-      if (world.state(i).mode == sim::VehicleMode::kCrashed) continue;
+      if (world.state(i).mode == VehicleMode::kCrashed) continue;
       world.scan(i, scans[i]);
       scan_fresh[i] = true;
     }
@@ -78,7 +62,7 @@ InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObs
                 s.angular_velocity,
                 s.rotor_speed,
                 running ? world.time() - world.dt() : -1.0,  // lockstep: the command of the previous tick
-                conditionOf(s.mode)};
+                s.mode};
       if (running && scan_fresh[i]) {
         in.scan = scans[i];
         scan_fresh[i] = false;

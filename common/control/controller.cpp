@@ -1,4 +1,4 @@
-#include "agent/control/controller.hpp"
+#include "common/control/controller.hpp"
 
 #include <algorithm>
 #include <cmath>
