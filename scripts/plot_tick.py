@@ -72,7 +72,9 @@ def main(path, out):
 
     costs = opt["evaluation_costs"]
     if costs:
-        cost_ax.semilogy(range(1, len(costs) + 1), [max(c, 1e-12) for c in costs], ".-")
+        # (an evaluation whose cost was not finite is null in the JSON)
+        cost_ax.semilogy(range(1, len(costs) + 1), [max(c, 1e-12) if c is not None else float("nan") for c in costs],
+                         ".-")
     cost_ax.set_xlabel("evaluation")
     cost_ax.set_ylabel("cost")
     terms = opt["terms"]

@@ -283,6 +283,9 @@ FoxgloveServer::FoxgloveServer(ServerOptions options, std::vector<Channel> chann
   s.ws.clear_error_channels(websocketpp::log::elevel::all);
   s.ws.set_max_message_size(1 << 20);
   s.ws.set_max_http_body_size(s.options.max_body_bytes);
+  // An upload of a recording is one HTTP request, timed from its first byte to its answer, which comes once the
+  // file is open (a 70 MB recording takes a few seconds on a loaded host): the default 5 s is too short.
+  s.ws.set_open_handshake_timeout(120000);
   s.ws.init_asio();
   s.ws.set_reuse_addr(true);
   s.ws.set_http_handler([&s](Handle h) { s.onHttp(h); });

@@ -9,7 +9,10 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <stdexcept>
 
 #include <unistd.h>
 
@@ -54,28 +57,39 @@ int main(int argc, char** argv) {
     const swarm::dds::DdsOptions dds = dds_flags.finish();
     std::error_code ec;
     if (!std::filesystem::exists(server.web_root + "/three/three.module.js", ec)) {
-      spdlog::warn("no page: {} lacks three/three.module.js (scripts/install-deps installs three.js, the build "
-                   "copies it); the Foxglove protocol is served all the same",
-                   server.web_root);
+      spdlog::warn(
+          "no page: {} lacks three/three.module.js (scripts/install-deps installs three.js, the build "
+          "copies it); the Foxglove protocol is served all the same",
+          server.web_root);
     }
-    // Recordings the page uploads are spooled here, and removed at the end.
-    const std::filesystem::path spool =
-        std::filesystem::temp_directory_path() / ("swarm-view-" + std::to_string(::getpid()));
-    swarm::view::RecordingService* service = nullptr;
+    // Recordings the page uploads are spooled in a folder of this process's own (mkdtemp), removed at the end.
+    std::string spool = (std::filesystem::temp_directory_path() / "swarm-view-XXXXXX").string();
+    if (::mkdtemp(spool.data()) == nullptr) throw std::runtime_error("cannot make a folder for uploads in " + spool);
+    struct RemoveSpool {
+      std::string path;
+      ~RemoveSpool() {
+        std::error_code e;
+        std::filesystem::remove_all(path, e);
+      }
+    } remove_spool{spool};
+    // Made before the server and destroyed after it: the server's thread answers /api/ with it until it stops.
+    std::unique_ptr<swarm::view::RecordingService> recordings;
+    std::atomic<swarm::view::RecordingService*> service{nullptr};  // set once the server is up
     server.api = [&service](const swarm::view::HttpRequest& r) {
-      return service ? service->handle(r) : swarm::view::HttpReply{503, "application/json", "{}\n"};
+      swarm::view::RecordingService* s = service.load();
+      return s ? s->handle(r) : swarm::view::HttpReply{503, "application/json", "{}\n"};
     };
     swarm::view::FoxgloveServer ws(server, swarm::view::viewChannels());
-    swarm::view::RecordingService recordings(ws, spool.string());
+    recordings = std::make_unique<swarm::view::RecordingService>(ws, spool);
     if (!recording.empty()) {
       try {
-        recordings.open(recording, std::filesystem::path(recording).filename().string());
+        recordings->open(recording, std::filesystem::path(recording).filename().string());
       } catch (const std::runtime_error& e) {  // not a recording: bad input
         spdlog::error("--recording {}", e.what());
         return 2;
       }
     }
-    service = &recordings;
+    service = recordings.get();
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -84,8 +98,7 @@ int main(int argc, char** argv) {
     std::printf("swarm-view: http://%s:%d/ (Foxglove: ws://%s:%d) on DDS domain %d\n", server.bind.c_str(), ws.port(),
                 server.bind.c_str(), ws.port(), dds.domain);
     std::fflush(stdout);
-    link.run(g_stop, [&recordings] { return recordings.active(); });
-    std::filesystem::remove_all(spool, ec);
+    link.run(g_stop, [&recordings] { return recordings->active(); });
     return 0;
   } catch (const std::invalid_argument& e) {  // a bad flag or file
     spdlog::error("{}", e.what());

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -80,16 +81,30 @@ std::optional<double> queryNumber(const std::string& query, const std::string& k
   return std::nullopt;
 }
 
+// The value of `key` in a query string, percent-decoded, with only letters, digits, ' ', '-', '_' and '.' kept
+// (it names a file in messages), at most 80 characters; "" when absent.
 std::string queryText(const std::string& query, const std::string& key) {
-  const auto at = query.find(key + "=");
-  if (at == std::string::npos || (at > 0 && query[at - 1] != '&')) return "";
-  const auto end = std::min(query.find('&', at), query.size());
-  std::string out;
-  for (std::size_t i = at + key.size() + 1; i < end; ++i) {
-    const char c = query[i];
-    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') out += c;
+  std::size_t at = 0;
+  while (at <= query.size()) {
+    const std::size_t amp = std::min(query.find('&', at), query.size());
+    if (query.compare(at, key.size() + 1, key + "=") == 0) {
+      std::string out;
+      for (std::size_t i = at + key.size() + 1; i < amp && out.size() < 80; ++i) {
+        char c = query[i];
+        if (c == '%' && i + 2 < amp && std::isxdigit(static_cast<unsigned char>(query[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(query[i + 2]))) {
+          c = static_cast<char>(std::stoi(query.substr(i + 1, 2), nullptr, 16));
+          i += 2;
+        } else if (c == '+') {
+          c = ' ';
+        }
+        if (std::isalnum(static_cast<unsigned char>(c)) || c == ' ' || c == '-' || c == '_' || c == '.') out += c;
+      }
+      return out;
+    }
+    at = amp + 1;
   }
-  return out.substr(0, 80);
+  return "";
 }
 
 HttpReply reply(int status, const json& body) { return {status, "application/json", body.dump() + "\n"}; }
@@ -244,16 +259,14 @@ void RecordingPlayer::seek(double t, FoxgloveServer& server) {
 
 void RecordingService::open(const std::string& path, const std::string& name) {
   auto player = std::make_unique<RecordingPlayer>(path, name);
+  active_ = true;  // before anything of it goes out
   std::lock_guard<std::mutex> lock(mutex_);
   player_ = std::move(player);
   player_->seek(player_->start(), server_);
   spdlog::info("recording {} open: {:.2f} to {:.2f} s of sim time", name, player_->start(), player_->end());
 }
 
-bool RecordingService::active() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return player_ != nullptr;
-}
+bool RecordingService::active() const { return active_; }
 
 HttpReply RecordingService::handle(const HttpRequest& r) {
   if (r.path == "/api/recording" && r.method == "GET") {
@@ -293,6 +306,7 @@ HttpReply RecordingService::handle(const HttpRequest& r) {
   if (r.path == "/api/recording/close" && r.method == "POST") {
     std::lock_guard<std::mutex> lock(mutex_);
     player_.reset();
+    active_ = false;
     return reply(200, {{"open", false}});
   }
   return reply(404, {{"error", "no such request: " + r.method + " " + r.path}});

@@ -9,6 +9,7 @@
 // paths, trajectories, statuses, collisions, and one scan per vehicle per half second. Seeking forward feeds
 // what lies between; seeking back starts the model over.
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -30,7 +31,7 @@ class RecordingPlayer {
   RecordingPlayer(const std::string& path, std::string name);
   ~RecordingPlayer();
 
-  double start() const { return start_; }  // sim time of the first sample [s]
+  double start() const { return start_; }  // the timeline's start: the mission's (sim time 0) [s]
   double end() const { return end_; }      // and of the last [s]
   const std::string& name() const { return name_; }
   // {"open", "name", "start", "end", "time", "scenario"} for the page's timeline.
@@ -75,6 +76,7 @@ class RecordingService {
   std::string spool_dir_;  // where uploads are written
   mutable std::mutex mutex_;
   std::unique_ptr<RecordingPlayer> player_;
+  std::atomic<bool> active_{false};  // a recording is open (or opening): the live link is quiet
 };
 
 }  // namespace swarm::view

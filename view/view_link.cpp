@@ -132,10 +132,14 @@ struct ViewLink::Impl {
   bool vehicles_changed = false, plans_changed = false;
   double last_time_sent = -1.0;  // steady seconds of the last time message
 
-  bool paused = false;  // a recording is shown instead: nothing goes out
+  // A recording is shown instead: nothing goes out. Asked right before each publish, so that a recording
+  // opened in the middle of a turn is not overwritten by what the turn still had to send.
+  std::function<bool()> paused_fn;
+  bool was_paused = false;
+  bool paused() const { return paused_fn && paused_fn(); }
 
   bool wanted(std::uint32_t channel) const {
-    if (paused) return false;
+    if (paused()) return false;
     const auto it = subscribed.find(channel);
     return it != subscribed.end() && it->second;
   }
@@ -145,7 +149,7 @@ struct ViewLink::Impl {
   template <class T>
   void raw(const Feed<T>& feed, const T& sample) {
     const bool latch = spy::latched(dds::TopicTraits<T>::kTopic);
-    if (paused || (!latch && !wanted(feed.channel))) return;
+    if (paused() || (!latch && !wanted(feed.channel))) return;
     server.publish(feed.channel, nanoseconds(sample.header().stamp()),
                    spy::toJson(sample).dump(-1, ' ', false, json::error_handler_t::replace), latch, sample.agent_id());
   }
@@ -184,14 +188,14 @@ struct ViewLink::Impl {
     drain(world, [&](const WorldDescription& w, double) {
       if (!model.world(w)) return;
       spdlog::info("world of '{}': {} agents, {} obstacles", w.scenario(), w.agents().size(), w.obstacles().size());
-      if (!paused) server.publish(kWorldScene, 0, model.worldScene().dump(), true);
+      if (!paused()) server.publish(kWorldScene, 0, model.worldScene().dump(), true);
       last_tf = -1.0;
       last_scan.clear();
       vehicles_changed = plans_changed = true;
     });
     drain(clock, [&](const Clock& c, double arrival) {
       // The protocol's time at most every 50 ms of wall time: a frame per tick would be a send per tick per client.
-      if (model.clock(c, arrival) && !paused && arrival - last_time_sent >= 0.05) {
+      if (model.clock(c, arrival) && !paused() && arrival - last_time_sent >= 0.05) {
         last_time_sent = arrival;
         server.broadcastTime(nanoseconds(c.header().stamp()));
       }
@@ -242,7 +246,7 @@ struct ViewLink::Impl {
       }
       vehicles_changed = false;
     }
-    if (paused) {
+    if (paused()) {
       model.takeLogs();  // what happened live meanwhile is not the recording's
       return;
     }
@@ -270,6 +274,7 @@ ViewLink::~ViewLink() = default;
 
 void ViewLink::run(const std::atomic<bool>& stop, const std::function<bool()>& paused) {
   Impl& s = *impl_;
+  s.paused_fn = paused;
   // Samples are taken in batches at most every kBatch: a ring per sample would cost more in wake-ups than in
   // work, and 10 ms is well inside the latency a viewer notices. Only swarm/fleet (20 Hz) and swarm/world ring.
   constexpr auto kBatch = std::chrono::milliseconds(10);
@@ -282,13 +287,13 @@ void ViewLink::run(const std::atomic<bool>& stop, const std::function<bool()>& p
       s.refreshSubscriptions();
       next_subscriptions = started + std::chrono::milliseconds(50);
     }
-    const bool was_paused = s.paused;
-    s.paused = paused && paused();
-    if (was_paused && !s.paused) {  // back from a recording: the live scene again, whole
+    const bool now_paused = s.paused();
+    if (s.was_paused && !now_paused) {  // back from a recording: the live scene again, whole
       if (s.model.hasWorld()) s.server.publish(kWorldScene, 0, s.model.worldScene().dump(), true);
       s.vehicles_changed = s.plans_changed = true;
       s.last_tf = -1.0;
     }
+    s.was_paused = now_paused;
     const std::uint64_t rings = s.wakeup.rings();
     s.take();
     const auto now = Steady::now();

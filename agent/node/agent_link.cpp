@@ -283,7 +283,7 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     if (done) return result;
     if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", barrier_.waitingTick(), waiting_for);
-    } else if (first_tick_seen_) {
+    } else if (barrier_.runningSeen()) {
       spdlog::warn("no clock from the world for {} s (is it gone?): nothing is sent until it is back",
                    std::chrono::duration_cast<std::chrono::seconds>(waited + kSlice).count());
     }
@@ -341,8 +341,7 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
   const ControlCommand c = samples_.command(tick, rotor_speed, armed, setpoint, fault);
   if (fault && !faulted_) {
     faulted_ = true;
-    spdlog::error("tick {}: {} is not finite; the world takes the vehicle over (failsafe)", tick.tick,
-                  setpoint ? "the reference" : "a rotor speed the controller produced");
+    spdlog::error("tick {}: the command is not finite; the world takes the vehicle over (failsafe)", tick.tick);
   }
   if (!control_->write(c)) {
     ++refused_;

@@ -65,6 +65,8 @@ class TickBarrier {
 
   // The tick a waiting barrier examines (for the log); 0 when none.
   std::uint64_t waitingTick() const { return pending_.empty() ? 0 : pending_.front().tick; }
+  // Whether a running tick has been handed over.
+  bool runningSeen() const { return have_tick_; }
   // Whether a realtime clock has been seen (the link then adds its best-effort clock reader).
   bool realtimeSeen() const { return realtime_seen_; }
   // The peers as the last tick examined lists them (the link's liveness rule).

@@ -59,7 +59,12 @@ Scenario recordedScenario(const std::string& file, const std::string& yaml, cons
     throw ScenarioError(source, e.mark.line + 1, "", std::string("not YAML: ") + e.what());
   }
   if (!root["planner"]) root["planner"] = YAML::Node(YAML::NodeType::Map);
-  merge(root["planner"], over);
+  try {
+    merge(root["planner"], over);
+  } catch (const YAML::Exception& e) {  // a key that is not a plain name
+    throw ScenarioError("--planner " + planner, e.mark.line + 1, "",
+                        std::string("not a mapping of names: ") + e.what());
+  }
   YAML::Emitter out;
   out << root;
   return parseScenario(out.c_str(), source + " with --planner " + planner);
@@ -238,8 +243,9 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
     }
   }
 
-  // The channels: by topic and agent. K's own samples count from its first process's writer only: the one
-  // whose command channel the recorder made first.
+  // The channels: by topic and agent. K's own samples count from its first process only: the writer whose
+  // command channel the recorder made first, and the participants that process made anew later
+  // (AgentLink::reconnect: their commands continue its numbering, where a new process starts at 1).
   struct ChannelRole {
     std::string topic;
     std::uint32_t agent = 0;
@@ -248,8 +254,7 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
     bool input = false;       // fed to the barrier
   };
   std::map<std::uint16_t, ChannelRole> roles;
-  std::optional<std::uint16_t> first_command;  // K's first swarm/control channel
-  std::set<std::string> writers_of_k;
+  std::vector<std::uint16_t> command_channels;  // K's swarm/control channels, in the order the recorder made them
   const std::set<std::string> outputs = {"swarm/control",  "swarm/pose",       "swarm/path",
                                          "swarm/priority", "swarm/trajectory", "swarm/status"};
   for (const auto& [cid, ch] : summary.channels) {
@@ -264,40 +269,24 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
       }
     }
     if (auto w = ch.metadata.find("writer"); w != ch.metadata.end()) r.writer = w->second;
-    if (r.agent == id && r.topic == "swarm/control") {
-      if (!first_command || cid < *first_command) first_command = cid;
-      writers_of_k.insert(r.writer);
-    }
+    if (r.agent == id && r.topic == "swarm/control") command_channels.push_back(cid);
     roles[cid] = r;
   }
-  if (!first_command) {
+  if (command_channels.empty()) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + " sent no swarm/control sample in this recording");
   }
-  const std::string first_process = roles[*first_command].writer;
-  for (auto& [cid, r] : roles) {
-    if (r.agent == id && outputs.count(r.topic) > 0) {
-      r.own_output = r.writer == first_process;
-    } else {
-      r.input = r.topic == "swarm/clock" ||
-                (r.agent == id && (r.topic == "swarm/ground_truth" || r.topic == "swarm/lidar")) ||
-                (r.agent != id && (r.topic == "swarm/pose" || r.topic == "swarm/path" ||
-                                   r.topic == "swarm/trajectory" || r.topic == "swarm/priority"));
-    }
-  }
   ReplayResult result;
-  if (writers_of_k.size() > 1) {
-    result.note = "agent " + std::to_string(id) + " ran as " + std::to_string(writers_of_k.size()) +
-                  " processes in this recording; only the first one is replayed";
-  }
 
-  // First pass: the waiting phase's tick, the first running tick and the clock mode, and how many times K
-  // answered the waiting phase.
+  // First pass: the waiting phase's tick, the first running tick and the clock mode; per command channel of
+  // K, its first command's number and, for the first ticks, the newest command number per tick.
+  struct CommandChannel {
+    std::uint64_t first_seq = 0;
+    bool restarted = false;                           // a restarted process: see below
+    std::map<std::uint64_t, std::uint64_t> last_seq;  // by tick, up to the first running one
+  };
+  std::map<std::uint16_t, CommandChannel> commands;
   std::optional<std::uint64_t> first_running, waiting_tick;
-  std::map<std::uint64_t, std::uint64_t> last_seq;  // of K's commands for the first ticks, by tick
-  // A first process announces at most one pose per command; a restarted one numbers its poses after its
-  // previous process's, with a gap (kRestartGap), from its first command on.
-  bool restarted = false;
-  reader->forEachMessage([&](const McapMessage& m) {
+  const auto firstPass = [&](const McapMessage& m) {
     const ChannelRole& r = roles[m.channel_id];
     if (r.topic == "swarm/clock" && !first_running) {
       Clock c;
@@ -307,28 +296,76 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
         first_running = c.tick();
         result.lockstep = c.mode() == CLOCK_MODE_LOCKSTEP;
       }
-    } else if (r.own_output && r.topic == "swarm/control") {
+    } else if (r.agent == id && r.topic == "swarm/control") {
       ControlCommand c;
-      // Commands are numbered from 1 per process: the one that answered the first running tick says how
-      // many waiting ticks were answered before it, even when the recorder missed those.
-      // (The first running tick is the waiting phase's or the next one.)
       if (!decode(m, c)) return;
-      restarted = restarted || c.pose_seq() > c.header().seq();
-      if (!first_running || c.tick() <= *first_running) {
-        last_seq[c.tick()] = std::max<std::uint64_t>(last_seq[c.tick()], c.header().seq());
+      CommandChannel& ch = commands[m.channel_id];
+      if (ch.first_seq == 0) ch.first_seq = c.header().seq();
+      // A first process announces at most one pose per command; a restarted one numbers its poses after its
+      // previous process's, with a gap (kRestartGap), from its first command on.
+      ch.restarted = ch.restarted || c.pose_seq() > c.header().seq();
+      if (!first_running || c.tick() <= *first_running + 1000) {
+        ch.last_seq[c.tick()] = std::max<std::uint64_t>(ch.last_seq[c.tick()], c.header().seq());
       }
     }
-  });
+  };
+  try {
+    reader->forEachMessage(firstPass);
+  } catch (const std::runtime_error& e) {  // a corrupt chunk: the file's fault
+    throw ReplayInputError(e.what());
+  }
+  std::set<std::string> own_writers = {roles[command_channels.front()].writer};
+  std::size_t processes = 1;
+  for (std::size_t i = 1; i < command_channels.size(); ++i) {
+    if (commands[command_channels[i]].first_seq <= 1) ++processes;
+    if (processes == 1) own_writers.insert(roles[command_channels[i]].writer);
+  }
+  if (processes > 1) {
+    result.note = "agent " + std::to_string(id) + " ran as " + std::to_string(processes) +
+                  " processes in this recording; only the first one is replayed";
+  }
+  CommandChannel own;  // what K's first process's commands say
+  for (const std::uint16_t cid : command_channels) {
+    if (own_writers.count(roles[cid].writer) == 0) continue;
+    const CommandChannel& ch = commands[cid];
+    own.restarted = own.restarted || ch.restarted;
+    for (const auto& [tick, seq] : ch.last_seq) own.last_seq[tick] = std::max(own.last_seq[tick], seq);
+  }
+  for (auto& [cid, r] : roles) {
+    if (r.agent == id && outputs.count(r.topic) > 0) {
+      r.own_output = own_writers.count(r.writer) > 0;
+    } else {
+      r.input = r.topic == "swarm/clock" ||
+                (r.agent == id && (r.topic == "swarm/ground_truth" || r.topic == "swarm/lidar")) ||
+                (r.agent != id && (r.topic == "swarm/pose" || r.topic == "swarm/path" ||
+                                   r.topic == "swarm/trajectory" || r.topic == "swarm/priority"));
+    }
+  }
   if (!first_running) throw ReplayInputError(file + ": the recording holds no running tick of the mission");
   if (!waiting_tick) {
     throw ReplayInputError(file + ": the recording starts after the mission did; replay needs it from its first tick");
   }
-  const std::uint64_t first_running_seq = last_seq.count(*first_running) > 0 ? last_seq[*first_running] : 0;
+  // Commands are numbered from 1 per process: the one that answered the first running tick says how many
+  // waiting ticks were answered before it, even when the recorder missed those. (The first running tick is
+  // the waiting phase's or the next one; in realtime the agent may have skipped it: then its first command
+  // for a later tick.)
+  std::uint64_t first_running_seq = 0;
+  if (auto it = own.last_seq.find(*first_running); it != own.last_seq.end()) {
+    first_running_seq = it->second;
+  } else if (auto later = own.last_seq.upper_bound(*first_running); !result.lockstep && later != own.last_seq.end()) {
+    first_running_seq = later->second;  // (the newest number for that tick: the realtime replay is not exact)
+  }
   if (first_running_seq == 0) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s answer to the first running tick (" +
                            std::to_string(*first_running) + ") is not in the recording");
   }
+  // The world repeats the waiting tick every 0.2 s until every agent has joined (start_timeout_s).
   const std::uint64_t waiting_answers = first_running_seq - 1;
+  if (static_cast<double>(waiting_answers) > 10.0 * std::max(60.0, sc.world.start_timeout_s) / 0.2) {
+    throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s first running command is numbered " +
+                           std::to_string(first_running_seq) +
+                           ": more waiting-phase answers than the world can ask for");
+  }
   if (!result.lockstep) {
     spdlog::warn(
         "{}: a realtime recording: the agent took the newest samples as they arrived, which the file does not "
@@ -343,7 +380,7 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
   TickBarrier barrier(id, sc, [&](const std::string& why) {
     if (++rejected <= 10) spdlog::warn("recorded sample rejected (as the live agent did): {}", why);
   });
-  if (!restarted) barrier.firstProcess();
+  if (!own.restarted) barrier.firstProcess();
   OwnSamples samples(id, sc.vehicle.rotor_speed_max);
   std::map<std::string, TopicMatch> match;
   match.emplace("swarm/control", TopicMatch::of<ControlCommand>("swarm/control"));
@@ -411,8 +448,8 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
           w.lockstep = waiting_clock->mode() == CLOCK_MODE_LOCKSTEP;
           w.running = false;
           w.continue_after = in.continue_after;
-          if (const auto own = barrier.groundTruthAt(w.time)) {
-            w.own = *own;
+          if (const auto state = barrier.groundTruthAt(w.time)) {
+            w.own = *state;
             waiting = w;
           }
         }
@@ -430,7 +467,7 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
   // Realtime: the live agent acted on the newest tick when it got to it, so the replay hands the barrier the
   // clocks up to the tick K answered only when K's answer comes in the file.
   std::deque<Clock> held_clocks;
-  reader->forEachMessage([&](const McapMessage& m) {
+  const auto secondPass = [&](const McapMessage& m) {
     if (result.divergence) return;
     const ChannelRole& r = roles[m.channel_id];
     if (r.own_output) {
@@ -466,34 +503,46 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
         held_clocks.push_back(std::move(c));
         return;
       }
-      fed = barrier.clock(c);
-      if (fed && c.phase() == PHASE_WAITING) waiting_clock = c;
+      fed = true;
+      if (barrier.clock(c) && c.phase() == PHASE_WAITING) waiting_clock = c;
     } else if (r.topic == "swarm/ground_truth") {
       GroundTruth g;
-      fed = decode(m, g) && barrier.groundTruth(g);
+      fed = decode(m, g);
+      if (fed) barrier.groundTruth(g);
     } else if (r.topic == "swarm/lidar") {
       LidarScan s;
-      fed = decode(m, s) && barrier.scan(s);
+      fed = decode(m, s);
+      if (fed) barrier.scan(s);
     } else if (r.topic == "swarm/pose") {
       Pose p;
-      fed = decode(m, p) && barrier.pose(p);
+      fed = decode(m, p);
+      if (fed) barrier.pose(p);
     } else if (r.topic == "swarm/path") {
       Path p;
-      fed = decode(m, p) && barrier.path(p);
+      fed = decode(m, p);
+      if (fed) barrier.path(p);
     } else if (r.topic == "swarm/trajectory") {
       Trajectory t;
-      fed = decode(m, t) && barrier.trajectory(t);
+      fed = decode(m, t);
+      if (fed) barrier.trajectory(t);
     } else if (r.topic == "swarm/priority") {
       Priority p;
-      fed = decode(m, p) && barrier.priority(p);
+      fed = decode(m, p);
+      if (fed) barrier.priority(p);
     }
     if (fed && result.lockstep) handTicks();
-  });
+  };
+  try {
+    reader->forEachMessage(secondPass);
+  } catch (const std::runtime_error& e) {  // a corrupt chunk (a ReplayInputError is one too)
+    throw ReplayInputError(e.what());
+  }
+  if (!result.divergence) handTicks();
   compare();
-  {
+  if (!result.divergence) {
     TickInput in;
     TickBarrier::Lack lack;
-    if (barrier.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {
+    if (barrier.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {  // (handTicks took the rest)
       result.stalled =
           "the recording ends with tick " + std::to_string(barrier.waitingTick()) + " waiting for " + lack.why;
     }

@@ -158,6 +158,18 @@ TEST_F(Replay, AFileThatCannotBeReplayedExitsTwoAndSaysWhy) {
   EXPECT_EQ(r.exit, 2);
   EXPECT_NE(r.output.find("no scenario.yaml attachment"), std::string::npos) << r.output;
 
+  {  // A recording whose second chunk was damaged: its CRC does not hold.
+    std::string bytes = test::slurp(*file_);
+    const record::McapReader reader(*file_);
+    ASSERT_GT(reader.summary().chunks.size(), 2u);
+    const std::uint64_t at = reader.summary().chunks[1].chunk_start_offset + 200;
+    for (std::uint64_t i = at; i < at + 64; ++i) bytes[i] = static_cast<char>(~bytes[i]);
+    std::ofstream(dir + "/damaged.mcap", std::ios::binary) << bytes;
+  }
+  r = replay({"--replay", dir + "/damaged.mcap", "--id", "1"});
+  EXPECT_EQ(r.exit, 2) << r.output;
+  EXPECT_NE(r.output.find("damaged.mcap"), std::string::npos) << r.output;
+
   r = replay({"--replay", *file_, "--id", "7"});
   EXPECT_EQ(r.exit, 2);
   EXPECT_NE(r.output.find("has no agent 7"), std::string::npos) << r.output;

@@ -365,6 +365,7 @@ $("open-recording").addEventListener("change", async () => {
   $("recording-status").textContent = `opening ${file.name} (${(file.size / 1e6).toFixed(1)} MB)…`;
   try {
     playing = false;
+    $("play").textContent = "play";
     vehicles.clear();
     showRecording(await api("POST", `/api/recording?name=${encodeURIComponent(file.name)}`, file));
     $("recording-status").textContent = "";
@@ -388,8 +389,13 @@ setInterval(() => { // play: 0.1 s of sim time every 0.1 s of wall time
 }, 100);
 $("close-recording").addEventListener("click", async () => {
   playing = false;
+  $("play").textContent = "play";
   vehicles.clear();
-  showRecording(await api("POST", "/api/recording/close"));
+  try {
+    showRecording(await api("POST", "/api/recording/close"));
+  } catch (e) {
+    $("recording-status").textContent = e.message;
+  }
 });
 api("GET", "/api/recording").then(showRecording).catch(() => {});
 
