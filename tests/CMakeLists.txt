@@ -118,6 +118,7 @@ skyswarm_library(swarm_test_ompl SOURCES support/ompl_reference.cpp DEPS swarm_f
 target_include_directories(swarm_test_ompl SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 add_subdirectory(results)
 skyswarm_test(test_peer_samples SOURCES agent/test_peer_samples.cpp DEPS swarm_agent_node LABELS unit)
+skyswarm_test(test_tick_barrier SOURCES agent/test_tick_barrier.cpp DEPS swarm_agent_node LABELS unit)
 skyswarm_test(test_link_watch SOURCES agent/test_link_watch.cpp DEPS swarm_agent_node LABELS unit)
 skyswarm_test(test_sample_checks SOURCES agent/test_sample_checks.cpp DEPS swarm_agent_node LABELS unit)
 add_subdirectory(fuzz)
