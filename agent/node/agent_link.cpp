@@ -259,6 +259,19 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
       result = TickStatus::kEnded;
       return true;
     }
+    // This agent joins (answers the waiting phase) only once it hears every live peer on the peer topics and
+    // they hear it: the world starts the mission once all have joined, and from the first tick on each agent
+    // waits for what its peers sent. A pair not matched by then (endpoint discovery, or the DDS Security
+    // handshake, slow on a loaded host) would wait for each other until the world declared both lost.
+    if (!out.running) {
+      join_wait_ = unmatchedPeer();
+      if (!join_wait_.empty()) {
+        waiting_for = join_wait_;
+        channel = kClockChannel;  // the world repeats the waiting tick: asked again at the next one
+        samples = 1;
+        return false;
+      }
+    }
     if (!first_tick_seen_) {
       first_tick_seen_ = true;
       if (const auto& previous = barrier_.previousProcess()) {
@@ -283,12 +296,41 @@ TickStatus AgentLink::waitTick(std::chrono::milliseconds timeout, TickInput& out
     if (done) return result;
     if (!waiting_for.empty()) {
       spdlog::warn("tick {} waits for {}", barrier_.waitingTick(), waiting_for);
+    } else if (!join_wait_.empty()) {
+      spdlog::warn("this agent joins the mission once it hears {}", join_wait_);
     } else if (barrier_.runningSeen()) {
       spdlog::warn("no clock from the world for {} s (is it gone?): nothing is sent until it is back",
                    std::chrono::duration_cast<std::chrono::seconds>(waited + kSlice).count());
     }
   }
   return TickStatus::kTimeout;
+}
+
+std::string AgentLink::unmatchedPeer() const {
+  for (const TickBarrier::PeerTick& pt : barrier_.listedPeers()) {
+    if (!pt.listed.live) continue;
+    const std::string agent = "agent " + std::to_string(pt.id);
+    const auto processes = participant_->processesNamed("swarm-agent-" + std::to_string(pt.id));
+    if (processes.empty()) return agent + " (its participant is not discovered yet)";
+    std::string lacking;
+    for (const auto& process : processes) {  // a restarted peer's predecessor may linger within its lease
+      lacking = !peer_poses_->matchedWith(process)          ? "its swarm/pose writer"
+                : !peer_paths_->matchedWith(process)        ? "its swarm/path writer"
+                : !peer_trajectories_->matchedWith(process) ? "its swarm/trajectory writer"
+                : !peer_priorities_->matchedWith(process)   ? "its swarm/priority writer"
+                : !pose_->matchedWith(process)              ? "its reader of this agent's swarm/pose"
+                : !path_->matchedWith(process)              ? "its reader of this agent's swarm/path"
+                : !trajectory_->matchedWith(process)        ? "its reader of this agent's swarm/trajectory"
+                : !priority_->matchedWith(process)          ? "its reader of this agent's swarm/priority"
+                                                            : "";
+      if (lacking.empty()) break;
+    }
+    if (!lacking.empty()) {
+      return agent + ": " + lacking +
+             " (discovered, not matched yet: endpoint discovery or the DDS Security handshake)";
+    }
+  }
+  return "";
 }
 
 void AgentLink::watchLink() {

@@ -104,6 +104,9 @@ class AgentLink {
   void countDropped(const R& reader, const char* topic);
   void reject(const std::string& what);
   void feedBarrier();
+  // What this agent does not hear yet of the peers the last tick lists live: the first peer whose process is not
+  // matched with all four peer readers and the readers of all four shared-topic writers ("" when none).
+  std::string unmatchedPeer() const;
   template <class S>
   bool write(dds::Writer<S>& writer, const char* topic, const S& sample);
 
@@ -135,6 +138,7 @@ class AgentLink {
   std::unique_ptr<dds::Writer<Trajectory>> trajectory_;
   std::uint64_t fed_ground_truth_ = 0, fed_scan_ = 0;  // the newest own samples fed to the barrier
   bool first_tick_seen_ = false;
+  std::string join_wait_;  // while a waiting-phase tick is held back: what for (unmatchedPeer())
   std::uint64_t rejected_ = 0;
   std::uint64_t overflowed_ = 0;                       // in the readers' queues (their sum at the last countDropped())
   std::uint64_t overflow_base_ = 0;                    // what the readers of earlier participants had overflowed

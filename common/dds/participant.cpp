@@ -112,6 +112,15 @@ class Participant::Discovery : public fdds::DomainParticipantListener {
     return since;
   }
 
+  std::vector<rtps::GuidPrefix_t> processesNamed(const std::string& name) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<rtps::GuidPrefix_t> out;
+    for (const auto& [guid, peer] : peers_) {
+      if (peer.name == name) out.push_back(guid.guidPrefix);
+    }
+    return out;
+  }
+
   void on_participant_discovery(fdds::DomainParticipant* p, rtps::ParticipantDiscoveryInfo&& info) override {
     const std::string name = info.info.m_participantName.to_string();
     const rtps::GUID_t guid = info.info.m_guid;
@@ -324,6 +333,10 @@ Participant::FilteredTopic Participant::agentFiltered(fdds::Topic* topic, double
 
 std::optional<std::chrono::steady_clock::time_point> Participant::presentSince(const std::string& name) const {
   return discovery_->presentSince(name);
+}
+
+std::vector<rtps::GuidPrefix_t> Participant::processesNamed(const std::string& name) const {
+  return discovery_->processesNamed(name);
 }
 
 bool Participant::writerIn(const rtps::GUID_t& writer, const std::string& partition) const {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "common/dds/options.hpp"
 #include "common/dds/security.hpp"
@@ -94,6 +95,9 @@ class Participant {
   // are several): its announcements arrive, whether or not (with DDS Security) it is authenticated yet.
   // Nothing while none is.
   std::optional<std::chrono::steady_clock::time_point> presentSince(const std::string& name) const;
+  // The remote participants of that name discovered now (their GUID prefixes: several while a restarted
+  // process's predecessor is still within its lease), for Reader / Writer::matchedWith().
+  std::vector<eprosima::fastrtps::rtps::GuidPrefix_t> processesNamed(const std::string& name) const;
 
  private:
   class Discovery;  // the participant's listener: records writers' partitions and peers, passes everything on

@@ -24,6 +24,7 @@
 
 #include "common/core/wakeup.hpp"
 #include "common/dds/agent_filter.hpp"
+#include "common/dds/matched_processes.hpp"
 #include "common/dds/participant.hpp"
 #include "common/dds/resource_limits.hpp"
 #include "common/dds/topics.hpp"
@@ -172,6 +173,8 @@ class Reader {
     slot_->reader->get_subscription_matched_status(status);
     return status.current_count;
   }
+  // Whether a writer of that process (participant) is matched now.
+  bool matchedWith(const eprosima::fastrtps::rtps::GuidPrefix_t& process) const { return matched_.has(process); }
   // Since when the newest writer now matched was matched (steady clock); nothing while none is.
   std::optional<std::chrono::steady_clock::time_point> matchedSince() const {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -309,6 +312,7 @@ class Reader {
 
   // A writer that is gone (unmatched: it left, or its lease expired) gives up what it owned.
   void onMatched(const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) {
+    matched_.changed(status.last_publication_handle, status.current_count_change);
     std::lock_guard<std::mutex> lock(mutex_);
     if (status.current_count == 0) {
       matched_since_.reset();
@@ -346,6 +350,7 @@ class Reader {
   std::map<std::uint32_t, std::uint64_t> pins_;  // writers that held the key (0: topic) in turn
   std::map<std::uint32_t, std::uint64_t> intruders_;
   std::optional<std::chrono::steady_clock::time_point> matched_since_;  // matchedSince()
+  MatchedProcesses matched_;                                            // matchedWith()
 };
 
 }  // namespace swarm::dds

@@ -2,6 +2,7 @@
 // Typed DataWriter with RAII. QoS: the data_writer profile named after the topic.
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
@@ -9,6 +10,7 @@
 #include <deque>
 #include <string>
 
+#include "common/dds/matched_processes.hpp"
 #include "common/dds/participant.hpp"
 #include "common/dds/resource_limits.hpp"
 #include "common/dds/topics.hpp"
@@ -34,7 +36,9 @@ class Writer {
       throw DdsError("no data_writer profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file);
     }
     sizeWriter(qos, participant.options());
-    writer_ = participant.publisher(partition_)->create_datawriter(topic, qos);
+    writer_ =
+        participant.publisher(partition_)
+            ->create_datawriter(topic, qos, &listener_, eprosima::fastdds::dds::StatusMask::publication_matched());
     if (writer_ == nullptr) {
       throw DdsError("could not create a writer on " + topic_name + " in partition '" + partition_ +
                      "' with the QoS of profile '" + profileFor(topic_name) + "' in " + participant.options().qos_file +
@@ -90,6 +94,11 @@ class Writer {
     return status.current_count;
   }
 
+  // Whether a reader of that process (participant) is matched now.
+  bool matchedWith(const eprosima::fastrtps::rtps::GuidPrefix_t& process) const {
+    return listener_.matched.has(process);
+  }
+
   // Blocks until every sample written so far is acknowledged by all reliable readers, or `seconds` pass.
   bool waitForAcknowledgments(double seconds) {
     return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(seconds)) == ReturnCode_t::RETCODE_OK;
@@ -99,10 +108,18 @@ class Writer {
 
  private:
   static eprosima::fastdds::dds::TopicDataType* makeType() { return new CheckedType<T>(); }
+  struct Listener : eprosima::fastdds::dds::DataWriterListener {
+    void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                                const eprosima::fastdds::dds::PublicationMatchedStatus& status) override {
+      matched.changed(status.last_subscription_handle, status.current_count_change);
+    }
+    MatchedProcesses matched;
+  };
   static std::string profileFor(const std::string& topic_name) { return topic_name; }
 
   Participant& participant_;
   std::string partition_;
+  Listener listener_;  // the middleware calls it until the destructor has deleted writer_
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::string last_refusal_;
   std::size_t keep_ = 0;  // keepWritten()

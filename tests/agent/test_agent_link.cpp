@@ -21,8 +21,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// A realtime world: the own ground truth of agent 1 and a running clock that lists every agent live, with the
-// pose versions `pose_of(id)`.
+// A realtime world: the own ground truth of agent 1 and a clock that lists every agent live (running: with the
+// pose versions `pose_of(id)`), or, while it waits for agents to join, repeats tick 0 listing agent `id` live
+// as `live_of(id)` says.
 class FakeWorld {
  public:
   FakeWorld(const dds::DdsOptions& options, const Scenario& sc)
@@ -31,11 +32,23 @@ class FakeWorld {
   template <class PoseOf>
   void tick(PoseOf pose_of) {
     ++tick_;
-    const double t = 0.02 * static_cast<double>(tick_);
+    publish(tick_, PHASE_RUNNING, [&](std::uint32_t id) { return std::pair<bool, std::uint64_t>{true, pose_of(id)}; });
+  }
+  template <class LiveOf>
+  void waiting(LiveOf live_of) {
+    publish(0, PHASE_WAITING, [&](std::uint32_t id) { return std::pair<bool, std::uint64_t>{live_of(id), 0}; });
+  }
+
+ private:
+  // `listed(id)`: whether agent `id` is live, and its pose version.
+  template <class Listed>
+  void publish(std::uint64_t tick, MissionPhase phase, Listed listed) {
+    ++seq_;
+    const double t = 0.02 * static_cast<double>(tick);
     GroundTruth g;
     g.agent_id(1);
     g.header().stamp(t);
-    g.header().seq(tick_);
+    g.header().seq(seq_);
     g.position(dds::toIdl(sc_.agents[0].start));
     g.orientation(dds::toIdl(Eigen::Quaterniond::Identity()));
     g.state(VEHICLE_LANDED);
@@ -43,17 +56,18 @@ class FakeWorld {
     ground_truth_.write(g);
     Clock c;
     c.header().stamp(t);
-    c.header().seq(tick_);
-    c.tick(tick_);
+    c.header().seq(seq_);
+    c.tick(tick);
     c.dt(0.02);
     c.mode(CLOCK_MODE_REALTIME);
     c.realtime_factor(1.0);
-    c.phase(PHASE_RUNNING);
+    c.phase(phase);
     for (const AgentSpec& a : sc_.agents) {
       AgentTick at;
       at.agent_id(a.id);
-      at.live(true);
-      at.pose_seq(pose_of(a.id));
+      const auto [live, pose] = listed(a.id);
+      at.live(live);
+      at.pose_seq(pose);
       c.agents().push_back(at);
     }
     clock_.write(c);
@@ -65,6 +79,7 @@ class FakeWorld {
   dds::Writer<Clock> clock_;
   dds::Writer<GroundTruth> ground_truth_;
   std::uint64_t tick_ = 0;
+  std::uint64_t seq_ = 0;  // of the clock and the ground truth
 };
 
 // Agent 1's link of open_3 on a private domain, and the world.
@@ -169,6 +184,42 @@ TEST_F(AgentLinkTest, APeerWhosePosesComeKeepsTheParticipant) {
     std::this_thread::sleep_for(20ms);
   }
   EXPECT_EQ(link.reconnects(), 0u);
+}
+
+// The agent joins (answers the waiting phase) only once every peer the world lists live is matched with it both
+// ways on all four peer topics: a peer that writes but does not read yet, or reads one topic less, holds it
+// back; a peer the world does not list live (agent 3) does not. (Without this a pair of agents whose DDS
+// Security handshake was slow on a loaded host joined unmatched, each waited for the other's first pose, and
+// the world declared both lost.)
+TEST_F(AgentLinkTest, TheWaitingPhaseIsAnsweredOnlyOnceEveryLivePeerIsMatchedBothWays) {
+  const auto live_of = [](std::uint32_t id) { return id != 3; };
+  // Waits `seconds` of waiting-phase ticks (one every 200 ms, as the world repeats them) for the link to hand one.
+  const auto joins = [&](double seconds) {
+    const auto start = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(seconds)) {
+      world.waiting(live_of);
+      agent::TickInput in;
+      if (link.waitTick(200ms, in) == agent::TickStatus::kTick) {
+        EXPECT_FALSE(in.running);
+        return true;
+      }
+    }
+    return false;
+  };
+  const dds::DdsOptions peer_options = options.as(dds::agentIdentity(2));
+  dds::Participant peer(peer_options, "swarm-agent-2");
+  dds::Writer<Pose> poses(peer, 2);
+  dds::Writer<Path> paths(peer, 2);
+  dds::Writer<Trajectory> trajectories(peer, 2);
+  EXPECT_FALSE(joins(3.0)) << "joined while the peer had no swarm/priority writer and no reader";
+  dds::Writer<Priority> priorities(peer, 2);
+  EXPECT_FALSE(joins(3.0)) << "joined while the peer read none of this agent's samples";
+  dds::Reader<Pose> pose_reader(peer);
+  dds::Reader<Path> path_reader(peer);
+  dds::Reader<Trajectory> trajectory_reader(peer);
+  EXPECT_FALSE(joins(3.0)) << "joined while the peer did not read this agent's swarm/priority";
+  dds::Reader<Priority> priority_reader(peer);
+  EXPECT_TRUE(joins(10.0)) << "did not join once the peer was matched both ways on every peer topic";
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <memory>
@@ -93,6 +94,14 @@ class PrivateNetwork {
       }
     }
     return true;
+  }
+  // Hosts a and b stop hearing each other (host a drops every packet from b and every packet to b, multicast
+  // included), while both still reach everyone else; `on = false` mends the link.
+  bool cut(int a, int b, bool on = true) {
+    const std::string other = address(b);
+    const std::string op = on ? "-A" : "-D";
+    return in(*hosts_[a], {"iptables", op, "INPUT", "-s", other, "-j", "DROP"}) &&
+           in(*hosts_[a], {"iptables", op, "OUTPUT", "-d", other, "-j", "DROP"});
   }
   // Stops the shapers; the packets each one delayed and dropped.
   struct Shaped {
@@ -214,11 +223,13 @@ struct HostsRun {
   std::vector<std::string> stray_sockets;  // "host: address" of sockets outside the host's address
   std::vector<long long> received;         // bytes each host received
   long long world_sent = 0;
+  std::vector<std::string> agent_logs;  // agent k's at k - 1
 };
 
 // The mission `scenario` with the world on host 0 and agent k on host k, all on the network profile.
+// `meanwhile`: called once every process has started.
 HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const std::vector<std::string>& world_extra,
-             const std::vector<std::string>& agent_extra) {
+             const std::vector<std::string>& agent_extra, const std::function<void()>& meanwhile = {}) {
   HostsRun r;
   const std::string out = test::makeTempDir("skyswarm-hosts");
   const std::string domain = std::to_string(test::claimDomain());
@@ -242,6 +253,7 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
     cmd.insert(cmd.end(), agent_extra.begin(), agent_extra.end());
     a.push_back(start(k, cmd, "agent-" + std::to_string(k) + ".log"));
   }
+  if (meanwhile) meanwhile();
   // While they fly: every socket of every process, once every agent has joined.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (slurp(out + "/world.log").find("agents joined") == std::string::npos &&
@@ -271,13 +283,13 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
   for (int h = 0; h <= agents; ++h) r.received.push_back(net.receivedBy(h));
   r.world_sent = net.sentBy(0);
   r.logs = slurp(out + "/world.log");
+  for (int k = 1; k <= agents; ++k) r.agent_logs.push_back(slurp(out + "/agent-" + std::to_string(k) + ".log"));
   const std::string report = slurp(out + "/world/report.json");
   r.report = nlohmann::json::parse(report, nullptr, false);  // discarded (not an object) when absent or torn
   if (r.report.is_object() && r.report.value("success", false)) {
     fs::remove_all(out);
   } else {  // what each process said, so that a failure far away (CI) tells why
-    for (int k = 1; k <= agents; ++k)
-      r.logs += "\n--- agent " + std::to_string(k) + "\n" + slurp(out + "/agent-" + std::to_string(k) + ".log");
+    for (int k = 1; k <= agents; ++k) r.logs += "\n--- agent " + std::to_string(k) + "\n" + r.agent_logs[k - 1];
     std::printf("the failed run's logs are kept in %s\n", out.c_str());
   }
   return r;
@@ -317,6 +329,26 @@ TEST_F(Hosts, ThroughTheWorldsDiscoveryServer) {
   const std::string server = PrivateNetwork::address(0) + ":11811";
   const HostsRun r = fly(*net_, "head-on-2", 2, {"--serve-discovery", "11811"}, {"--discovery-server", server});
   ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
+}
+
+// Two agents that cannot hear each other at first, while both reach the world, for longer than the world waits
+// for a silent agent (lost_agent_timeout_s, 5 s), as when the DDS Security handshake of one pair is slow on a
+// loaded host: neither joins before they hear each other (their logs say whom they wait for), and then the
+// mission flies. Had they joined, each would have waited for the other's first samples until the world
+// declared both lost.
+TEST_F(Hosts, TwoAgentsThatCannotHearEachOtherYetHoldTheStartUntilTheyDo) {
+  ASSERT_TRUE(net_->cut(1, 2)) << "could not cut host 1 from host 2";
+  const HostsRun r = fly(*net_, "head-on-2", 2, {}, {}, [&] {
+    std::this_thread::sleep_for(std::chrono::seconds(10));
+    EXPECT_TRUE(net_->cut(1, 2, false)) << "could not mend the link";
+  });
+  ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
+  for (int k = 1; k <= 2; ++k) {
+    EXPECT_NE(r.agent_logs[k - 1].find("joins the mission once it hears agent " + std::to_string(3 - k)),
+              std::string::npos)
+        << "agent " << k << " did not say whom it waited for\n"
+        << r.agent_logs[k - 1];
+  }
 }
 
 // DDS Security across hosts (credentials from scripts/make-certs, the same folder on every host): with
