@@ -7,8 +7,8 @@ skyswarm_library(swarm_agent_control
 
 
 skyswarm_library(swarm_mission
-  SOURCES mission/mission_fsm.cpp mission/reference_file.cpp
-  DEPS swarm_control swarm_common nlohmann_json::nlohmann_json)
+  SOURCES mission/mission_fsm.cpp
+  DEPS swarm_control swarm_common)
 
 # Perception (paper section 3.1): PCL filter, rolling buffer, distance field, OctoMap, 2-D grid.
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters)
@@ -36,9 +36,6 @@ skyswarm_library(swarm_agent_node
 skyswarm_executable(swarm-agent SOURCES main.cpp
   DEPS swarm_agent_replay swarm_agent_node swarm_agent_core swarm_common CLI11::CLI11)
 
-skyswarm_executable(swarm-launch SOURCES launch/launch_main.cpp
-  DEPS swarm_mission swarm_dds swarm_common CLI11::CLI11 nlohmann_json::nlohmann_json)
-add_dependencies(swarm-launch swarm-world swarm-agent)
 
 # Front end (paper section 4.1): RRT* on the 2-D grid and the priority rules.
 skyswarm_library(swarm_front_end

@@ -4,11 +4,12 @@ skyswarm_library(swarm_common
   SOURCES
     config/params.cpp
     scenario/scenario.cpp
+    scenario/reference_file.cpp
     log/log.cpp
     core/process.cpp
     core/paths.cpp
     math/bspline.cpp
-  DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog)
+  DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json)
 
 # The cascaded controller: the agent's, and the world's for setpoint commands (the controller next to the
 # vehicle).

@@ -8,8 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "agent/mission/reference_file.hpp"
 #include "common/core/random.hpp"
+#include "common/scenario/reference_file.hpp"
 
 namespace swarm::agent {
 namespace {

@@ -18,10 +18,10 @@
 #include <sstream>
 #include <thread>
 
-#include "agent/mission/reference_file.hpp"
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
+#include "common/scenario/reference_file.hpp"
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
 #include "tests/support/test_domain.hpp"
@@ -82,7 +82,7 @@ TEST(Launch, ReferenceMissionSucceedsAndTheReportMatchesTheFixture) {
   EXPECT_GT(std::stoi(text3.substr(at + 8)), 100) << "the wall beside agent 3 is not in its map";
   for (const auto& a : r["agents"]) {
     const AgentSpec& spec = *sc.findAgent(a["id"].get<std::uint32_t>());
-    const UniformBSpline ref = agent::loadReferenceFile(refs + "/agent-" + std::to_string(spec.id) + ".json");
+    const UniformBSpline ref = loadReferenceFile(refs + "/agent-" + std::to_string(spec.id) + ".json");
     // The fixture's own numbers: where it comes within tolerance of the goal, its length and top speed.
     double reach = -1, length = 0, top = 0;
     Eigen::Vector3d last = ref.evaluate(0);

@@ -7,7 +7,7 @@
 
 #include "common/math/bspline.hpp"
 
-namespace swarm::agent {
+namespace swarm {
 
 // Reads and validates the file; throws std::runtime_error naming the file, the field and the reason.
 // The returned spline starts at start_offset_s (relative time).
@@ -16,4 +16,4 @@ UniformBSpline loadReferenceFile(const std::string& path);
 // The same spline with its time origin moved to `origin` [s of sim time].
 UniformBSpline shifted(const UniformBSpline& s, double origin);
 
-}  // namespace swarm::agent
+}  // namespace swarm

@@ -1,4 +1,4 @@
-#include "agent/mission/reference_file.hpp"
+#include "common/scenario/reference_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <stdexcept>
 
-namespace swarm::agent {
+namespace swarm {
 
 UniformBSpline loadReferenceFile(const std::string& path) {
   std::ifstream in(path);
@@ -64,4 +64,4 @@ UniformBSpline shifted(const UniformBSpline& s, double origin) {
   return UniformBSpline(s.controlPoints(), s.order(), s.startTime() + origin, s.knotInterval());
 }
 
-}  // namespace swarm::agent
+}  // namespace swarm
