@@ -1,6 +1,7 @@
 # spy/: swarm-spy, the swarm's inspection tool. Its logic is a DDS-free library (participants and endpoints
 # as plain records, rates, sample formatting; the IDL -> JSON conversions), tested without a live swarm; the
-# DDS side (discovery listener, readers) is a second library; main only parses the verbs.
+# DDS side (discovery listener, readers) is a second library; spy_args parses the command line, spy_verbs
+# carries out each verb, and main calls the two.
 skyswarm_library(swarm_spy_model
   SOURCES spy_model.cpp idl_json.cpp
   DEPS swarm_idl nlohmann_json::nlohmann_json)
@@ -20,4 +21,5 @@ skyswarm_library(swarm_spy_record
   DEPS swarm_record swarm_idl)
 target_compile_definitions(swarm_spy_record PRIVATE SKYSWARM_COMMIT="${SKYSWARM_COMMIT}")
 
-skyswarm_executable(swarm-spy SOURCES main.cpp DEPS swarm_spy_node swarm_spy_record swarm_dds CLI11::CLI11)
+skyswarm_executable(swarm-spy SOURCES main.cpp spy_args.cpp spy_verbs.cpp
+  DEPS swarm_spy_node swarm_spy_record swarm_dds CLI11::CLI11)

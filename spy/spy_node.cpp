@@ -13,6 +13,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -141,6 +142,11 @@ using AllTypes =
 const std::vector<std::string>& swarmTopics() {
   static const std::vector<std::string> topics = AllTypes::topics();
   return topics;
+}
+
+bool isSwarmTopic(const std::string& topic) {
+  const auto& all = swarmTopics();
+  return std::find(all.begin(), all.end(), topic) != all.end();
 }
 
 // Discovery, as Fast DDS reports it on its own threads: kept under a lock, read by the tool's loop.

@@ -28,6 +28,7 @@ namespace swarm::spy {
 
 // Every topic of the swarm, in the order tools list them.
 const std::vector<std::string>& swarmTopics();
+bool isSwarmTopic(const std::string& topic);
 // The topics whose last samples survive for late joiners: a watcher reads them reliably and transient local
 // (QoS profile "spy-latched"), the others best effort and volatile ("spy"), so that no writer waits for it.
 bool latched(const std::string& topic);
