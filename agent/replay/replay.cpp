@@ -5,6 +5,8 @@
 
 #include <deque>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -208,16 +210,22 @@ AgentCore::CommandMode commandModeOf(const std::string& name, const std::string&
   throw ReplayInputError(file + ": metadata skyswarm.command: unknown command mode \"" + name + "\"");
 }
 
-}  // namespace
 
-ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) {
+// The recording opened: its scenario (with --planner laid over) and how the agents were run.
+struct Recording {
   std::unique_ptr<McapReader> reader;
+  Scenario sc;
+  std::string command_name;  // metadata skyswarm.command ("" when absent)
+};
+
+Recording openRecording(const std::string& file, const ReplayOptions& options) {
+  Recording r;
   try {
-    reader = std::make_unique<McapReader>(file);
+    r.reader = std::make_unique<McapReader>(file);
   } catch (const std::exception& e) {
     throw ReplayInputError(file + ": not a readable recording: " + e.what());
   }
-  const record::McapSummary& summary = reader->summary();
+  const record::McapSummary& summary = r.reader->summary();
   if (!summary.complete) spdlog::warn("{}: {}; replaying what is there", file, summary.problem);
   const record::McapAttachment* attached = nullptr;
   for (const record::McapAttachment& a : summary.attachments) {
@@ -228,35 +236,44 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
                            ": no scenario.yaml attachment (record with swarm-launch --record, or swarm-spy record "
                            "--scenario FILE)");
   }
-  const Scenario sc =
-      recordedScenario(file, std::string(attached->data.begin(), attached->data.end()), options.planner);
-  const std::uint32_t id = options.id;
-  if (sc.findAgent(id) == nullptr)
-    throw ReplayInputError(file + ": the recorded scenario has no agent " + std::to_string(id));
-  std::string command_name;
+  r.sc = recordedScenario(file, std::string(attached->data.begin(), attached->data.end()), options.planner);
+  if (r.sc.findAgent(options.id) == nullptr) {
+    throw ReplayInputError(file + ": the recorded scenario has no agent " + std::to_string(options.id));
+  }
   for (const record::McapMetadata& m : summary.metadata) {
     if (m.name != "skyswarm") continue;
-    if (auto it = m.metadata.find("command"); it != m.metadata.end()) command_name = it->second;
+    if (auto it = m.metadata.find("command"); it != m.metadata.end()) r.command_name = it->second;
     if (auto it = m.metadata.find("references"); it != m.metadata.end() && !it->second.empty() && !options.reference) {
       spdlog::warn("{}: the recorded agents flew reference files ({}): without --reference the replay plans instead",
                    file, it->second);
     }
   }
+  return r;
+}
 
-  // The channels: by topic and agent. K's own samples count from its first process only: the writer whose
-  // command channel the recorder made first, and the participants that process made anew later
-  // (AgentLink::reconnect: their commands continue its numbering, where a new process starts at 1).
-  struct ChannelRole {
-    std::string topic;
-    std::uint32_t agent = 0;
-    std::string writer;
-    bool own_output = false;  // one of K's samples, to compare
-    bool input = false;       // fed to the barrier
-  };
+// What a channel is to the replay of agent K.
+struct ChannelRole {
+  std::string topic;
+  std::uint32_t agent = 0;
+  std::string writer;
+  bool own_output = false;  // one of K's samples, to compare
+  bool input = false;       // fed to the barrier
+};
+
+// The channels by topic and agent, and K's swarm/control channels in the order the recorder made them.
+struct Channels {
   std::map<std::uint16_t, ChannelRole> roles;
-  std::vector<std::uint16_t> command_channels;  // K's swarm/control channels, in the order the recorder made them
-  const std::set<std::string> outputs = {"swarm/control",  "swarm/pose",       "swarm/path",
-                                         "swarm/priority", "swarm/trajectory", "swarm/status"};
+  std::vector<std::uint16_t> commands;
+  // A message's channel (one the summary does not list is nobody's: ignored).
+  const ChannelRole& of(std::uint16_t cid) const {
+    static const ChannelRole kNone;
+    const auto it = roles.find(cid);
+    return it == roles.end() ? kNone : it->second;
+  }
+};
+
+Channels channelsOf(const record::McapSummary& summary, std::uint32_t id, const std::string& file) {
+  Channels out;
   for (const auto& [cid, ch] : summary.channels) {
     ChannelRole r;
     r.topic = ch.topic;
@@ -269,69 +286,90 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
       }
     }
     if (auto w = ch.metadata.find("writer"); w != ch.metadata.end()) r.writer = w->second;
-    if (r.agent == id && r.topic == "swarm/control") command_channels.push_back(cid);
-    roles[cid] = r;
+    if (r.agent == id && r.topic == "swarm/control") out.commands.push_back(cid);
+    out.roles[cid] = r;
   }
-  if (command_channels.empty()) {
+  if (out.commands.empty()) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + " sent no swarm/control sample in this recording");
   }
-  ReplayResult result;
+  return out;
+}
 
-  // First pass: the waiting phase's tick, the first running tick and the clock mode; per command channel of
-  // K, its first command's number and, for the first ticks, the newest command number per tick.
-  struct CommandChannel {
-    std::uint64_t first_seq = 0;
-    bool restarted = false;                           // a restarted process: see below
-    std::map<std::uint64_t, std::uint64_t> last_seq;  // by tick, up to the first running one
-  };
-  std::map<std::uint16_t, CommandChannel> commands;
+// What one of K's command channels says: its first command's number and, for the first ticks, the newest
+// command number per tick.
+struct CommandChannel {
+  std::uint64_t first_seq = 0;
+  bool restarted = false;                           // a restarted process: see firstPass
+  std::map<std::uint64_t, std::uint64_t> last_seq;  // by tick, up to the first running one
+};
+
+// A first pass over the file: the waiting phase's tick, the first running tick and the clock mode, and K's
+// command channels.
+struct FirstPass {
   std::optional<std::uint64_t> first_running, waiting_tick;
-  const auto firstPass = [&](const McapMessage& m) {
-    const ChannelRole& r = roles[m.channel_id];
-    if (r.topic == "swarm/clock" && !first_running) {
+  bool lockstep = true;
+  std::map<std::uint16_t, CommandChannel> commands;
+};
+
+FirstPass firstPass(McapReader& reader, const Channels& channels, std::uint32_t id) {
+  FirstPass out;
+  const auto look = [&](const McapMessage& m) {
+    const ChannelRole& r = channels.of(m.channel_id);
+    if (r.topic == "swarm/clock" && !out.first_running) {
       Clock c;
       if (!decode(m, c)) return;
-      if (c.phase() == PHASE_WAITING) waiting_tick = c.tick();
+      if (c.phase() == PHASE_WAITING) out.waiting_tick = c.tick();
       if (c.phase() == PHASE_RUNNING) {
-        first_running = c.tick();
-        result.lockstep = c.mode() == CLOCK_MODE_LOCKSTEP;
+        out.first_running = c.tick();
+        out.lockstep = c.mode() == CLOCK_MODE_LOCKSTEP;
       }
     } else if (r.agent == id && r.topic == "swarm/control") {
       ControlCommand c;
       if (!decode(m, c)) return;
-      CommandChannel& ch = commands[m.channel_id];
+      CommandChannel& ch = out.commands[m.channel_id];
       if (ch.first_seq == 0) ch.first_seq = c.header().seq();
       // A first process announces at most one pose per command; a restarted one numbers its poses after its
       // previous process's, with a gap (kRestartGap), from its first command on.
       ch.restarted = ch.restarted || c.pose_seq() > c.header().seq();
-      if (!first_running || c.tick() <= *first_running + 1000) {
+      if (!out.first_running || c.tick() <= *out.first_running + 1000) {
         ch.last_seq[c.tick()] = std::max<std::uint64_t>(ch.last_seq[c.tick()], c.header().seq());
       }
     }
   };
   try {
-    reader->forEachMessage(firstPass);
+    reader.forEachMessage(look);
   } catch (const std::runtime_error& e) {  // a corrupt chunk: the file's fault
     throw ReplayInputError(e.what());
   }
-  std::set<std::string> own_writers = {roles[command_channels.front()].writer};
+  return out;
+}
+
+// K's own samples count from its first process only: the writer whose command channel the recorder made first,
+// and the participants that process made anew later (AgentLink::reconnect: their commands continue its
+// numbering, where a new process starts at 1). Marks each channel's role; returns what that process's commands
+// say, and in `note` that a later process is not replayed.
+CommandChannel firstProcess(Channels& channels, const FirstPass& pass, std::uint32_t id, std::string& note) {
+  std::set<std::string> own_writers = {channels.roles.at(channels.commands.front()).writer};
   std::size_t processes = 1;
-  for (std::size_t i = 1; i < command_channels.size(); ++i) {
-    if (commands[command_channels[i]].first_seq <= 1) ++processes;
-    if (processes == 1) own_writers.insert(roles[command_channels[i]].writer);
+  for (std::size_t i = 1; i < channels.commands.size(); ++i) {
+    const auto ch = pass.commands.find(channels.commands[i]);
+    if (ch == pass.commands.end() || ch->second.first_seq <= 1) ++processes;
+    if (processes == 1) own_writers.insert(channels.roles.at(channels.commands[i]).writer);
   }
   if (processes > 1) {
-    result.note = "agent " + std::to_string(id) + " ran as " + std::to_string(processes) +
-                  " processes in this recording; only the first one is replayed";
+    note = "agent " + std::to_string(id) + " ran as " + std::to_string(processes) +
+           " processes in this recording; only the first one is replayed";
   }
-  CommandChannel own;  // what K's first process's commands say
-  for (const std::uint16_t cid : command_channels) {
-    if (own_writers.count(roles[cid].writer) == 0) continue;
-    const CommandChannel& ch = commands[cid];
-    own.restarted = own.restarted || ch.restarted;
-    for (const auto& [tick, seq] : ch.last_seq) own.last_seq[tick] = std::max(own.last_seq[tick], seq);
+  CommandChannel own;
+  for (const std::uint16_t cid : channels.commands) {
+    const auto ch = pass.commands.find(cid);
+    if (own_writers.count(channels.roles.at(cid).writer) == 0 || ch == pass.commands.end()) continue;
+    own.restarted = own.restarted || ch->second.restarted;
+    for (const auto& [tick, seq] : ch->second.last_seq) own.last_seq[tick] = std::max(own.last_seq[tick], seq);
   }
-  for (auto& [cid, r] : roles) {
+  const std::set<std::string> outputs = {"swarm/control",  "swarm/pose",       "swarm/path",
+                                         "swarm/priority", "swarm/trajectory", "swarm/status"};
+  for (auto& [cid, r] : channels.roles) {
     if (r.agent == id && outputs.count(r.topic) > 0) {
       r.own_output = own_writers.count(r.writer) > 0;
     } else {
@@ -341,223 +379,281 @@ ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) 
                                    r.topic == "swarm/trajectory" || r.topic == "swarm/priority"));
     }
   }
-  if (!first_running) throw ReplayInputError(file + ": the recording holds no running tick of the mission");
-  if (!waiting_tick) {
+  return own;
+}
+
+// How many waiting ticks K's first process answered. Commands are numbered from 1 per process: the one that
+// answered the first running tick says how many waiting ticks were answered before it, even when the recorder
+// missed those. (The first running tick is the waiting phase's or the next one; in realtime the agent may have
+// skipped it: then its first command for a later tick.)
+std::uint64_t waitingAnswers(const std::string& file, std::uint32_t id, const Scenario& sc, const FirstPass& pass,
+                             const CommandChannel& own) {
+  if (!pass.first_running) throw ReplayInputError(file + ": the recording holds no running tick of the mission");
+  if (!pass.waiting_tick) {
     throw ReplayInputError(file + ": the recording starts after the mission did; replay needs it from its first tick");
   }
-  // Commands are numbered from 1 per process: the one that answered the first running tick says how many
-  // waiting ticks were answered before it, even when the recorder missed those. (The first running tick is
-  // the waiting phase's or the next one; in realtime the agent may have skipped it: then its first command
-  // for a later tick.)
   std::uint64_t first_running_seq = 0;
-  if (auto it = own.last_seq.find(*first_running); it != own.last_seq.end()) {
+  if (auto it = own.last_seq.find(*pass.first_running); it != own.last_seq.end()) {
     first_running_seq = it->second;
-  } else if (auto later = own.last_seq.upper_bound(*first_running); !result.lockstep && later != own.last_seq.end()) {
+  } else if (auto later = own.last_seq.upper_bound(*pass.first_running);
+             !pass.lockstep && later != own.last_seq.end()) {
     first_running_seq = later->second;  // (the newest number for that tick: the realtime replay is not exact)
   }
   if (first_running_seq == 0) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s answer to the first running tick (" +
-                           std::to_string(*first_running) + ") is not in the recording");
+                           std::to_string(*pass.first_running) + ") is not in the recording");
   }
   // The world repeats the waiting tick every 0.2 s until every agent has joined (start_timeout_s).
-  const std::uint64_t waiting_answers = first_running_seq - 1;
-  if (static_cast<double>(waiting_answers) > 10.0 * std::max(60.0, sc.world.start_timeout_s) / 0.2) {
+  const std::uint64_t answers = first_running_seq - 1;
+  if (static_cast<double>(answers) > 10.0 * std::max(60.0, sc.world.start_timeout_s) / 0.2) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s first running command is numbered " +
                            std::to_string(first_running_seq) +
                            ": more waiting-phase answers than the world can ask for");
   }
+  return answers;
+}
+
+// The second pass: K's inputs fed to its barrier in file order, a fresh core stepped with every tick it hands
+// over, and every answer compared with the recorded one.
+class ReplayRun {
+ public:
+  ReplayRun(const std::string& file, const Recording& rec, const ReplayOptions& options, const Channels& channels,
+            bool restarted, std::uint64_t waiting_answers, ReplayResult& result)
+      : file_(file),
+        id_(options.id),
+        options_(options),
+        channels_(channels),
+        waiting_answers_(waiting_answers),
+        result_(result),
+        core_(rec.sc, options.id, options.reference),
+        barrier_(options.id, rec.sc,
+                 [this](const std::string& why) {
+                   if (++rejected_ <= 10) spdlog::warn("recorded sample rejected (as the live agent did): {}", why);
+                 }),
+        samples_(options.id, rec.sc.vehicle.rotor_speed_max) {
+    core_.commandMode(options.command_given ? options.command : commandModeOf(rec.command_name, file));
+    core_.keepPlannerInternals(options.dump_time.has_value());
+    if (!restarted) barrier_.firstProcess();
+    match_.emplace("swarm/control", TopicMatch::of<ControlCommand>("swarm/control"));
+    match_.emplace("swarm/pose", TopicMatch::of<Pose>("swarm/pose"));
+    match_.emplace("swarm/path", TopicMatch::of<Path>("swarm/path"));
+    match_.emplace("swarm/priority", TopicMatch::of<Priority>("swarm/priority"));
+    match_.emplace("swarm/trajectory", TopicMatch::of<Trajectory>("swarm/trajectory"));
+  }
+
+  void message(const McapMessage& m) {
+    if (result_.divergence) return;
+    const ChannelRole& r = channels_.of(m.channel_id);
+    if (r.own_output) {
+      recorded(r, m);
+    } else if (r.input && feed(r, m) && result_.lockstep) {
+      handTicks();
+    }
+  }
+
+  // After the last message: the ticks still complete, what one side has and the other never got, where the
+  // inputs ran out.
+  void finish() {
+    if (!result_.divergence) handTicks();
+    compare();
+    if (!result_.divergence) {
+      TickInput in;
+      TickBarrier::Lack lack;
+      if (barrier_.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {  // (handTicks took the rest)
+        result_.stalled =
+            "the recording ends with tick " + std::to_string(barrier_.waitingTick()) + " waiting for " + lack.why;
+      }
+    }
+    if (!result_.divergence) {
+      for (const auto& [topic, m] : match_) {
+        if (auto d = m.leftover(last_recorded_command_)) {
+          if (!result_.divergence || d->tick < result_.divergence->tick) result_.divergence = d;
+        }
+      }
+    }
+    if (options_.dump_time && !result_.dumped) {
+      spdlog::warn("--dump-tick {}: the planner did not run at or after that time before the replay ended",
+                   *options_.dump_time);
+    }
+  }
+
+ private:
+  // One of K's recorded samples, to be compared. Realtime: the live agent acted on the newest tick when it got
+  // to it, so the clocks up to the tick K answered go to the barrier only when K's answer comes in the file.
+  void recorded(const ChannelRole& r, const McapMessage& m) {
+    if (r.topic == "swarm/status") return;
+    match_.at(r.topic).recorded(m.data);
+    if (r.topic == "swarm/control") {
+      ControlCommand c;
+      if (decode(m, c)) {
+        last_recorded_command_ = std::max(last_recorded_command_, c.tick());
+        if (!result_.lockstep) {
+          while (!held_clocks_.empty() && held_clocks_.front().tick() <= c.tick()) {
+            clock(held_clocks_.front());
+            held_clocks_.pop_front();
+          }
+          handTicks();
+        }
+      }
+    }
+    compare();
+  }
+
+  void clock(const Clock& c) {
+    if (barrier_.clock(c) && c.phase() == PHASE_WAITING) waiting_clock_ = c;
+  }
+
+  // One of K's inputs to its barrier; false when it does not decode or is held back (a realtime clock).
+  bool feed(const ChannelRole& r, const McapMessage& m) {
+    if (r.topic == "swarm/clock") {
+      Clock c;
+      if (!decode(m, c)) return false;
+      // The end: the live agent stopped here, after answering every tick before it (lockstep). The file may
+      // hold a peer's last samples after it, so the ticks before are still handed over as they complete.
+      if (c.phase() == PHASE_ENDED) return false;
+      if (!result_.lockstep) {
+        held_clocks_.push_back(std::move(c));
+        return false;
+      }
+      clock(c);
+      return true;
+    }
+    return feedAs<GroundTruth>(r, "swarm/ground_truth", m, &TickBarrier::groundTruth) ||
+           feedAs<LidarScan>(r, "swarm/lidar", m, &TickBarrier::scan) ||
+           feedAs<Pose>(r, "swarm/pose", m, &TickBarrier::pose) || feedAs<Path>(r, "swarm/path", m, &TickBarrier::path) ||
+           feedAs<Trajectory>(r, "swarm/trajectory", m, &TickBarrier::trajectory) ||
+           feedAs<Priority>(r, "swarm/priority", m, &TickBarrier::priority);
+  }
+  template <class T>
+  bool feedAs(const ChannelRole& r, const char* topic, const McapMessage& m, bool (TickBarrier::*to)(const T&)) {
+    if (r.topic != topic) return false;
+    T sample;
+    if (!decode(m, sample)) return false;
+    (barrier_.*to)(sample);
+    return true;
+  }
+
+  // Steps the core with one tick and files its answer for comparison.
+  void answer(const TickInput& in) {
+    if (first_) {
+      first_ = false;
+      if (const auto& previous = barrier_.previousProcess()) samples_.continueAfter(*previous);
+    }
+    TickOutput o = core_.step(in);
+    ++result_.ticks;
+    if (options_.dump_time && !result_.dumped && in.running && in.time >= *options_.dump_time - 1e-9) {
+      if (auto j = dumpTick(core_, in)) {
+        std::ofstream f(options_.dump_file);
+        f << j->dump(1) << "\n";
+        if (!f) throw std::runtime_error("--dump-tick: could not write " + options_.dump_file);
+        result_.dumped = true;
+        result_.dump_tick = in.tick;
+      }
+    }
+    const auto put = [&](const char* topic, auto sample) { match_.at(topic).replayed(in.tick, in.time, sample); };
+    if (o.share_pose) put("swarm/pose", samples_.pose(o.estimate.stamp, o.estimate, o.position_sigma));
+    if (o.path) put("swarm/path", samples_.path(in.time, *o.path));
+    for (const planning::PriorityMessage& msg : o.messages) put("swarm/priority", samples_.priority(in.time, msg));
+    if (o.trajectory) put("swarm/trajectory", samples_.trajectory(in.time, *o.trajectory));
+    if (o.status) samples_.status(in.time, *o.status, {});  // numbered as sent; CPU times are not compared
+    bool fault = false;
+    put("swarm/control", samples_.command(in, o.rotor_speed, o.armed, o.setpoint, fault));
+  }
+
+  void compare() {
+    for (auto& [topic, m] : match_) {
+      std::uint64_t& n = result_.matched[topic];
+      if (auto d = m.match(n, result_.unrecorded)) {
+        if (!result_.divergence || d->tick < result_.divergence->tick) result_.divergence = d;
+      }
+    }
+  }
+
+  // Steps the core with every tick the barrier hands over.
+  void handTicks() {
+    TickInput in;
+    TickBarrier::Lack lack;
+    for (TickBarrier::Result got; (got = barrier_.next(in, lack)) != TickBarrier::Result::kWaiting;) {
+      if (got == TickBarrier::Result::kEnded) break;  // not fed: cannot happen
+      if (!in.running) {
+        waiting_ = in;
+        continue;
+      }
+      if (!running_seen_) {
+        running_seen_ = true;
+        answerWaitingPhase(in);
+      }
+      answer(in);
+      compare();
+      if (result_.divergence) break;
+    }
+  }
+
+  // The barrier hands a waiting tick only while it is the newest clock, so which ones the live agent answered
+  // depended on arrival times. Its answers depend on nothing but the tick and the own state: the waiting tick,
+  // as often as K answered it.
+  void answerWaitingPhase(const TickInput& first_running) {
+    if (!waiting_ && waiting_clock_ && waiting_answers_ > 0) {
+      TickInput w;
+      w.tick = waiting_clock_->tick();
+      w.time = waiting_clock_->header().stamp();
+      w.dt = waiting_clock_->dt();
+      w.lockstep = waiting_clock_->mode() == CLOCK_MODE_LOCKSTEP;
+      w.running = false;
+      w.continue_after = first_running.continue_after;
+      if (const auto state = barrier_.groundTruthAt(w.time)) {
+        w.own = *state;
+        waiting_ = w;
+      }
+    }
+    if (waiting_answers_ > 0 && !waiting_) {
+      throw ReplayInputError(file_ + ": agent " + std::to_string(id_) +
+                             "'s ground truth of the waiting phase is not in the recording");
+    }
+    for (std::uint64_t i = 0; i < waiting_answers_; ++i) answer(*waiting_);
+  }
+
+  const std::string& file_;
+  const std::uint32_t id_;
+  const ReplayOptions& options_;
+  const Channels& channels_;
+  const std::uint64_t waiting_answers_;
+  ReplayResult& result_;
+  std::uint64_t rejected_ = 0;
+  AgentCore core_;
+  TickBarrier barrier_;
+  OwnSamples samples_;
+  std::map<std::string, TopicMatch> match_;
+  std::uint64_t last_recorded_command_ = 0;
+  std::optional<TickInput> waiting_;    // the newest waiting-phase tick handed over
+  std::optional<Clock> waiting_clock_;  // the newest waiting-phase clock
+  bool running_seen_ = false, first_ = true;
+  std::deque<Clock> held_clocks_;  // realtime: clocks not yet handed to the barrier
+};
+
+}  // namespace
+
+ReplayResult replayAgent(const std::string& file, const ReplayOptions& options) {
+  const Recording rec = openRecording(file, options);
+  Channels channels = channelsOf(rec.reader->summary(), options.id, file);
+  const FirstPass pass = firstPass(*rec.reader, channels, options.id);
+  ReplayResult result;
+  result.lockstep = pass.lockstep;
+  const CommandChannel own = firstProcess(channels, pass, options.id, result.note);
+  const std::uint64_t waiting_answers = waitingAnswers(file, options.id, rec.sc, pass, own);
   if (!result.lockstep) {
     spdlog::warn(
         "{}: a realtime recording: the agent took the newest samples as they arrived, which the file does not "
         "say; the replay is not exact",
         file);
   }
-
-  AgentCore core(sc, id, options.reference);
-  core.commandMode(options.command_given ? options.command : commandModeOf(command_name, file));
-  core.keepPlannerInternals(options.dump_time.has_value());
-  std::uint64_t rejected = 0;
-  TickBarrier barrier(id, sc, [&](const std::string& why) {
-    if (++rejected <= 10) spdlog::warn("recorded sample rejected (as the live agent did): {}", why);
-  });
-  if (!own.restarted) barrier.firstProcess();
-  OwnSamples samples(id, sc.vehicle.rotor_speed_max);
-  std::map<std::string, TopicMatch> match;
-  match.emplace("swarm/control", TopicMatch::of<ControlCommand>("swarm/control"));
-  match.emplace("swarm/pose", TopicMatch::of<Pose>("swarm/pose"));
-  match.emplace("swarm/path", TopicMatch::of<Path>("swarm/path"));
-  match.emplace("swarm/priority", TopicMatch::of<Priority>("swarm/priority"));
-  match.emplace("swarm/trajectory", TopicMatch::of<Trajectory>("swarm/trajectory"));
-  std::uint64_t last_recorded_command = 0;
-
-  std::optional<TickInput> waiting;    // the newest waiting-phase tick handed over
-  std::optional<Clock> waiting_clock;  // the newest waiting-phase clock
-  bool running_seen = false, first = true;
-  const auto answer = [&](const TickInput& in) {
-    if (first) {
-      first = false;
-      if (const auto& previous = barrier.previousProcess()) samples.continueAfter(*previous);
-    }
-    TickOutput o = core.step(in);
-    ++result.ticks;
-    if (options.dump_time && !result.dumped && in.running && in.time >= *options.dump_time - 1e-9) {
-      if (auto j = dumpTick(core, in)) {
-        std::ofstream f(options.dump_file);
-        f << j->dump(1) << "\n";
-        if (!f) throw std::runtime_error("--dump-tick: could not write " + options.dump_file);
-        result.dumped = true;
-        result.dump_tick = in.tick;
-      }
-    }
-    const auto put = [&](const char* topic, auto sample) { match.at(topic).replayed(in.tick, in.time, sample); };
-    if (o.share_pose) put("swarm/pose", samples.pose(o.estimate.stamp, o.estimate, o.position_sigma));
-    if (o.path) put("swarm/path", samples.path(in.time, *o.path));
-    for (const planning::PriorityMessage& m : o.messages) put("swarm/priority", samples.priority(in.time, m));
-    if (o.trajectory) put("swarm/trajectory", samples.trajectory(in.time, *o.trajectory));
-    if (o.status) samples.status(in.time, *o.status, {});  // numbered as sent; CPU times are not compared
-    bool fault = false;
-    put("swarm/control", samples.command(in, o.rotor_speed, o.armed, o.setpoint, fault));
-  };
-  const auto compare = [&] {
-    for (auto& [topic, m] : match) {
-      std::uint64_t& n = result.matched[topic];
-      if (auto d = m.match(n, result.unrecorded)) {
-        if (!result.divergence || d->tick < result.divergence->tick) result.divergence = d;
-      }
-    }
-  };
-  // Steps the core with every tick the barrier hands over.
-  const auto handTicks = [&] {
-    TickInput in;
-    TickBarrier::Lack lack;
-    for (TickBarrier::Result got; (got = barrier.next(in, lack)) != TickBarrier::Result::kWaiting;) {
-      if (got == TickBarrier::Result::kEnded) break;  // not fed: cannot happen
-      if (!in.running) {
-        waiting = in;
-        continue;
-      }
-      if (!running_seen) {
-        running_seen = true;
-        // The barrier hands a waiting tick only while it is the newest clock, so which ones the live agent
-        // answered depended on arrival times. Its answers depend on nothing but the tick and the own state.
-        if (!waiting && waiting_clock && waiting_answers > 0) {
-          TickInput w;
-          w.tick = waiting_clock->tick();
-          w.time = waiting_clock->header().stamp();
-          w.dt = waiting_clock->dt();
-          w.lockstep = waiting_clock->mode() == CLOCK_MODE_LOCKSTEP;
-          w.running = false;
-          w.continue_after = in.continue_after;
-          if (const auto state = barrier.groundTruthAt(w.time)) {
-            w.own = *state;
-            waiting = w;
-          }
-        }
-        if (waiting_answers > 0 && !waiting) {
-          throw ReplayInputError(file + ": agent " + std::to_string(id) +
-                                 "'s ground truth of the waiting phase is not in the recording");
-        }
-        for (std::uint64_t i = 0; i < waiting_answers; ++i) answer(*waiting);
-      }
-      answer(in);
-      compare();
-      if (result.divergence) break;
-    }
-  };
-  // Realtime: the live agent acted on the newest tick when it got to it, so the replay hands the barrier the
-  // clocks up to the tick K answered only when K's answer comes in the file.
-  std::deque<Clock> held_clocks;
-  const auto secondPass = [&](const McapMessage& m) {
-    if (result.divergence) return;
-    const ChannelRole& r = roles[m.channel_id];
-    if (r.own_output) {
-      if (r.topic == "swarm/status") return;
-      match.at(r.topic).recorded(m.data);
-      if (r.topic == "swarm/control") {
-        ControlCommand c;
-        if (decode(m, c)) {
-          last_recorded_command = std::max(last_recorded_command, c.tick());
-          if (!result.lockstep) {
-            while (!held_clocks.empty() && held_clocks.front().tick() <= c.tick()) {
-              if (barrier.clock(held_clocks.front()) && held_clocks.front().phase() == PHASE_WAITING) {
-                waiting_clock = held_clocks.front();
-              }
-              held_clocks.pop_front();
-            }
-            handTicks();
-          }
-        }
-      }
-      compare();
-      return;
-    }
-    if (!r.input) return;
-    bool fed = false;
-    if (r.topic == "swarm/clock") {
-      Clock c;
-      if (!decode(m, c)) return;
-      // The end: the live agent stopped here, after answering every tick before it (lockstep). The file may
-      // hold a peer's last samples after it, so the ticks before are still handed over as they complete.
-      if (c.phase() == PHASE_ENDED) return;
-      if (!result.lockstep) {
-        held_clocks.push_back(std::move(c));
-        return;
-      }
-      fed = true;
-      if (barrier.clock(c) && c.phase() == PHASE_WAITING) waiting_clock = c;
-    } else if (r.topic == "swarm/ground_truth") {
-      GroundTruth g;
-      fed = decode(m, g);
-      if (fed) barrier.groundTruth(g);
-    } else if (r.topic == "swarm/lidar") {
-      LidarScan s;
-      fed = decode(m, s);
-      if (fed) barrier.scan(s);
-    } else if (r.topic == "swarm/pose") {
-      Pose p;
-      fed = decode(m, p);
-      if (fed) barrier.pose(p);
-    } else if (r.topic == "swarm/path") {
-      Path p;
-      fed = decode(m, p);
-      if (fed) barrier.path(p);
-    } else if (r.topic == "swarm/trajectory") {
-      Trajectory t;
-      fed = decode(m, t);
-      if (fed) barrier.trajectory(t);
-    } else if (r.topic == "swarm/priority") {
-      Priority p;
-      fed = decode(m, p);
-      if (fed) barrier.priority(p);
-    }
-    if (fed && result.lockstep) handTicks();
-  };
+  ReplayRun run(file, rec, options, channels, own.restarted, waiting_answers, result);
   try {
-    reader->forEachMessage(secondPass);
+    rec.reader->forEachMessage([&](const McapMessage& m) { run.message(m); });
   } catch (const std::runtime_error& e) {  // a corrupt chunk (a ReplayInputError is one too)
     throw ReplayInputError(e.what());
   }
-  if (!result.divergence) handTicks();
-  compare();
-  if (!result.divergence) {
-    TickInput in;
-    TickBarrier::Lack lack;
-    if (barrier.next(in, lack) == TickBarrier::Result::kWaiting && !lack.why.empty()) {  // (handTicks took the rest)
-      result.stalled =
-          "the recording ends with tick " + std::to_string(barrier.waitingTick()) + " waiting for " + lack.why;
-    }
-  }
-  if (!result.divergence) {
-    for (const auto& [topic, m] : match) {
-      if (auto d = m.leftover(last_recorded_command)) {
-        if (!result.divergence || d->tick < result.divergence->tick) result.divergence = d;
-      }
-    }
-  }
-  if (options.dump_time && !result.dumped) {
-    spdlog::warn("--dump-tick {}: the planner did not run at or after that time before the replay ended",
-                 *options.dump_time);
-  }
+  run.finish();
   return result;
 }
 

@@ -78,7 +78,11 @@ TEST_F(Replay, EveryAgentOfALockstepForest3RecordingReplaysByteIdentically) {
                                   std::regex(R"((\d+) ticks replayed, every output identical to the recording \((\d+) swarm/control, (\d+) swarm/path, (\d+) swarm/pose, (\d+) swarm/priority, (\d+) swarm/trajectory\))")))
         << r.output;
     EXPECT_GT(std::stoull(m[1]), 4000u) << "agent " << id;  // the whole flight (48 s at 100 Hz)
-    EXPECT_EQ(std::stoull(m[2]), std::stoull(m[1])) << "one command per tick";
+    // One command per tick, each byte-identical (exit 0), but for the few a loaded host may drop: the recorder
+    // reads swarm/control best effort, so that no agent ever waits for it, and a sample it did not receive is
+    // not compared (seen once in a -j2 run: 4815 of 4816).
+    EXPECT_LE(std::stoull(m[2]), std::stoull(m[1]));
+    EXPECT_GE(std::stoull(m[2]) + 5, std::stoull(m[1])) << "agent " << id << ": commands missing\n" << r.output;
     EXPECT_GT(std::stoull(m[3]), 3u);
     EXPECT_GT(std::stoull(m[4]), 1000u);
     EXPECT_GT(std::stoull(m[6]), 40u) << "the optimiser ran";
