@@ -330,10 +330,14 @@ class WorldNode {
         // How far discovery got, to tell a process that never came from one that is not matched.
         for (std::size_t i = 0; i < slots_.size(); ++i) {
           if (slots_[i].joined) continue;
+          const int readers = own_[i]->ground_truth.matchedReaders();
           spdlog::error(
-              "agent {}: its ground truth has {} reader(s) matched, its scans {}; commands from it: {}",
-              sc_.agents[i].id, own_[i]->ground_truth.matchedReaders(), own_[i]->lidar.matchedReaders(),
-              slots_[i].last_seq == 0 ? std::string("none") : "up to seq " + std::to_string(slots_[i].last_seq));
+              "agent {}: its ground truth has {} reader(s) matched, its scans {}; commands from it: {}{}",
+              sc_.agents[i].id, readers, own_[i]->lidar.matchedReaders(),
+              slots_[i].last_seq == 0 ? std::string("none") : "up to seq " + std::to_string(slots_[i].last_seq),
+              readers > 0 && slots_[i].last_seq == 0
+                  ? " (it is there: an agent answers once it hears every peer, its log says whom it waits for)"
+                  : "");
         }
         spdlog::error("the command reader has {} writer(s) matched, the status reader {}", command_r_.matchedWriters(),
                       status_r_.matchedWriters());

@@ -415,9 +415,10 @@ TEST(Security, EightVehiclesFlySecureAsTheyFlyPlain) {
 
 // An agent frozen (SIGSTOP) for longer than its participant's lease while the world waits for the swarm: the
 // world and its peer drop it, but it does not drop them (their lease is longer). Once it is back, Fast DDS 2.9
-// never authenticates it again (it only would if both sides had dropped each other). The world stops counting it
-// as joined, the agent notices that nothing comes while the world is there and starts a new participant, and
-// the mission flies.
+// never authenticates it again (it only would if both sides had dropped each other). The agent notices that
+// nothing comes while the world is there and starts a new participant, and the mission flies. It has not joined
+// before it froze (agent 2 is not there yet, and an agent joins only once it hears every peer), so the world never
+// saw its old participant answer: no takeover.
 TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
   const std::string shipped = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml");
   const std::string five = "<leaseDuration><sec>5</sec></leaseDuration>";
@@ -438,7 +439,7 @@ TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
   const std::regex authenticated_line(R"('swarm-agent-3' \([0-9a-f.]+\) authenticated)");
   const auto authenticated = [&] { return std::regex_search(test::slurp(m.out_dir + "/world.log"), authenticated_line); };
   ASSERT_TRUE(eventually(authenticated, 60s)) << test::slurp(m.out_dir + "/world.log");
-  std::this_thread::sleep_for(1s);  // it answers the waiting tick
+  std::this_thread::sleep_for(1s);  // it holds the waiting tick back: agent 2 is not there
   m.agents[3]->signal(SIGSTOP);
   std::this_thread::sleep_for(8s);  // longer than its lease
   m.agents[3]->signal(SIGCONT);
@@ -448,9 +449,9 @@ TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
   test::expectSafeSuccess(run.report);
   const std::string agent3 = test::slurp(m.out_dir + "/agent3.log");
   EXPECT_NE(run.world_log.find("dropped: nothing from it within its lease"), std::string::npos) << run.world_log;
-  EXPECT_NE(run.world_log.find("agent 3 answered, but its participant is gone"), std::string::npos) << run.world_log;
+  EXPECT_NE(agent3.find("joins the mission once it hears agent 2"), std::string::npos) << agent3;
   EXPECT_NE(agent3.find("starting a new one"), std::string::npos) << agent3;
-  EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array({3})) << run.report.dump(1);
+  EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array()) << run.report.dump(1);
   for (int exit : run.agent_exits) EXPECT_EQ(exit, 0);
 }
 

@@ -241,16 +241,21 @@ TEST(WorldProcess, ARealtimeWorldThatFellBehindSlipsInsteadOfRacing) {
   EXPECT_LT(sim / wall, 2.0 * (wall - 1.0) / wall) << "the 1.5 s stop is not made up";
 }
 
-// An agent that never comes: the world gives up after start_timeout_s and says how far discovery got.
+// An agent that never comes: the world gives up after start_timeout_s and says how far discovery got. The agents
+// that are there do not answer either: each joins only once it hears every peer.
 TEST(WorldProcess, AnAgentThatNeverJoinsIsNamedWithWhatDiscoveryMatched) {
   MissionSetup setup = threeAgents();
   setup.scenario = scenarioWithWorldKeys("  start_timeout_s: 3.0\n");
-  setup.agents = 2;  // agent 3 never starts
+  setup.agents = 2;  // agent 3 never starts; 1 and 2 wait to hear it
   setup.wall_timeout_s = 90;
   const MissionRun run = test::runMission(setup);
   EXPECT_NE(run.world_exit, 0) << run.world_log;
   EXPECT_TRUE(run.report.is_null());
-  EXPECT_NE(run.world_log.find("agents 3 did not join within 3 s"), std::string::npos) << run.world_log;
+  EXPECT_NE(run.world_log.find("agents 1, 2, 3 did not join within 3 s"), std::string::npos) << run.world_log;
+  EXPECT_NE(run.world_log.find("agent 1: its ground truth has 1 reader(s) matched, its scans 1; commands from it: "
+                               "none (it is there: an agent answers once it hears every peer"),
+            std::string::npos)
+      << run.world_log;
   EXPECT_NE(
       run.world_log.find("agent 3: its ground truth has 0 reader(s) matched, its scans 0; commands from it: none"),
       std::string::npos)
