@@ -128,9 +128,9 @@ std::optional<AgentArgs> parseAgentArgs(int argc, char** argv, int& exit_code) {
   return a;
 }
 
+// (CLI11 has checked the name.)
 swarm::agent::AgentCore::CommandMode commandMode(const std::string& command) {
-  using Mode = swarm::agent::AgentCore::CommandMode;
-  return command == "setpoints" ? Mode::kSetpoints : command == "rotor-speeds" ? Mode::kRotorSpeeds : Mode::kAuto;
+  return swarm::agent::AgentCore::commandModeNamed(command).value_or(swarm::agent::AgentCore::CommandMode::kAuto);
 }
 
 // swarm-agent --replay: 0 when every output matched the recording, 1 at a divergence, 2 for a bad file.

@@ -69,6 +69,13 @@ AgentCore::AgentCore(const Scenario& scenario, std::uint32_t id, std::optional<U
       controller_(scenario_.planner.controller, scenario_.vehicle),
       predictor_(scenario_.vehicle) {}
 
+std::optional<AgentCore::CommandMode> AgentCore::commandModeNamed(const std::string& name) {
+  if (name.empty() || name == "auto") return CommandMode::kAuto;
+  if (name == "rotor-speeds") return CommandMode::kRotorSpeeds;
+  if (name == "setpoints") return CommandMode::kSetpoints;
+  return std::nullopt;
+}
+
 TickOutput AgentCore::step(const TickInput& in) {
   TickOutput out;
   const double t0 = threadCpuMs();

@@ -109,6 +109,9 @@ class AgentCore {
     kRotorSpeeds,  // the agent's controller closes every loop over DDS, in either clock
     kSetpoints,
   };
+  // The mode by its command-line and recording-metadata name ("auto" or "", "rotor-speeds", "setpoints");
+  // nothing for another name.
+  static std::optional<CommandMode> commandModeNamed(const std::string& name);
   void commandMode(CommandMode mode) { command_mode_ = mode; }
   // Keep the planner's internals (the front end's search trees) for a plot of one tick; before the first step.
   void keepPlannerInternals(bool on) { keep_internals_ = on; }

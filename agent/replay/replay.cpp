@@ -204,9 +204,7 @@ bool decode(const McapMessage& m, T& out) {
 }
 
 AgentCore::CommandMode commandModeOf(const std::string& name, const std::string& file) {
-  if (name.empty() || name == "auto") return AgentCore::CommandMode::kAuto;
-  if (name == "rotor-speeds") return AgentCore::CommandMode::kRotorSpeeds;
-  if (name == "setpoints") return AgentCore::CommandMode::kSetpoints;
+  if (const auto mode = AgentCore::commandModeNamed(name)) return *mode;
   throw ReplayInputError(file + ": metadata skyswarm.command: unknown command mode \"" + name + "\"");
 }
 

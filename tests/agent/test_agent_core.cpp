@@ -112,6 +112,16 @@ Commanded command(agent::AgentCore& core, bool lockstep, std::uint64_t& tick) {
   return c;
 }
 
+// The names swarm-agent --command and a recording's metadata use.
+TEST(AgentCore, CommandModesByName) {
+  using Mode = agent::AgentCore::CommandMode;
+  EXPECT_EQ(agent::AgentCore::commandModeNamed(""), Mode::kAuto);
+  EXPECT_EQ(agent::AgentCore::commandModeNamed("auto"), Mode::kAuto);
+  EXPECT_EQ(agent::AgentCore::commandModeNamed("rotor-speeds"), Mode::kRotorSpeeds);
+  EXPECT_EQ(agent::AgentCore::commandModeNamed("setpoints"), Mode::kSetpoints);
+  EXPECT_FALSE(agent::AgentCore::commandModeNamed("Setpoints").has_value());
+}
+
 TEST(AgentCore, CommandsRotorSpeedsInLockstepAndSetpointsInRealtimeUnlessTold) {
   using Mode = agent::AgentCore::CommandMode;
   struct Case {
