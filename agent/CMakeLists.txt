@@ -26,12 +26,16 @@ skyswarm_library(swarm_agent_core
   SOURCES core/agent_core.cpp
   DEPS swarm_planning swarm_mission swarm_mapping swarm_agent_control swarm_control swarm_common spdlog::spdlog)
 
-# The DDS boundary of the agent process (tick_barrier, own_samples, peer_samples and link_watch are its DDS-free
-# logic).
+# The agent's side of the wire without DDS: the samples it receives, checked and assembled into ticks
+# (tick_barrier), and the samples it sends (own_samples). AgentLink, the replay and in-process missions use them.
+skyswarm_library(swarm_agent_samples
+  SOURCES node/peer_samples.cpp node/sample_checks.cpp node/tick_barrier.cpp node/own_samples.cpp
+  DEPS swarm_agent_core swarm_idl swarm_common spdlog::spdlog)
+
+# The DDS boundary of the agent process (link_watch is its DDS-free reconnect rule).
 skyswarm_library(swarm_agent_node
-  SOURCES node/agent_link.cpp node/link_watch.cpp node/peer_samples.cpp node/sample_checks.cpp node/tick_barrier.cpp
-          node/own_samples.cpp
-  DEPS swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
+  SOURCES node/agent_link.cpp node/link_watch.cpp
+  DEPS swarm_agent_samples swarm_agent_core swarm_dds swarm_common spdlog::spdlog)
 
 skyswarm_executable(swarm-agent SOURCES main.cpp
   DEPS swarm_agent_replay swarm_agent_node swarm_agent_core swarm_common CLI11::CLI11)
@@ -56,5 +60,5 @@ skyswarm_library(swarm_planning
 # One agent re-run offline from a recording (swarm-agent --replay): no world, no DDS participant.
 skyswarm_library(swarm_agent_replay
   SOURCES replay/replay.cpp replay/tick_dump.cpp
-  DEPS swarm_agent_node swarm_agent_core swarm_record swarm_spy_model swarm_dds swarm_common
+  DEPS swarm_agent_samples swarm_agent_core swarm_record swarm_spy_model swarm_dds swarm_common
        nlohmann_json::nlohmann_json)

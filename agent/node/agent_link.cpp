@@ -356,23 +356,34 @@ void AgentLink::watchLink() {
 }
 
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
-  // A pose is stamped with the time of the state it describes: in realtime the own ground truth can be newer
-  // than the tick being answered (in lockstep the two are the same).
-  if (o.share_pose) publishPose(o.estimate.stamp, o.estimate, o.position_sigma);
-  if (o.path) publishPath(tick.time, *o.path);
-  for (const planning::PriorityMessage& m : o.messages) publishPriority(tick.time, m);
-  if (o.trajectory) publishTrajectory(tick.time, *o.trajectory);
-  if (o.status) publishStatus(tick.time, *o.status);
-  sendCommand(tick, o.rotor_speed, o.armed, o.setpoint);
+  const auto counters = [this] {
+    countDropped();
+    return OwnSamples::Counters{rejected_, overflowed_, refused_};
+  };
+  bool fault = false;
+  const ControlCommand c = samples_.answer(tick, o, [this](const auto& sample) { return send(sample); }, counters, fault);
+  sendCommand(tick, c, fault);
 }
 
-// A sample the middleware refused is not announced in the next command (peers would wait for it forever in
-// lockstep): the topic's announced version goes back to the last one sent.
 template <class S>
 bool AgentLink::write(dds::Writer<S>& writer, const char* topic, const S& sample) {
   if (writer.write(sample)) return true;
   ++refused_;
   spdlog::warn("{}: a sample was refused ({}); it is not announced", topic, writer.lastRefusal());
+  return false;
+}
+
+bool AgentLink::send(const Pose& s) { return write(*pose_, "swarm/pose", s); }
+bool AgentLink::send(const Path& s) { return write(*path_, "swarm/path", s); }
+bool AgentLink::send(const Priority& s) { return write(*priority_, "swarm/priority", s); }
+bool AgentLink::send(const Trajectory& s) { return write(*trajectory_, "swarm/trajectory", s); }
+bool AgentLink::send(const Status& s) { return write(*status_, "swarm/status", s); }
+
+// A sample the middleware refused is not announced in the next command (peers would wait for it forever in
+// lockstep): the topic's announced version goes back to the last one sent.
+template <class S>
+bool AgentLink::publish(const S& sample) {
+  if (send(sample)) return true;
   samples_.withdraw(sample);
   return false;
 }
@@ -381,6 +392,10 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
                             const std::optional<control::Reference>& setpoint) {
   bool fault = false;
   const ControlCommand c = samples_.command(tick, rotor_speed, armed, setpoint, fault);
+  sendCommand(tick, c, fault);
+}
+
+void AgentLink::sendCommand(const TickInput& tick, const ControlCommand& c, bool fault) {
   if (fault && !faulted_) {
     faulted_ = true;
     spdlog::error("tick {}: the command is not finite; the world takes the vehicle over (failsafe)", tick.tick);
@@ -392,27 +407,27 @@ void AgentLink::sendCommand(const TickInput& tick, const std::array<double, 4>& 
 }
 
 void AgentLink::publishPose(double stamp, const OwnState& e, double position_sigma) {
-  write(*pose_, "swarm/pose", samples_.pose(stamp, e, position_sigma));
+  publish(samples_.pose(stamp, e, position_sigma));
 }
 
 void AgentLink::publishStatus(double stamp, const StatusReport& r) {
   countDropped();
-  write(*status_, "swarm/status", samples_.status(stamp, r, {rejected_, overflowed_, refused_}));
+  publish(samples_.status(stamp, r, {rejected_, overflowed_, refused_}));
 }
 
 std::uint32_t AgentLink::publishPath(double stamp, const planning::SharedPath& path) {
   const Path p = samples_.path(stamp, path);
-  return write(*path_, "swarm/path", p) ? p.version() : 0;
+  return publish(p) ? p.version() : 0;
 }
 
 std::uint32_t AgentLink::publishPriority(double stamp, const planning::PriorityMessage& m) {
   const Priority p = samples_.priority(stamp, m);
-  return write(*priority_, "swarm/priority", p) ? p.version() : 0;
+  return publish(p) ? p.version() : 0;
 }
 
 std::uint32_t AgentLink::publishTrajectory(double stamp, const planning::SharedTrajectory& t) {
   const Trajectory p = samples_.trajectory(stamp, t);
-  return write(*trajectory_, "swarm/trajectory", p) ? p.version() : 0;
+  return publish(p) ? p.version() : 0;
 }
 
 }  // namespace swarm::agent

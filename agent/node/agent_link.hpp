@@ -107,8 +107,19 @@ class AgentLink {
   // What this agent does not hear yet of the peers the last tick lists live: the first peer whose process is not
   // matched with all four peer readers and the readers of all four shared-topic writers ("" when none).
   std::string unmatchedPeer() const;
+  // Writes a sample; false (counted and logged) when the middleware refused it.
   template <class S>
   bool write(dds::Writer<S>& writer, const char* topic, const S& sample);
+  // A shared sample on its topic's writer.
+  bool send(const Pose& sample);
+  bool send(const Path& sample);
+  bool send(const Priority& sample);
+  bool send(const Trajectory& sample);
+  bool send(const Status& sample);
+  // send(), and a refused sample withdrawn (not announced in the next command).
+  template <class S>
+  bool publish(const S& sample);
+  void sendCommand(const TickInput& tick, const ControlCommand& command, bool fault);
 
   std::uint32_t id_;
   dds::DdsOptions options_;      // this agent's, for connect()

@@ -42,6 +42,26 @@ class OwnSamples {
     --status_seq_;
   }
 
+  // Everything that answers `tick`, in the order it goes out: the pose, path, priority messages, trajectory and
+  // status of `output`, each handed to `send` as it is made, then the command that announces their versions
+  // (returned, for the caller to send). `send(sample)` returns false when the sample could not go out; it is
+  // then withdrawn, so the command does not announce it. `counters()` is asked only for a status.
+  template <class Send, class CountersFn>
+  ControlCommand answer(const TickInput& tick, const TickOutput& output, Send&& send, CountersFn&& counters,
+                        bool& fault) {
+    const auto out = [&](auto sample) {
+      if (!send(sample)) withdraw(sample);
+    };
+    // A pose is stamped with the time of the state it describes: in realtime the own ground truth can be newer
+    // than the tick being answered (in lockstep the two are the same).
+    if (output.share_pose) out(pose(output.estimate.stamp, output.estimate, output.position_sigma));
+    if (output.path) out(path(tick.time, *output.path));
+    for (const planning::PriorityMessage& m : output.messages) out(priority(tick.time, m));
+    if (output.trajectory) out(trajectory(tick.time, *output.trajectory));
+    if (output.status) out(status(tick.time, *output.status, counters()));
+    return command(tick, output.rotor_speed, output.armed, output.setpoint, fault);
+  }
+
   // The command answering `tick`, announcing the versions sent. Rotor speeds are clamped to
   // [0, rotor_speed_max]; a non-finite one (or a non-finite setpoint) goes out as it is: it is a fault of this
   // agent and the world flies the failsafe. `fault` is set when the command carries one.

@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <type_traits>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -549,13 +550,13 @@ class ReplayRun {
       }
     }
     const auto put = [&](const char* topic, auto sample) { match_.at(topic).replayed(in.tick, in.time, sample); };
-    if (o.share_pose) put("swarm/pose", samples_.pose(o.estimate.stamp, o.estimate, o.position_sigma));
-    if (o.path) put("swarm/path", samples_.path(in.time, *o.path));
-    for (const planning::PriorityMessage& msg : o.messages) put("swarm/priority", samples_.priority(in.time, msg));
-    if (o.trajectory) put("swarm/trajectory", samples_.trajectory(in.time, *o.trajectory));
-    if (o.status) samples_.status(in.time, *o.status, {});  // numbered as sent; CPU times are not compared
     bool fault = false;
-    put("swarm/control", samples_.command(in, o.rotor_speed, o.armed, o.setpoint, fault));
+    const auto send = [&](const auto& sample) {
+      using S = std::decay_t<decltype(sample)>;
+      if constexpr (!std::is_same_v<S, Status>) put(dds::TopicTraits<S>::kTopic, sample);
+      return true;  // a status is numbered as sent; CPU times are not compared
+    };
+    put("swarm/control", samples_.answer(in, o, send, [] { return OwnSamples::Counters{}; }, fault));
   }
 
   void compare() {
