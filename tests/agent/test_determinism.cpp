@@ -2,13 +2,19 @@
 // several times, on different DDS domains, with both cores loaded by busy processes, and with the agents
 // started in another order and at other moments, gives byte-identical ground_truth.csv every time. This is
 // what breaks when an agent uses a sample newer than the one the world's clock listed for the tick, or lets a
-// wall clock or an arrival order decide anything.
+// wall clock or an arrival order decide anything. And an in-process mission (the world's core and every
+// agent's barrier and core in one process, no DDS) flies the same ground truth as the processes.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
 #include <thread>
 
 #include "common/core/process.hpp"
+#include "common/scenario/scenario.hpp"
+#include "tests/support/in_process_mission.hpp"
 #include "tests/support/mission_runner.hpp"
 #include "tests/support/report_checks.hpp"
 
@@ -75,6 +81,35 @@ TEST(Determinism, LockstepGroundTruthIsByteIdentical) {
   expectFlown(loaded, "under load");
   EXPECT_TRUE(first.ground_truth_csv == loaded.ground_truth_csv)
       << "under load: first difference at " << firstDifference(first.ground_truth_csv, loaded.ground_truth_csv);
+}
+
+// tests/support/in_process_mission drives WorldCore and the agents' barriers, cores and samples with no copied
+// loop: what it flies is what the processes fly, byte for byte. (A copied loop once ended missions on its own
+// rule and fed the cores differently; this is what catches that.)
+TEST(Determinism, Forest3FlownInProcessAndOverDdsHasByteIdenticalGroundTruth) {
+  const std::string scenario = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/forest-3.yaml";
+  test::MissionSetup s;
+  s.scenario = scenario;
+  s.agent_binary = "swarm-agent";
+  s.agents = 3;
+  s.wall_timeout_s = 280.0;
+  const test::MissionRun dds = runMission(s);
+  expectFlown(dds, "over DDS");
+
+  const std::string dir = ::testing::TempDir() + "/in_process_forest3";
+  std::filesystem::remove_all(dir);
+  test::InProcessOptions options;
+  options.out_dir = dir;
+  const test::InProcessResult in_process = test::flyInProcess(loadScenarioFile(scenario), options);
+  EXPECT_TRUE(in_process.success) << in_process.end_reason;
+  std::ifstream f(dir + "/ground_truth.csv");
+  std::stringstream text;
+  text << f.rdbuf();
+  EXPECT_GT(text.str().size(), 1000u);
+  EXPECT_TRUE(dds.ground_truth_csv == text.str())
+      << "first difference at " << firstDifference(dds.ground_truth_csv, text.str());
+  EXPECT_EQ(in_process.report["end_reason"], dds.report["end_reason"]);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -11,7 +11,7 @@
 
 #include "agent/node/sample_checks.hpp"
 #include "common/core/paths.hpp"
-#include "simulator/node/command_check.hpp"
+#include "simulator/core/command_check.hpp"
 #include "tests/fuzz/samples.hpp"
 #include "tests/support/mission_runner.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "agent/node/sample_checks.hpp"
 #include "common/scenario/scenario.hpp"
-#include "simulator/node/command_check.hpp"
+#include "simulator/core/command_check.hpp"
 #include "spy/idl_json.hpp"
 #include "tests/fuzz/samples.hpp"
 

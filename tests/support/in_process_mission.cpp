@@ -1,128 +1,126 @@
 #include "tests/support/in_process_mission.hpp"
 
-#include <cstdio>
 #include <memory>
+#include <optional>
+#include <stdexcept>
+#include <type_traits>
 
-#include "simulator/sim/world_sim.hpp"
+#include "agent/node/own_samples.hpp"
+#include "agent/node/tick_barrier.hpp"
+#include "simulator/core/mission_files.hpp"
+#include "simulator/core/world_core.hpp"
+#include "simulator/core/world_samples.hpp"
 
 namespace swarm::test {
 namespace {
 
-// What peers know of an agent: its last published pose, path, trajectory and priority.
-struct Shared {
-  planning::PeerState peer;
-  std::vector<planning::PriorityMessage> messages;  // published at the last tick
+// One agent process, without its DDS link.
+struct Agent {
+  Agent(const Scenario& sc, std::uint32_t agent_id)
+      : id(agent_id),
+        barrier(agent_id, sc,
+                [agent_id](const std::string& why) {
+                  throw std::logic_error("agent " + std::to_string(agent_id) + " rejected a sample: " + why);
+                }),
+        core(sc, agent_id),
+        samples(agent_id, sc.vehicle.rotor_speed_max) {
+    process.fill(0);
+    process[0] = static_cast<std::uint8_t>(id & 0xff);
+    process[1] = static_cast<std::uint8_t>((id >> 8) & 0xff);
+  }
+  std::uint32_t id;
+  agent::TickBarrier barrier;
+  agent::AgentCore core;
+  agent::OwnSamples samples;
+  sim::ProcessId process{};
 };
 
 }  // namespace
 
-InProcessResult flyInProcess(const Scenario& sc, double timeout_s, const TickObserver& observe) {
-  sim::WorldSim world(sc);
-  const std::size_t n = sc.agents.size();
-  std::vector<std::unique_ptr<agent::AgentCore>> cores;
-  std::vector<Shared> shared(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    cores.push_back(std::make_unique<agent::AgentCore>(sc, sc.agents[i].id));
-    shared[i].peer.id = sc.agents[i].id;
-    shared[i].peer.priority = sc.agents[i].priority;
-  }
-  std::vector<LidarScanData> scans(n);
-  std::vector<bool> scan_fresh(n, false);
-  auto castScans = [&] {
-    if (!world.scanDue()) return;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (world.state(i).mode == VehicleMode::kCrashed) continue;
-      world.scan(i, scans[i]);
-      scan_fresh[i] = true;
+InProcessResult flyInProcess(const Scenario& sc, const InProcessOptions& options) {
+  std::optional<sim::MissionFiles> files;
+  if (!options.out_dir.empty()) files.emplace(options.out_dir);
+  sim::WorldCore world(sc, {true, options.timeout_s}, files ? &*files : nullptr);
+  if (files) files->writeWorld(sc, world.recorder());
+  sim::WorldSamples world_samples(true, 0.0);
+  std::vector<std::unique_ptr<Agent>> agents;
+  for (const AgentSpec& a : sc.agents) agents.push_back(std::make_unique<Agent>(sc, a.id));
+
+  // A sample an agent shares reaches every other agent's barrier.
+  const auto share = [&](const Agent& from, const auto& sample) {
+    for (const auto& to : agents) {
+      if (to.get() == &from) continue;
+      using S = std::decay_t<decltype(sample)>;
+      if constexpr (std::is_same_v<S, Pose>) to->barrier.pose(sample);
+      if constexpr (std::is_same_v<S, Path>) to->barrier.path(sample);
+      if constexpr (std::is_same_v<S, Priority>) to->barrier.priority(sample);
+      if constexpr (std::is_same_v<S, Trajectory>) to->barrier.trajectory(sample);
     }
   };
-  InProcessResult result;
-  result.path_length.assign(n, 0.0);
-  std::vector<Eigen::Vector3d> last(n);
-  for (std::size_t i = 0; i < n; ++i) last[i] = world.state(i).position;
-  castScans();
-  std::vector<sim::VehicleCommand> commands(n);
-  std::uint32_t priority_version = 0;
-  for (bool running = false;; running = true) {
-    // Every agent answers the tick, seeing its peers as they were published at the previous one.
-    std::vector<Shared> next = shared;
-    for (std::size_t i = 0; i < n; ++i) {
+  // The world writes a tick; every agent answers it.
+  const auto tick = [&](MissionPhase phase) {
+    const sim::TickSamples& out = world_samples.tick(world, phase);
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      agents[i]->barrier.clock(out.clock);
+      agents[i]->barrier.groundTruth(out.ground_truth[i]);
+    }
+    for (const LidarScan* s : out.scans) agents[static_cast<std::size_t>(world.indexOf(s->agent_id()))]->barrier.scan(*s);
+    for (const auto& a : agents) {
       agent::TickInput in;
-      in.tick = world.tick();
-      in.time = world.time();
-      in.dt = world.dt();
-      in.lockstep = true;
-      in.running = running;
-      const sim::VehicleState s = world.state(i);
-      in.own = {world.time(),
-                s.position,
-                s.velocity,
-                s.acceleration,
-                s.orientation,
-                s.angular_velocity,
-                s.rotor_speed,
-                running ? world.time() - world.dt() : -1.0,  // lockstep: the command of the previous tick
-                s.mode};
-      if (running && scan_fresh[i]) {
-        in.scan = scans[i];
-        scan_fresh[i] = false;
+      agent::TickBarrier::Lack lack;
+      const agent::TickBarrier::Result r = a->barrier.next(in, lack);
+      if (r == agent::TickBarrier::Result::kEnded) continue;
+      if (r == agent::TickBarrier::Result::kWaiting) {
+        throw std::logic_error("agent " + std::to_string(a->id) + " waits at tick " + std::to_string(out.clock.tick()) +
+                               " for " + lack.why + ", though every sample was handed over");
       }
-      for (std::size_t j = 0; j < n; ++j) {
-        if (j == i) continue;
-        in.peers.push_back(shared[j].peer);
-        in.peers.back().live = world.inMission(j);
-        for (const planning::PriorityMessage& m : shared[j].messages) in.priority_messages.push_back(m);
-      }
-      const agent::TickOutput out = cores[i]->step(in);
-      if (observe) observe(*cores[i], in, out);
-      commands[i].rotor_speed = out.rotor_speed;
-      commands[i].armed = out.armed;
-      planning::PeerState& p = next[i].peer;
-      if (out.share_pose) {
-        p.stamp = in.time;
-        p.position = out.estimate.position;
-        p.velocity = out.estimate.velocity;
-        p.position_sigma = out.position_sigma;
-        ++p.seq;
-      }
-      if (out.path) {
-        p.path = *out.path;
-        p.priority = out.path->priority;
-      }
-      if (out.trajectory) p.trajectory = *out.trajectory;
-      next[i].messages.clear();
-      for (planning::PriorityMessage m : out.messages) {
-        m.from = sc.agents[i].id;
-        m.version = ++priority_version;
-        p.priority = m.level;
-        next[i].messages.push_back(m);
-      }
+      const agent::TickOutput o = a->core.step(in);
+      if (options.observe) options.observe(a->core, in, o);
+      const auto send = [&](const auto& sample) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(sample)>, Status>) {
+          world.status({sample, a->process});
+        } else {
+          share(*a, sample);
+        }
+        return true;
+      };
+      bool fault = false;
+      world.command({a->samples.answer(in, o, send, [] { return agent::OwnSamples::Counters{}; }, fault), 1,
+                     a->process, false});
     }
-    shared = std::move(next);
-    bool all = true;
-    for (std::size_t i = 0; i < n; ++i) {
-      all = all && (cores[i]->state() == agent::MissionState::kGoalReached ||
-                    cores[i]->state() == agent::MissionState::kLanded);
+  };
+
+  tick(PHASE_WAITING);
+  if (!world.allJoined()) throw std::logic_error("an agent did not answer the waiting phase");
+  InProcessResult result;
+  while (true) {
+    const sim::WorldCore::StepResult step = world.step();
+    result.collisions += static_cast<int>(step.collisions.size());
+    if (step.end) {
+      result.end_reason = step.end->reason;
+      break;
     }
-    result.all_reached = all;
-    if (all || result.collisions > 0 || world.time() >= timeout_s) break;
-    for (std::size_t i = 0; i < n; ++i) world.command(i, commands[i]);
-    result.collisions += static_cast<int>(world.advance().size());
-    char line[160];
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d p = world.state(i).position;
-      result.path_length[i] += (p - last[i]).norm();
-      last[i] = p;
-      std::snprintf(line, sizeof line, "%.17g,%u,%.17g,%.17g,%.17g\n", world.time(), sc.agents[i].id, p.x(), p.y(),
-                    p.z());
-      result.ground_truth += line;
-      for (std::size_t j = i + 1; j < n; ++j) {
-        result.min_separation = std::min(result.min_separation, (p - world.state(j).position).norm());
-      }
+    tick(PHASE_RUNNING);
+    if (const sim::WorldCore::Missing m = world.missing(); !m.none()) {
+      throw std::logic_error("tick " + std::to_string(world.tick()) + ": " + std::to_string(m.commands) +
+                             " answers and " + std::to_string(m.statuses) + " statuses missing in process");
     }
-    castScans();
   }
+  sim::MissionRecorder::Context ctx;
+  ctx.clock = "lockstep";
+  ctx.sim_time_s = world.time();
+  ctx.timed_out = result.end_reason == "timeout";
+  ctx.end_reason = result.end_reason;
+  result.report = world.report(ctx);
+  if (files) sim::writeJson(options.out_dir + "/report.json", result.report);
   result.sim_time = world.time();
+  result.success = world.success();
+  result.all_reached = true;
+  for (const nlohmann::json& a : result.report["agents"]) {
+    result.all_reached = result.all_reached && a.value("reached_goal", false);
+    result.path_length.push_back(a.value("path_length_m", 0.0));
+  }
+  if (result.report["min_separation_m"].is_number()) result.min_separation = result.report["min_separation_m"];
   return result;
 }
 
