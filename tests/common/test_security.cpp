@@ -449,7 +449,8 @@ TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
   test::expectSafeSuccess(run.report);
   const std::string agent3 = test::slurp(m.out_dir + "/agent3.log");
   EXPECT_NE(run.world_log.find("dropped: nothing from it within its lease"), std::string::npos) << run.world_log;
-  EXPECT_NE(agent3.find("joins the mission once it hears agent 2"), std::string::npos) << agent3;
+  // It held the waiting tick back: for agent 2, which is not there, or first for agent 1, not matched yet.
+  EXPECT_NE(agent3.find("joins the mission once it hears agent"), std::string::npos) << agent3;
   EXPECT_NE(agent3.find("starting a new one"), std::string::npos) << agent3;
   EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array()) << run.report.dump(1);
   for (int exit : run.agent_exits) EXPECT_EQ(exit, 0);
