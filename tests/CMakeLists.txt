@@ -152,6 +152,7 @@ add_dependencies(test_faults swarm-world swarm-agent)
 # The live view (view/): its scene and schemas without DDS; then whole missions watched by Foxglove's reference
 # client (Node) and by the page in headless Chromium (label view: needs node_modules from scripts/install-deps).
 skyswarm_test(test_scene_model SOURCES view/test_scene_model.cpp DEPS swarm_view_model LABELS unit)
+skyswarm_test(test_spool_dir SOURCES view/test_spool_dir.cpp DEPS swarm_view_model LABELS unit)
 find_package(PNG REQUIRED)
 skyswarm_test(test_view SOURCES view/test_view.cpp DEPS swarm_common nlohmann_json::nlohmann_json PNG::PNG
   LABELS process view REALTIME "*ThePageInChromium*")

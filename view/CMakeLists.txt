@@ -2,7 +2,7 @@
 # channels' schemas are a DDS-free library tested with made-up samples; the WebSocket server (websocketpp on
 # standalone asio, Debian's packages) and the DDS link are the node; main parses the flags.
 skyswarm_library(swarm_view_model
-  SOURCES scene_model.cpp channel_schemas.cpp
+  SOURCES scene_model.cpp channel_schemas.cpp spool_dir.cpp
   DEPS swarm_idl swarm_common nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 skyswarm_library(swarm_view_node

@@ -62,16 +62,10 @@ int main(int argc, char** argv) {
           "copies it); the Foxglove protocol is served all the same",
           server.web_root);
     }
-    // Recordings the page uploads are spooled in a folder of this process's own (mkdtemp), removed at the end.
-    std::string spool = (std::filesystem::temp_directory_path() / "swarm-view-XXXXXX").string();
-    if (::mkdtemp(spool.data()) == nullptr) throw std::runtime_error("cannot make a folder for uploads in " + spool);
-    struct RemoveSpool {
-      std::string path;
-      ~RemoveSpool() {
-        std::error_code e;
-        std::filesystem::remove_all(path, e);
-      }
-    } remove_spool{spool};
+    // Uploads of earlier swarm-view processes killed before they could remove them.
+    if (const int stale = swarm::view::SpoolDir::removeStale("swarm-view"); stale > 0) {
+      spdlog::info("removed {} upload folder(s) of swarm-view processes that no longer run", stale);
+    }
     // Made before the server and destroyed after it: the server's thread answers /api/ with it until it stops.
     std::unique_ptr<swarm::view::RecordingService> recordings;
     std::atomic<swarm::view::RecordingService*> service{nullptr};  // set once the server is up
@@ -80,7 +74,7 @@ int main(int argc, char** argv) {
       return s ? s->handle(r) : swarm::view::HttpReply{503, "application/json", "{}\n"};
     };
     swarm::view::FoxgloveServer ws(server, swarm::view::viewChannels());
-    recordings = std::make_unique<swarm::view::RecordingService>(ws, spool);
+    recordings = std::make_unique<swarm::view::RecordingService>(ws);
     if (!recording.empty()) {
       try {
         recordings->open(recording, std::filesystem::path(recording).filename().string());

@@ -277,9 +277,12 @@ HttpReply RecordingService::handle(const HttpRequest& r) {
     if (r.body.empty()) return reply(400, {{"error", "the request's body must be the MCAP file"}});
     std::string name = queryText(r.query, "name");
     if (name.empty()) name = "recording.mcap";
-    std::error_code ec;
-    std::filesystem::create_directories(spool_dir_, ec);
-    const std::string path = spool_dir_ + "/opened.mcap";
+    std::string path;
+    try {
+      path = spool_.path() + "/opened.mcap";
+    } catch (const std::runtime_error& e) {
+      return reply(500, {{"error", e.what()}});
+    }
     {
       std::ofstream out(path, std::ios::binary | std::ios::trunc);
       out.write(r.body.data(), static_cast<std::streamsize>(r.body.size()));

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "view/foxglove_server.hpp"
+#include "view/spool_dir.hpp"
 #include "view/scene_model.hpp"
 
 namespace swarm::view {
@@ -65,7 +66,8 @@ class RecordingPlayer {
 //   POST /api/recording/close      back to the live swarm
 class RecordingService {
  public:
-  RecordingService(FoxgloveServer& server, std::string spool_dir) : server_(server), spool_dir_(std::move(spool_dir)) {}
+  // Uploads are written to a folder of this process's own, made at the first one (spool_dir.hpp).
+  explicit RecordingService(FoxgloveServer& server) : server_(server), spool_("swarm-view") {}
   // Opens `path` (throws like RecordingPlayer) and shows its start.
   void open(const std::string& path, const std::string& name);
   bool active() const;
@@ -73,7 +75,7 @@ class RecordingService {
 
  private:
   FoxgloveServer& server_;
-  std::string spool_dir_;  // where uploads are written
+  SpoolDir spool_;  // where uploads are written
   mutable std::mutex mutex_;
   std::unique_ptr<RecordingPlayer> player_;
   std::atomic<bool> active_{false};  // a recording is open (or opening): the live link is quiet

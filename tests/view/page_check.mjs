@@ -7,28 +7,16 @@
 // (OUT_DIR/page-after.json written); or "failed: why" and exits 1.
 import fs from "node:fs";
 import path from "node:path";
-import { chromium } from "playwright-core";
+import { withPage } from "./headless_page.mjs";
 
 const [url, outDir, vehiclesArg, screenshot] = process.argv.slice(2);
 const vehicles = Number(vehiclesArg);
-const executablePath = process.env.SKYSWARM_CHROMIUM || "/usr/bin/chromium";
 
 function say(line) {
   process.stdout.write(`${line}\n`);
 }
 
-let browser;
-try {
-  // SwiftShader draws WebGL on the CPU: no GPU, no display.
-  browser = await chromium.launch({
-    executablePath,
-    headless: true,
-    args: ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-  });
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  const problems = [];
-  page.on("pageerror", (e) => problems.push(e.message));
-  await page.goto(url);
+await withPage(url, async (page, problems) => {
   await page.check("#scans");  // the scans too (off by default)
   const hook = (fn, arg) => page.evaluate(fn, arg);
   await page.waitForFunction((n) => window.skyswarmView && window.skyswarmView.vehicles().length >= n &&
@@ -50,10 +38,4 @@ try {
   fs.writeFileSync(path.join(outDir, "page-after.json"), JSON.stringify(after));
   await page.screenshot({ path: screenshot });  // the swarm as the page shows it again, after the restart
   say("reconnected");
-  await browser.close();
-  process.exit(0);
-} catch (e) {
-  say(`failed: ${String(e.message || e).split("\n")[0]}`);
-  if (browser) await browser.close();
-  process.exit(1);
-}
+});

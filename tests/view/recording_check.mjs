@@ -6,23 +6,12 @@
 // Prints "done" (OUT_DIR/at-T1.json, OUT_DIR/at-T2.json, OUT_DIR/refused.json written), or "failed: why" and exits 1.
 import fs from "node:fs";
 import path from "node:path";
-import { chromium } from "playwright-core";
+import { withPage } from "./headless_page.mjs";
 
 const [url, file, vehiclesArg, t1Arg, t2Arg, outDir, screenshot] = process.argv.slice(2);
 const vehicles = Number(vehiclesArg);
-const executablePath = process.env.SKYSWARM_CHROMIUM || "/usr/bin/chromium";
 
-let browser;
-try {
-  browser = await chromium.launch({
-    executablePath,
-    headless: true,
-    args: ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-  });
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
-  const problems = [];
-  page.on("pageerror", (e) => problems.push(e.message));
-  await page.goto(url);
+await withPage(url, async (page, problems) => {
   await page.waitForFunction(() => window.skyswarmView && window.skyswarmView.connected(), null, { timeout: 30000 });
 
   // Not a recording: refused, and the page says why.
@@ -64,10 +53,4 @@ try {
   await page.screenshot({ path: screenshot });
   await scrubTo(Number(t2Arg), "at-T2.json");
   process.stdout.write("done\n");
-  await browser.close();
-  process.exit(0);
-} catch (e) {
-  process.stdout.write(`failed: ${String(e.message || e).split("\n")[0]}\n`);
-  if (browser) await browser.close();
-  process.exit(1);
-}
+});
