@@ -1,10 +1,13 @@
-// swarm-world: the one process that knows the truth. See simulator/node/world_node.hpp.
+// swarm-world: the one process that knows the truth. It wires the world's core (simulator/core: physics, the
+// agents' slots, the end rules, the report; no DDS) to its DDS link and schedulers (simulator/node/world_node).
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <optional>
+#include <string>
 
 #include "common/core/paths.hpp"
 #include "common/core/process.hpp"
@@ -13,59 +16,71 @@
 #include "simulator/node/world_node.hpp"
 
 namespace {
+
 std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
-}  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app("swarm-world: ODE physics, lidar, collisions, clock and mission report for a skyswarm mission");
+struct WorldArgs {
   std::string scenario_file, clock = "lockstep", out_dir, log_level = "info";
   double realtime_factor = 1.0, timeout = 0.0;
   int serve_discovery = 0;
   bool list_agents = false, resume = false;
   swarm::dds::DdsFlags dds_flags;
-  app.add_option("--scenario", scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
+};
+
+// The arguments, or the status to exit with now (0 after --help, 2 for a bad command line).
+std::optional<WorldArgs> parseWorldArgs(int argc, char** argv, int& exit_code) {
+  CLI::App app("swarm-world: ODE physics, lidar, collisions, clock and mission report for a skyswarm mission");
+  WorldArgs a;
+  app.add_option("--scenario", a.scenario_file, "scenario YAML file, or a shipped scenario by name (forest-3)")
       ->required();
-  app.add_option("--clock", clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
-  app.add_option("--realtime-factor", realtime_factor, "realtime mode: sim seconds per wall second")
+  app.add_option("--clock", a.clock, "lockstep (default) or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--realtime-factor", a.realtime_factor, "realtime mode: sim seconds per wall second")
       ->check(CLI::Range(0.01, 1000.0));
-  app.add_option("--out", out_dir, "output folder (default out/<scenario name>)");
-  app.add_option("--timeout", timeout, "override the scenario's mission timeout [s of sim time]")
+  app.add_option("--out", a.out_dir, "output folder (default out/<scenario name>)");
+  app.add_option("--timeout", a.timeout, "override the scenario's mission timeout [s of sim time]")
       ->check(CLI::Range(0.0, 1e6));
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
-  app.add_option("--serve-discovery", serve_discovery,
+  app.add_option("--log-level", a.log_level, "trace, debug, info, warn, error");
+  app.add_option("--serve-discovery", a.serve_discovery,
                  "be the swarm's discovery server on this UDP port (with --interface: on that address), for "
                  "networks without multicast; agents then take --discovery-server THIS_HOST:PORT")
       ->check(CLI::Range(1, 65535));
-  app.add_flag("--resume", resume,
+  app.add_flag("--resume", a.resume,
                "continue the mission that a killed world left in --out (from the last complete tick of its "
                "ground_truth.csv) instead of starting one; the agents go on where they were");
-  app.add_flag("--list-agents", list_agents,
+  app.add_flag("--list-agents", a.list_agents,
                "check the scenario, print 'scenario NAME' and one 'agent ID' line per vehicle, and exit (for "
                "scripts/swarm compose)");
-  dds_flags.addTo(app);
+  a.dds_flags.addTo(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    exit_code = app.exit(e) == 0 ? 0 : 2;
+    return std::nullopt;
   }
+  return a;
+}
+
+// Loads the scenario and flies its mission (or lists its agents). Exit 0 on success, 1 for a failed mission
+// or anything not the input's fault, 2 for bad input.
+int world(const WorldArgs& a) {
   try {
-    swarm::log::init("swarm-world", log_level);
-    scenario_file = swarm::resolveScenario(scenario_file);
+    swarm::log::init("swarm-world", a.log_level);
+    const std::string scenario_file = swarm::resolveScenario(a.scenario_file);
     const swarm::Scenario scenario = swarm::loadScenarioFile(scenario_file);
-    if (list_agents) {
+    if (a.list_agents) {
       std::printf("scenario %s\n", scenario.name.c_str());
-      for (const swarm::AgentSpec& a : scenario.agents) std::printf("agent %d\n", a.id);
+      for (const swarm::AgentSpec& agent : scenario.agents) std::printf("agent %d\n", agent.id);
       return 0;
     }
-    swarm::dds::DdsOptions dds = dds_flags.finish();
-    dds.serve_discovery_port = serve_discovery;
+    swarm::dds::DdsOptions dds = a.dds_flags.finish();
+    dds.serve_discovery_port = a.serve_discovery;
     swarm::sim::WorldOptions options;
-    options.lockstep = clock == "lockstep";
-    options.realtime_factor = realtime_factor;
-    options.out_dir = out_dir.empty() ? "out/" + scenario.name : out_dir;
-    options.timeout_s = timeout;
-    options.resume = resume;
+    options.lockstep = a.clock == "lockstep";
+    options.realtime_factor = a.realtime_factor;
+    options.out_dir = a.out_dir.empty() ? "out/" + scenario.name : a.out_dir;
+    options.timeout_s = a.timeout;
+    options.resume = a.resume;
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -76,11 +91,19 @@ int main(int argc, char** argv) {
   } catch (const swarm::ScenarioError& e) {  // bad input: exit 2
     spdlog::error("{}", e.what());
     return 2;
-  } catch (const std::invalid_argument& e) {  // a bad flag or file (DDS options, a reference file)
+  } catch (const std::invalid_argument& e) {  // a bad flag or file (DDS options, a reference file, --resume)
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::exception& e) {  // anything else failed: not the input's fault
     spdlog::error("{}", e.what());
     return 1;
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int exit_code = 0;
+  const std::optional<WorldArgs> args = parseWorldArgs(argc, argv, exit_code);
+  return args ? world(*args) : exit_code;
 }
