@@ -65,6 +65,11 @@ void printSummary(const nlohmann::json& r, const std::string& out_dir) {
               r.value("success", false) ? "SUCCESS" : "FAILED", r.value("clock", "?").c_str(),
               r.value("secure", false) ? ", DDS Security" : "", r.value("sim_time_s", 0.0), r.value("wall_time_s", 0.0),
               r.value("end_reason", "").c_str());
+  if (r.value("clock", "") == "realtime") {
+    std::printf("real time: %s x (sim / wall over the run); sim time slipped %s s; latest tick %s ms after its time\n",
+                fmtOr(r["realtime_factor"], "%.3f").c_str(), fmtOr(r["sim_time_slipped_s"], "%.2f").c_str(),
+                fmtOr(r["max_tick_lateness_ms"], "%.1f").c_str());
+  }
   std::printf("collisions: obstacle %d, inter-agent %d;  min separation %s m;  SPL %s\n",
               r["collisions"].value("obstacle", 0), r["collisions"].value("inter_agent", 0),
               fmtOr(r["min_separation_m"], "%.2f").c_str(), fmtOr(r["spl"], "%.2f").c_str());

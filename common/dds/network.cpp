@@ -128,6 +128,13 @@ void applyNetwork(const DdsOptions& options, fdds::DomainParticipantQos& qos) {
     // Fast DDS 2.9 does not fragment ("Cannot serialize ParticipantGenericMessage" with 1400): secure, the
     // messages may be 16 kB, and a lost packet costs up to 12 IP fragments' worth.
     udp->maxMessageSize = options.secure() ? 16000 : 1400;
+    // A link with delay holds a bandwidth-delay product of datagrams in the kernel, counted against the
+    // socket's send buffer: at 100 ms, the world's scans and ground truth for two vehicles (about 2 MB/s in
+    // 1400-byte datagrams) are over 300 kB in flight, past the default 208 kB, and a blocking send then held the
+    // world's loop up to 0.3 s per tick (0.45x real time). A larger buffer (the kernel caps it at
+    // net.core.wmem_max), and a full one drops the datagram, which reliable topics repair, instead of blocking.
+    udp->sendBufferSize = 4 * 1024 * 1024;
+    udp->non_blocking_send = true;
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(udp);
     qos.transport().use_builtin_transports = false;  // no shared memory: hosts do not share /dev/shm

@@ -126,6 +126,7 @@ class WorldNode {
         intake();
       }
     }
+    const auto run_end = WallClock::now();  // before the wait for the end's acknowledgments
     if (slipped_s_ > 0.0) spdlog::info("the world let sim time slip by {:.2f} s of wall time in all", slipped_s_);
     publishTick(PHASE_ENDED);
     clock_w_.waitForAcknowledgments(1.0);
@@ -134,7 +135,12 @@ class WorldNode {
     ctx.secure = participant_.options().secure();
     ctx.sim_time_s = core_.time();
     ctx.wall_time_s = seconds(WallClock::now() - wall_start);
-    ctx.run_wall_time_s = seconds(WallClock::now() - run_start);
+    ctx.run_wall_time_s = seconds(run_end - run_start);
+    ctx.start_sim_s = start_time;
+    if (!options_.lockstep) {
+      ctx.sim_time_slipped_s = slipped_s_ * options_.realtime_factor;
+      ctx.max_tick_lateness_ms = 1e3 * max_lateness_s_;
+    }
     ctx.timed_out = end.timed_out;
     ctx.end_reason = end.reason;
     core_.recorder().worldDrops({0, command_r_.overflowed() + status_r_.overflowed(), refused_writes_});
@@ -234,7 +240,9 @@ class WorldNode {
   void sleepUntilDue(WallClock::time_point& schedule, double start_time) {
     const double wall_target = (core_.time() - start_time) / options_.realtime_factor;
     auto due = schedule + std::chrono::duration_cast<WallClock::duration>(std::chrono::duration<double>(wall_target));
-    if (const auto behind = WallClock::now() - due; behind > kMaxCatchUp) {
+    const auto behind = WallClock::now() - due;
+    max_lateness_s_ = std::max(max_lateness_s_, seconds(behind));
+    if (behind > kMaxCatchUp) {
       schedule += behind - kMaxCatchUp;
       due += behind - kMaxCatchUp;
       if (slipped_s_ == 0.0) {
@@ -316,7 +324,8 @@ class WorldNode {
   MissionFiles files_;
   WorldCore core_;
   WorldSamples samples_;
-  double slipped_s_ = 0.0;  // realtime: wall time the world fell behind beyond kMaxCatchUp, in all
+  double slipped_s_ = 0.0;       // realtime: wall time the world fell behind beyond kMaxCatchUp, in all
+  double max_lateness_s_ = 0.0;  // realtime: the latest a tick was ready after its due time [s of wall time]
   dds::Participant participant_;
   dds::Writer<Clock> clock_w_;
   struct OwnWriters {

@@ -169,6 +169,11 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["sim_time_s"] = c.sim_time_s;
   j["wall_time_s"] = c.wall_time_s;
   j["run_wall_time_s"] = c.run_wall_time_s;
+  const double run_sim = c.sim_time_s - c.start_sim_s;
+  j["realtime_factor"] = c.run_wall_time_s > 0 ? nlohmann::json(run_sim / c.run_wall_time_s) : nlohmann::json(nullptr);
+  j["sim_time_slipped_s"] = c.sim_time_slipped_s ? nlohmann::json(*c.sim_time_slipped_s) : nlohmann::json(nullptr);
+  j["max_tick_lateness_ms"] =
+      c.max_tick_lateness_ms ? nlohmann::json(*c.max_tick_lateness_ms) : nlohmann::json(nullptr);
   j["collisions"] = {{"obstacle", obstacle_collisions_}, {"inter_agent", inter_agent_collisions_}};
   j["min_separation_m"] = finiteOrNull(min_separation_);
   j["spl"] = spl_defined ? nlohmann::json(spl_sum / static_cast<double>(tracks_.size())) : nlohmann::json(nullptr);

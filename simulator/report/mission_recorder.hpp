@@ -77,6 +77,11 @@ class MissionRecorder {
     double sim_time_s = 0.0;
     double wall_time_s = 0.0;
     double run_wall_time_s = 0.0;  // from the first running tick on (without the wait for agents)
+    double start_sim_s = 0.0;      // the sim time the run started at (0, or where a resumed mission went on)
+    // Realtime only: how much sim time the world let slip because it fell behind its schedule (at the
+    // realtime factor asked for), and the latest a tick came after its due time [ms].
+    std::optional<double> sim_time_slipped_s;
+    std::optional<double> max_tick_lateness_ms;
     bool timed_out = false;
     std::string end_reason;     // why the mission ended
     std::vector<std::uint32_t> lost_agents;

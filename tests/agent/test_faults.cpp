@@ -208,6 +208,7 @@ TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {
   expectPeersNoticed(run, 3);
   expectLanded(run, 3);
   EXPECT_EQ(run.agent_exits[2], 0) << "the frozen agent lived on and exited with the mission";
+  test::expectRealtimeHeld(run.report);  // the 2 s were 2 s of sim time too
 }
 
 TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {

@@ -298,9 +298,11 @@ HostsRun fly(PrivateNetwork& net, const std::string& scenario, int agents, const
 void expectSafeSuccess(const HostsRun& r) {
   ASSERT_TRUE(r.report.is_object()) << "no report\n" << r.logs;
   auto num = [&](const char* key) { return r.report[key].is_number() ? r.report[key].get<double>() : -1.0; };
-  std::printf("%s: %s, %.1f s sim in %.1f s wall, min separation %.2f m, SPL %.2f\n",
+  std::printf("%s: %s, %.1f s sim in %.1f s wall (%.1f s running: %.3fx, %.2f s of sim slipped), min separation "
+              "%.2f m, SPL %.2f\n",
               r.report.value("scenario", "?").c_str(), r.report.value("success", false) ? "success" : "FAILED",
-              num("sim_time_s"), num("wall_time_s"), num("min_separation_m"), num("spl"));
+              num("sim_time_s"), num("wall_time_s"), num("run_wall_time_s"), num("realtime_factor"),
+              num("sim_time_slipped_s"), num("min_separation_m"), num("spl"));
   test::expectSafeSuccess(r.report);
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
@@ -414,6 +416,8 @@ TEST_P(HostsLink, RealtimeFlies) {
     }
   }
   ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
+  // The delay asked for is the one the vehicles lived with in sim time: the world kept real time.
+  test::expectRealtimeHeld(r.report);
 }
 
 std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.param.name; }

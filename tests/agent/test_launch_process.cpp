@@ -24,6 +24,7 @@
 #include "common/scenario/reference_file.hpp"
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm {
@@ -249,6 +250,10 @@ TEST(Launch, RealtimeModeFliesTheReferences) {
   ASSERT_EQ(l.exit, 0) << l.output;
   EXPECT_EQ(l.report["clock"], "realtime");
   EXPECT_EQ(l.report["success"], true);
+  test::expectRealtimeHeld(l.report);
+  // The launcher's summary says how real the time was.
+  EXPECT_NE(l.output.find("real time: "), std::string::npos) << l.output;
+  EXPECT_NE(l.output.find("sim time slipped "), std::string::npos) << l.output;
 }
 
 // The shared-memory files a process has mapped (Fast DDS's segments and port files), from /proc/PID/maps.

@@ -70,9 +70,15 @@ void expectSuccess(const test::Launch& l, double max_standstill_s = 5.0) {
 }
 
 TEST(Missions, ForestLockstep) { expectSuccess(test::runLaunch(kForest, {"--no-plot"}, 400)); }
-TEST(Missions, ForestRealtime) { expectSuccess(test::runLaunch(kForest, {"--no-plot", "--clock", "realtime"}, 400)); }
+TEST(Missions, ForestRealtime) {
+  const test::Launch l = test::runLaunch(kForest, {"--no-plot", "--clock", "realtime"}, 400);
+  expectSuccess(l);
+  test::expectRealtimeHeld(l.report);
+}
 TEST(Missions, TransitionRealtime) {
-  expectSuccess(test::runLaunch(kTransition, {"--no-plot", "--clock", "realtime"}, 400));
+  const test::Launch l = test::runLaunch(kTransition, {"--no-plot", "--clock", "realtime"}, 400);
+  expectSuccess(l);
+  test::expectRealtimeHeld(l.report);
 }
 
 // The paper's Fig. 8: two vehicles on one line, exactly symmetric, at 1.5 m/s towards each other.

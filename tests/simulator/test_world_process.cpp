@@ -13,6 +13,7 @@
 
 #include "common/scenario/scenario.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm {
@@ -139,8 +140,9 @@ TEST(WorldProcess, RealtimeModeFliesTheMission) {
   EXPECT_EQ(run.report["success"], true);
   const double sim = run.report["sim_time_s"], wall = run.report["run_wall_time_s"];
   EXPECT_LE(wall, run.report["wall_time_s"].get<double>()) << "the running part of the world's wall time";
-  EXPECT_GT(sim / wall, 1.0);  // paced near 2x; loose so a loaded machine does not fail it
   EXPECT_LT(sim / wall, 2.3);
+  test::expectRealtimeHeld(run.report);  // and paced at 2x: at most 2 % of the sim time slipped
+  EXPECT_NEAR(run.report["realtime_factor"].get<double>(), 2.0, 2.0 * 0.03) << run.report.dump(1);
 }
 
 TEST(WorldProcess, SilentAgentIsDeclaredLostAndTheMissionGoesOn) {
@@ -221,6 +223,7 @@ TEST(WorldProcess, RealtimeSilentVehicleGoesToFailsafeAfterHalfASecond) {
   }
   EXPECT_GT(first_failsafe, 3.0);
   EXPECT_LT(first_failsafe, 3.0 + 0.5 + 0.3);  // 0.5 s of sim time, plus the agent's lag in realtime
+  test::expectRealtimeHeld(run.report);         // those 0.5 s were 0.25 s of wall time at 2x, not less
 }
 
 // A world the host did not run for a while (here: stopped for 1.5 s of wall time, 3 s of sim time at 2x) does
@@ -236,9 +239,13 @@ TEST(WorldProcess, ARealtimeWorldThatFellBehindSlipsInsteadOfRacing) {
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   EXPECT_EQ(run.report["success"], true);
   for (const auto& a : run.report["agents"]) EXPECT_EQ(a["final_state"], "flying") << a["id"];
-  EXPECT_NE(run.world_log.find("sim time slips instead of racing to catch up"), std::string::npos) << run.world_log;
+  // The report says so: at factor 2, the 1.5 s stop (less the 50 ms the world may catch up) is about 2.9 s of
+  // sim time that slipped, and a tick was 1.5 s late.
+  EXPECT_GT(run.report["sim_time_slipped_s"].get<double>(), 2.0 * 1.2) << run.report.dump(1);
+  EXPECT_GT(run.report["max_tick_lateness_ms"].get<double>(), 1200.0) << run.report.dump(1);
   const double sim = run.report["sim_time_s"], wall = run.report["wall_time_s"];
   EXPECT_LT(sim / wall, 2.0 * (wall - 1.0) / wall) << "the 1.5 s stop is not made up";
+  EXPECT_LT(run.report["realtime_factor"].get<double>(), 2.0 * 0.97) << run.report.dump(1);
 }
 
 // An agent that never comes: the world gives up after start_timeout_s and says how far discovery got. The agents

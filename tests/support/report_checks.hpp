@@ -31,6 +31,19 @@ inline void expectSafeSuccess(const nlohmann::json& report) {
   EXPECT_GE(report["min_separation_m"].get<double>(), config::PlannerParams().d_uav) << report.dump(1);
 }
 
+// A realtime mission that flew in real time: the world let at most `fraction` of the run's sim time slip (it
+// falls behind on a loaded host and then lets sim time slip rather than race), so the delays and timeouts the
+// vehicles saw in sim time are the ones the test set on the wall clock.
+inline void expectRealtimeHeld(const nlohmann::json& report, double fraction = 0.02) {
+  ASSERT_TRUE(report.is_object()) << "no report";
+  ASSERT_EQ(report["clock"], "realtime") << report.dump(1);
+  ASSERT_TRUE(report["sim_time_slipped_s"].is_number()) << report.dump(1);
+  const double slipped = report["sim_time_slipped_s"], sim = report["sim_time_s"];
+  EXPECT_LE(slipped, fraction * sim) << "the world slipped " << slipped << " s of " << sim
+                                     << " s of sim time (realtime factor " << report["realtime_factor"]
+                                     << ", latest tick " << report["max_tick_lateness_ms"] << " ms late)";
+}
+
 // A mission with a fault in it: no collision of any kind, every pair of vehicles (the faulty ones too) at least
 // d_uav apart, and every vehicle but the faulty ones at its goal.
 inline void expectSafeDespite(const nlohmann::json& report, const std::vector<unsigned>& faulty) {
