@@ -76,24 +76,53 @@ std::optional<AgentCore::CommandMode> AgentCore::commandModeNamed(const std::str
   return std::nullopt;
 }
 
+// One tick: the own state estimate, then (while the mission runs) the scan into the map and the planner's
+// step, then the state machine and the command, then the status when it is due.
 TickOutput AgentCore::step(const TickInput& in) {
   TickOutput out;
   const double t0 = threadCpuMs();
-  // Own state estimate: ground truth with optional Gaussian position noise (the paper's localisation).
-  OwnState est = in.own;
-  const double sigma = scenario_.planner.localization_noise;
-  if (sigma > 0) {
-    Rng noise = Rng::forStream(scenario_.seed, kNoiseStream + id_, in.tick);
-    est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
-  }
+  const OwnState est = estimate(in);
   out.estimate = est;
   // Shared at pose_rate_hz on the tick count (so that runs replay), at every waiting tick (peers learn where
   // this vehicle stands before the mission starts).
   const auto pose_every = std::max<std::uint64_t>(
       1, static_cast<std::uint64_t>(std::lround(1.0 / (in.dt * scenario_.planner.pose_rate_hz))));
   out.share_pose = !in.running || in.tick % pose_every == 0;
-  out.position_sigma = sigma;
+  out.position_sigma = scenario_.planner.localization_noise;
 
+  MissionInputs mi = missionInputs(in, est);
+  double scan_ms = 0.0, plan_ms = 0.0;
+  planning::PlanningOutput plan;
+  // While the world waits for every agent to join, an agent may answer tick 0 any number of times: nothing
+  // but the state machine (which waits for the world) runs then, so that the count changes nothing.
+  if (in.running) {
+    scan_ms = perceive(in, est, mi);
+    const double p0 = threadCpuMs();
+    plan = planStep(in, est);
+    plan_ms = threadCpuMs() - p0;
+  }
+  const MissionOutput mo = command(in, est, mi, out);
+  if (in.running) control_ms_.add(threadCpuMs() - t0 - scan_ms - plan_ms);
+
+  out.path = std::move(plan.path);
+  out.messages = std::move(plan.messages);
+  out.trajectory = std::move(plan.trajectory);
+  out.status = statusDue(in, est, mo);
+  return out;
+}
+
+// Ground truth with optional Gaussian position noise (the paper's localisation), drawn per tick.
+OwnState AgentCore::estimate(const TickInput& in) const {
+  OwnState est = in.own;
+  const double sigma = scenario_.planner.localization_noise;
+  if (sigma > 0) {
+    Rng noise = Rng::forStream(scenario_.seed, kNoiseStream + id_, in.tick);
+    est.position += Eigen::Vector3d(noise.normal(0, sigma), noise.normal(0, sigma), noise.normal(0, sigma));
+  }
+  return est;
+}
+
+MissionInputs AgentCore::missionInputs(const TickInput& in, const OwnState& est) const {
   MissionInputs mi;
   mi.time = in.time;
   mi.world_running = in.running;
@@ -106,75 +135,84 @@ TickOutput AgentCore::step(const TickInput& in) {
   mi.vehicle_crashed = in.own.condition == VehicleMode::kCrashed;
   mi.previous_process = in.continue_after.path_version > 0;  // 0 only on a first start (AgentLink)
   mi.on_ground = est.position.z() < mission_config_.ground_z + 0.05;
+  return mi;
+}
 
-  double scan_ms = 0.0, plan_ms = 0.0;
-  planning::PlanningOutput plan;
-  // While the world waits for every agent to join, an agent may answer tick 0 any number of times: nothing
-  // but the state machine (which waits for the world) runs then, so that the count changes nothing.
-  if (in.running) {
-    double nearest = 1e9;
-    std::vector<Eigen::Vector3d> live_peers;
-    for (const PeerState& p : in.peers) {
-      if (p.live && p.stamp >= 0) {
-        // Where it is now: its last pose (up to 1 / pose_rate_hz old) carried on at its velocity.
-        const double age = std::clamp(in.time - p.stamp, 0.0, kPoseExtrapolation);
-        const Eigen::Vector3d now = p.position + p.velocity * age;
-        nearest = std::min(nearest, (now - est.position).norm());
-        live_peers.push_back(now);
-      }
-    }
-    mi.nearest_peer = nearest;
-    if (in.scan) {
-      const double m0 = threadCpuMs();
-      perception_.integrate(*in.scan, live_peers);
-      scan_ms = threadCpuMs() - m0;
-      mapping_ms_.add(scan_ms);
-      if (perception_.scans() % kFlownMarkEvery == 0) flown_.push_back({est.position.head<2>(), 0x2060ff});
-    }
-    // Planning (the front end also runs in reference mode: it plans and shares paths).
-    if (!planner_) {
-      // Agents replan at evenly spread phases of the replan period, in scenario order.
-      std::size_t index = 0;
-      while (scenario_.agents[index].id != id_) ++index;
-      const double phase =
-          static_cast<double>(index) / static_cast<double>(scenario_.agents.size()) / scenario_.planner.replan_rate_hz;
-      planner_ = std::make_unique<planning::AgentPlanner>(planningParams(scenario_.planner, in.lockstep),
-                                                          planning::AgentGoal{id_, me_.priority, me_.goal, phase},
-                                                          Rng::seedOf(scenario_.seed, kPlannerStream + id_),
-                                                          planning::PeerFailsafe{scenario_.world.failsafe_timeout_s});
-      if (me_.guidance) {
-        front_end::Path2D frozen = {me_.start.head<2>()};
-        frozen.insert(frozen.end(), me_.guidance->begin(), me_.guidance->end());
-        frozen.push_back(me_.goal.head<2>());
-        planner_->freezeGuidance(std::move(frozen));
-      }
-      planner_->continueVersionsAfter(in.continue_after.path_version, in.continue_after.trajectory_version);
-      planner_->keepInternals(keep_internals_);
-    }
-    const double p0 = threadCpuMs();
-    planning::PlanningInput pin;
-    pin.time = in.time;
-    pin.position = est.position;
-    pin.velocity = est.velocity;
-    pin.active = fsm_.state() == MissionState::kFlying || fsm_.state() == MissionState::kEmergency;
-    pin.following = fsm_.state() == MissionState::kFlying;
-    pin.map_updated = in.scan.has_value();
-    pin.plan_trajectory = !reference_;
-    pin.map = &perception_.clearance();
-    pin.peers = &in.peers;
-    pin.messages = &in.priority_messages;
-    plan = planner_->step(pin);
-    if (!plan.log.empty()) spdlog::info("t={:.2f} s: {}", in.time, plan.log);
-    if (plan.frontend_ms >= 0) frontend_ms_.add(plan.frontend_ms);
-    if (plan.backend_ms >= 0) backend_ms_.add(plan.backend_ms);
-    plan_ms = threadCpuMs() - p0;
-    if (reference_) {
-      if (fsm_.flyingSince() >= 0 && !trajectory_) trajectory_ = shifted(*reference_, fsm_.flyingSince());
-    } else if (planner_->trajectory() != nullptr) {
-      trajectory_ = *planner_->trajectory();
-      if (plan.trajectory) trajectory_safe_ = plan.safe;
+// The live peers where they are now, the nearest one's distance for the state machine, and the tick's scan
+// into the map (the peers carved out of it). Returns the mapping's CPU time [ms].
+double AgentCore::perceive(const TickInput& in, const OwnState& est, MissionInputs& mi) {
+  double nearest = 1e9;
+  std::vector<Eigen::Vector3d> live_peers;
+  for (const PeerState& p : in.peers) {
+    if (p.live && p.stamp >= 0) {
+      // Where it is now: its last pose (up to 1 / pose_rate_hz old) carried on at its velocity.
+      const double age = std::clamp(in.time - p.stamp, 0.0, kPoseExtrapolation);
+      const Eigen::Vector3d now = p.position + p.velocity * age;
+      nearest = std::min(nearest, (now - est.position).norm());
+      live_peers.push_back(now);
     }
   }
+  mi.nearest_peer = nearest;
+  if (!in.scan) return 0.0;
+  const double m0 = threadCpuMs();
+  perception_.integrate(*in.scan, live_peers);
+  const double scan_ms = threadCpuMs() - m0;
+  mapping_ms_.add(scan_ms);
+  if (perception_.scans() % kFlownMarkEvery == 0) flown_.push_back({est.position.head<2>(), 0x2060ff});
+  return scan_ms;
+}
+
+// The planner, made at the first running tick.
+void AgentCore::makePlanner(const TickInput& in) {
+  // Agents replan at evenly spread phases of the replan period, in scenario order.
+  std::size_t index = 0;
+  while (scenario_.agents[index].id != id_) ++index;
+  const double phase =
+      static_cast<double>(index) / static_cast<double>(scenario_.agents.size()) / scenario_.planner.replan_rate_hz;
+  planner_ = std::make_unique<planning::AgentPlanner>(planningParams(scenario_.planner, in.lockstep),
+                                                      planning::AgentGoal{id_, me_.priority, me_.goal, phase},
+                                                      Rng::seedOf(scenario_.seed, kPlannerStream + id_),
+                                                      planning::PeerFailsafe{scenario_.world.failsafe_timeout_s});
+  if (me_.guidance) {
+    front_end::Path2D frozen = {me_.start.head<2>()};
+    frozen.insert(frozen.end(), me_.guidance->begin(), me_.guidance->end());
+    frozen.push_back(me_.goal.head<2>());
+    planner_->freezeGuidance(std::move(frozen));
+  }
+  planner_->continueVersionsAfter(in.continue_after.path_version, in.continue_after.trajectory_version);
+  planner_->keepInternals(keep_internals_);
+}
+
+// The planner's step (the front end also runs in reference mode: it plans and shares paths), and the
+// trajectory the state machine hands the controller from here on.
+planning::PlanningOutput AgentCore::planStep(const TickInput& in, const OwnState& est) {
+  if (!planner_) makePlanner(in);
+  planning::PlanningInput pin;
+  pin.time = in.time;
+  pin.position = est.position;
+  pin.velocity = est.velocity;
+  pin.active = fsm_.state() == MissionState::kFlying || fsm_.state() == MissionState::kEmergency;
+  pin.following = fsm_.state() == MissionState::kFlying;
+  pin.map_updated = in.scan.has_value();
+  pin.plan_trajectory = !reference_;
+  pin.map = &perception_.clearance();
+  pin.peers = &in.peers;
+  pin.messages = &in.priority_messages;
+  planning::PlanningOutput plan = planner_->step(pin);
+  if (!plan.log.empty()) spdlog::info("t={:.2f} s: {}", in.time, plan.log);
+  if (plan.frontend_ms >= 0) frontend_ms_.add(plan.frontend_ms);
+  if (plan.backend_ms >= 0) backend_ms_.add(plan.backend_ms);
+  if (reference_) {
+    if (fsm_.flyingSince() >= 0 && !trajectory_) trajectory_ = shifted(*reference_, fsm_.flyingSince());
+  } else if (planner_->trajectory() != nullptr) {
+    trajectory_ = *planner_->trajectory();
+    if (plan.trajectory) trajectory_safe_ = plan.safe;
+  }
+  return plan;
+}
+
+// The state machine's step and the command it asks for: a setpoint, or rotor speeds from the controller.
+MissionOutput AgentCore::command(const TickInput& in, const OwnState& est, MissionInputs& mi, TickOutput& out) {
   mi.trajectory = trajectory_ ? &*trajectory_ : nullptr;
   const bool setpoints =
       command_mode_ == CommandMode::kSetpoints || (command_mode_ == CommandMode::kAuto && !in.lockstep);
@@ -208,30 +246,28 @@ TickOutput AgentCore::step(const TickInput& in) {
   }
   out.armed = mo.armed;
   predictor_.sent(in.time, mo.armed ? out.rotor_speed : std::array<double, 4>{});
-  if (in.running) control_ms_.add(threadCpuMs() - t0 - scan_ms - plan_ms);
+  return mo;
+}
 
-  out.path = std::move(plan.path);
-  out.messages = std::move(plan.messages);
-  out.trajectory = std::move(plan.trajectory);
+// The status, when the state or the planner's detail changed, every kStatusPeriod, and at every waiting tick.
+std::optional<StatusReport> AgentCore::statusDue(const TickInput& in, const OwnState& est, const MissionOutput& mo) {
   const std::string& planner_detail = planner_ ? planner_->detail() : last_planner_detail_;
   const bool detail_changed = planner_detail != last_planner_detail_;
   last_planner_detail_ = planner_detail;
-  if (mo.changed || detail_changed || in.time - last_status_ >= kStatusPeriod || !in.running) {
-    StatusReport status;
-    status.state = static_cast<int>(mo.state);
-    status.goal_reached = mo.state == MissionState::kGoalReached || mo.state == MissionState::kLanding ||
-                          mo.state == MissionState::kLanded;
-    status.distance_to_goal = (est.position - me_.goal).norm();
-    status.detail = planner_detail.empty() || mo.state != MissionState::kFlying ? mo.detail : planner_detail;
-    status.replans = planner_ ? planner_->replans() : 0;
-    status.control = control_ms_;
-    status.mapping = mapping_ms_;
-    status.frontend = frontend_ms_;
-    status.backend = backend_ms_;
-    out.status = std::move(status);
-    last_status_ = in.time;
-  }
-  return out;
+  if (!(mo.changed || detail_changed || in.time - last_status_ >= kStatusPeriod || !in.running)) return std::nullopt;
+  StatusReport status;
+  status.state = static_cast<int>(mo.state);
+  status.goal_reached = mo.state == MissionState::kGoalReached || mo.state == MissionState::kLanding ||
+                        mo.state == MissionState::kLanded;
+  status.distance_to_goal = (est.position - me_.goal).norm();
+  status.detail = planner_detail.empty() || mo.state != MissionState::kFlying ? mo.detail : planner_detail;
+  status.replans = planner_ ? planner_->replans() : 0;
+  status.control = control_ms_;
+  status.mapping = mapping_ms_;
+  status.frontend = frontend_ms_;
+  status.backend = backend_ms_;
+  last_status_ = in.time;
+  return status;
 }
 
 void AgentCore::saveMaps(const std::string& dir) {

@@ -128,6 +128,15 @@ class AgentCore {
   std::vector<std::string> summary() const;
 
  private:
+  // The parts of a tick, in the order step() runs them.
+  OwnState estimate(const TickInput& in) const;
+  MissionInputs missionInputs(const TickInput& in, const OwnState& est) const;
+  double perceive(const TickInput& in, const OwnState& est, MissionInputs& mi);
+  void makePlanner(const TickInput& in);
+  planning::PlanningOutput planStep(const TickInput& in, const OwnState& est);
+  MissionOutput command(const TickInput& in, const OwnState& est, MissionInputs& mi, TickOutput& out);
+  std::optional<StatusReport> statusDue(const TickInput& in, const OwnState& est, const MissionOutput& mo);
+
   Scenario scenario_;
   std::uint32_t id_;
   AgentSpec me_;
