@@ -384,6 +384,64 @@ std::vector<Obstacle> generateForest(const ForestSpec& spec, std::uint64_t seed,
   return trees;
 }
 
+namespace {
+
+// world.forest: how many trees where, their sizes and the clearance they keep (generateForest plants them).
+ForestSpec readForest(Section& f) {
+  ForestSpec spec;
+  const long long count = f.integer("count");
+  if (count < 0 || count > static_cast<long long>(wire::kMaxObstacles)) {
+    f.fail("count", f.get("count"), "must be in [0, " + std::to_string(wire::kMaxObstacles) + "]");
+  }
+  spec.count = static_cast<int>(count);
+  spec.min = f.vector("min", 2);
+  spec.max = f.vector("max", 2);
+  if ((spec.max.array() <= spec.min.array()).any()) f.fail("max", f.get("max"), "every coordinate must exceed min's");
+  std::tie(spec.radius_min, spec.radius_max) = f.positiveRange("radius");
+  std::tie(spec.height_min, spec.height_max) = f.positiveRange("height");
+  if (f.has("clearance")) {
+    spec.clearance = f.number("clearance");
+    if (spec.clearance < 0) f.fail("clearance", f.get("clearance"), "must be >= 0");
+  } else {
+    f.get("clearance");
+  }
+  f.finish();
+  return spec;
+}
+
+// One entry of agents: its id, priority, start, goal and optional guidance waypoints (inside `bounds`).
+AgentSpec readAgent(Section& a, const Bounds& bounds) {
+  AgentSpec spec;
+  const long long id = a.integer("id");
+  if (id < 1 || id > 0x7fffffff) a.fail("id", a.get("id"), "must be an integer in [1, 2147483647] (0 is the world)");
+  spec.id = static_cast<std::uint32_t>(id);
+  const long long priority = a.integer("priority");
+  if (priority < -1000000 || priority > 1000000) a.fail("priority", a.get("priority"), "must be in [-1e6, 1e6]");
+  spec.priority = static_cast<int>(priority);
+  spec.start = a.vector("start", 3);
+  spec.goal = a.vector("goal", 3);
+  if (a.has("guidance")) {
+    const YAML::Node g = a.get("guidance");
+    if (!g.IsSequence()) a.fail("guidance", g, "must be a list of [x, y] waypoints (may be empty)");
+    if (g.size() > wire::kMaxWaypoints - 2) {
+      a.fail("guidance", g, "at most " + std::to_string(wire::kMaxWaypoints - 2) + " waypoints");
+    }
+    spec.guidance.emplace();
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const std::string key = "guidance[" + std::to_string(k) + "]";
+      const Eigen::Vector2d w = a.vector(key, g[k], 2);
+      if (!bounds.contains(Eigen::Vector3d(w.x(), w.y(), spec.goal.z()), 0.0)) {
+        a.fail(key, g[k], formatVec(Eigen::Vector3d(w.x(), w.y(), spec.goal.z())) + " is out of world.bounds");
+      }
+      spec.guidance->push_back(w);
+    }
+  }
+  a.finish();
+  return spec;
+}
+
+}  // namespace
+
 Scenario parseScenario(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
@@ -428,25 +486,7 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
   }
   if (world.has("forest")) {
     Section f(source, "world.forest", world.get("forest"), 1);
-    ForestSpec spec;
-    const long long count = f.integer("count");
-    if (count < 0 || count > static_cast<long long>(wire::kMaxObstacles)) {
-      f.fail("count", f.get("count"), "must be in [0, " + std::to_string(wire::kMaxObstacles) + "]");
-    }
-    spec.count = static_cast<int>(count);
-    spec.min = f.vector("min", 2);
-    spec.max = f.vector("max", 2);
-    if ((spec.max.array() <= spec.min.array()).any()) f.fail("max", f.get("max"), "every coordinate must exceed min's");
-    std::tie(spec.radius_min, spec.radius_max) = f.positiveRange("radius");
-    std::tie(spec.height_min, spec.height_max) = f.positiveRange("height");
-    if (f.has("clearance")) {
-      spec.clearance = f.number("clearance");
-      if (spec.clearance < 0) f.fail("clearance", f.get("clearance"), "must be >= 0");
-    } else {
-      f.get("clearance");
-    }
-    f.finish();
-    sc.forest = spec;
+    sc.forest = readForest(f);
   }
   readFields(world, sc.world);
   world.finish();
@@ -461,33 +501,7 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& source) 
   std::vector<int> agent_lines;
   for (std::size_t i = 0; i < agents.size(); ++i) {
     Section a(source, "agents[" + std::to_string(i) + "]", agents[i], lineOf(agents));
-    AgentSpec spec;
-    const long long id = a.integer("id");
-    if (id < 1 || id > 0x7fffffff) a.fail("id", a.get("id"), "must be an integer in [1, 2147483647] (0 is the world)");
-    spec.id = static_cast<std::uint32_t>(id);
-    const long long priority = a.integer("priority");
-    if (priority < -1000000 || priority > 1000000) a.fail("priority", a.get("priority"), "must be in [-1e6, 1e6]");
-    spec.priority = static_cast<int>(priority);
-    spec.start = a.vector("start", 3);
-    spec.goal = a.vector("goal", 3);
-    if (a.has("guidance")) {
-      const YAML::Node g = a.get("guidance");
-      if (!g.IsSequence()) a.fail("guidance", g, "must be a list of [x, y] waypoints (may be empty)");
-      if (g.size() > wire::kMaxWaypoints - 2) {
-        a.fail("guidance", g, "at most " + std::to_string(wire::kMaxWaypoints - 2) + " waypoints");
-      }
-      spec.guidance.emplace();
-      for (std::size_t k = 0; k < g.size(); ++k) {
-        const std::string key = "guidance[" + std::to_string(k) + "]";
-        const Eigen::Vector2d w = a.vector(key, g[k], 2);
-        if (!sc.bounds.contains(Eigen::Vector3d(w.x(), w.y(), spec.goal.z()), 0.0)) {
-          a.fail(key, g[k], formatVec(Eigen::Vector3d(w.x(), w.y(), spec.goal.z())) + " is out of world.bounds");
-        }
-        spec.guidance->push_back(w);
-      }
-    }
-    a.finish();
-    sc.agents.push_back(spec);
+    sc.agents.push_back(readAgent(a, sc.bounds));
     agent_lines.push_back(lineOf(agents[i]));
   }
 
