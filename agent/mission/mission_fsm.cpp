@@ -66,7 +66,22 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
   const bool airborne_state = state_ == MissionState::kTakingOff || state_ == MissionState::kFlying ||
                               state_ == MissionState::kGoalReached || state_ == MissionState::kEmergency ||
                               state_ == MissionState::kLanding;
+  outOfHands(in, out);
+  if (airborne_state && state_ != MissionState::kFailed) emergencies(in, out);
+  if (!takeOff(in, out)) {
+    out.detail = detail_;
+    out.state = state_;
+    return out;  // rotors off
+  }
+  follow(in, out);
+  out.state = state_;
+  out.detail = detail_;
+  out.fly = state_ != MissionState::kStarting && state_ != MissionState::kLanded && state_ != MissionState::kFailed;
+  out.armed = out.fly;
+  return out;
+}
 
+void MissionFsm::outOfHands(const MissionInputs& in, MissionOutput& out) {
   // Terminal: the world took the vehicle out of our hands. Before take-off that is a vehicle still in the
   // failsafe of a previous process of this agent: wait for the world to hand it back. So is a failsafe during
   // a restarted process's take-off: the process may have started (and climbed where the vehicle stands) while
@@ -79,39 +94,42 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
   } else if (in.vehicle_out && state_ != MissionState::kFailed) {
     enter(MissionState::kFailed, in.time, "the vehicle crashed, was lost or is in failsafe", out);
   }
+}
 
-  // Emergencies, checked in every airborne state.
-  if (airborne_state && state_ != MissionState::kFailed) {
-    std::string cause;
-    if (in.state_age > cfg_.localization_timeout_s) {
-      cause = "lost localisation";
-    } else if (in.nearest_peer < cfg_.emergency_distance) {
-      cause = "a peer is too close";
-    } else if (state_ == MissionState::kFlying &&
-               ((in.trajectory != nullptr && !in.trajectory_safe) ||
-                (in.trajectory == nullptr && in.time - entered_at_ > cfg_.trajectory_timeout_s))) {
-      cause = "no safe trajectory";
+// Emergencies, checked in every airborne state: braking to a hover, and back once clear.
+void MissionFsm::emergencies(const MissionInputs& in, MissionOutput& out) {
+  std::string cause;
+  if (in.state_age > cfg_.localization_timeout_s) {
+    cause = "lost localisation";
+  } else if (in.nearest_peer < cfg_.emergency_distance) {
+    cause = "a peer is too close";
+  } else if (state_ == MissionState::kFlying &&
+             ((in.trajectory != nullptr && !in.trajectory_safe) ||
+              (in.trajectory == nullptr && in.time - entered_at_ > cfg_.trajectory_timeout_s))) {
+    cause = "no safe trajectory";
+  }
+  if (!cause.empty()) {
+    if (state_ != MissionState::kEmergency) {
+      resume_ = state_ == MissionState::kTakingOff ? MissionState::kTakingOff : MissionState::kFlying;
+      // Brake: hold where the vehicle can stop at a_max.
+      const double v = in.velocity.norm();
+      hold_point_ = in.position;
+      if (v > 1e-6) hold_point_ += in.velocity * (v / (2.0 * cfg_.a_max));
+      hold_yaw_ = in.yaw;
     }
-    if (!cause.empty()) {
-      if (state_ != MissionState::kEmergency) {
-        resume_ = state_ == MissionState::kTakingOff ? MissionState::kTakingOff : MissionState::kFlying;
-        // Brake: hold where the vehicle can stop at a_max.
-        const double v = in.velocity.norm();
-        hold_point_ = in.position;
-        if (v > 1e-6) hold_point_ += in.velocity * (v / (2.0 * cfg_.a_max));
-        hold_yaw_ = in.yaw;
-      }
-      enter(MissionState::kEmergency, in.time, "braking to a hover: " + cause, out);
-      clear_since_ = -1.0;
-    } else if (state_ == MissionState::kEmergency) {
-      if (clear_since_ < 0) clear_since_ = in.time;
-      if (in.time - clear_since_ >= cfg_.emergency_clear_s) {
-        enter(resume_, in.time, "emergency cleared", out);
-        if (resume_ == MissionState::kTakingOff) ground_point_ = in.position;
-      }
+    enter(MissionState::kEmergency, in.time, "braking to a hover: " + cause, out);
+    clear_since_ = -1.0;
+  } else if (state_ == MissionState::kEmergency) {
+    if (clear_since_ < 0) clear_since_ = in.time;
+    if (in.time - clear_since_ >= cfg_.emergency_clear_s) {
+      enter(resume_, in.time, "emergency cleared", out);
+      if (resume_ == MissionState::kTakingOff) ground_point_ = in.position;
     }
   }
+}
 
+// Starting and taking off: the climb to the start altitude. False while the vehicle stays on the ground.
+bool MissionFsm::takeOff(const MissionInputs& in, MissionOutput& out) {
   switch (state_) {
     case MissionState::kStarting:
       if (in.world_running && !in.vehicle_out) {
@@ -126,9 +144,7 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
                                            : "climbing to the start altitude where the vehicle stands",
               out);
       } else {
-        out.detail = detail_;
-        out.state = state_;
-        return out;  // rotors off
+        return false;  // rotors off
       }
       [[fallthrough]];
     case MissionState::kTakingOff:
@@ -141,7 +157,11 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
     default:
       break;
   }
+  return true;
+}
 
+// The flight and after it: following the trajectory, holding at the goal, landing, holding in an emergency.
+void MissionFsm::follow(const MissionInputs& in, MissionOutput& out) {
   switch (state_) {
     case MissionState::kFlying:
       if (in.trajectory != nullptr) {
@@ -185,12 +205,6 @@ MissionOutput MissionFsm::step(const MissionInputs& in) {
     default:
       break;
   }
-
-  out.state = state_;
-  out.detail = detail_;
-  out.fly = state_ != MissionState::kStarting && state_ != MissionState::kLanded && state_ != MissionState::kFailed;
-  out.armed = out.fly;
-  return out;
 }
 
 }  // namespace swarm::agent

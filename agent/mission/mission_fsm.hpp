@@ -76,6 +76,12 @@ class MissionFsm {
   double flyingSince() const { return flying_since_; }
 
  private:
+  // The parts of a step, in order: the world taking the vehicle out of our hands, emergencies, the take-off
+  // (false while the vehicle stays on the ground), then the flight and after it.
+  void outOfHands(const MissionInputs& in, MissionOutput& out);
+  void emergencies(const MissionInputs& in, MissionOutput& out);
+  bool takeOff(const MissionInputs& in, MissionOutput& out);
+  void follow(const MissionInputs& in, MissionOutput& out);
   void enter(MissionState s, double time, const std::string& why, MissionOutput& out);
   control::Reference hold(const Eigen::Vector3d& p, double yaw) const;
   control::Reference climb(double time) const;
