@@ -264,7 +264,7 @@ class WorldNode {
     countRefused(command_r_.foreign(), command_foreign_, "written in another agent's partition");
     for (auto& received : command_r_.takeReceived()) {
       const std::uint32_t id = received.sample.agent_id();
-      commands_seen_[id] = std::max(commands_seen_[id], received.sample.header().seq());
+      if (core_.indexOf(id) >= 0) commands_seen_[id] = std::max(commands_seen_[id], received.sample.header().seq());
       core_.command({std::move(received.sample), received.owners, processOf(received.writer), !command_r_.pinned(id)});
     }
     for (auto& received : status_r_.takeReceived()) {
