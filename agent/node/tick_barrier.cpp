@@ -166,17 +166,7 @@ TickBarrier::Result TickBarrier::next(TickInput& out, Lack& lack) {
   for (const PendingTick& p : pending_) {
     if (p.phase == PHASE_ENDED) return Result::kEnded;
   }
-  std::size_t pick = pending_.size();
-  for (std::size_t i = 0; i < pending_.size(); ++i) {
-    const PendingTick& p = pending_[i];
-    // A waiting-phase clock is worth answering only while it is the newest: once anything newer is here,
-    // the world has moved on and its ground truth with it.
-    if (p.phase == PHASE_WAITING && i + 1 < pending_.size()) continue;
-    const bool fresh = p.phase == PHASE_WAITING || !have_tick_ || p.tick > last_tick_;
-    if (!fresh) continue;
-    pick = i;
-    if (p.lockstep) break;  // realtime: keep looking for a newer one
-  }
+  const std::size_t pick = pickTick();
   if (pick == pending_.size()) {
     pending_.clear();
     return Result::kWaiting;
@@ -193,49 +183,90 @@ TickBarrier::Result TickBarrier::next(TickInput& out, Lack& lack) {
     lack.why = ground_truth_.empty() ? "the own ground truth" : "the own ground truth of this tick";
     return Result::kWaiting;
   }
-  // Lockstep: every live peer's pose, path, trajectory and priority sample the world listed for this tick.
-  if (p.lockstep) {
-    std::uint64_t lacking = 0;  // peers with something missing: each has at least one sample to come
-    for (const PeerTick& pt : p.peers) {
-      const PeerSamples* ps = peer(pt.id);
-      if (ps == nullptr || !pt.listed.live) continue;
-      const std::string missing = ps->missing(pt.listed);
-      if (!missing.empty() && lacking++ == 0) lack.why = "agent " + std::to_string(pt.id) + ": " + missing;
-    }
-    if (lacking > 0) {
-      lack.what = Lack::What::kPeers;
-      lack.samples = lacking;
-      return Result::kWaiting;
-    }
-  }
-  // The own scan of this tick. While the world waits for agents to join, the scan cast at tick 0 must have
-  // arrived (the world repeats it only while waiting; the scan topic keeps no history for late readers) but is
-  // not handed over: the first running tick takes it, so the number of waiting ticks answered changes nothing.
+  if (p.lockstep && !peersHeld(p, lack)) return Result::kWaiting;
   const bool running = p.phase == PHASE_RUNNING;
   std::optional<LidarScanData> scan;
-  if (p.scan_seq > last_scan_seq_) {
-    // Lockstep: the listed scan (the newest, as the world casts the next one only after this tick); realtime:
-    // the newest.
-    auto s = scans_.empty() ? scans_.end() : std::prev(scans_.end());
-    if (p.lockstep) {
-      const auto listed =
-          std::find_if(scans_.begin(), scans_.end(), [&](const ScanEntry& e) { return e.seq == p.scan_seq; });
-      if (listed != scans_.end()) s = listed;
-    }
-    // In realtime a running tick does not wait for a late scan (repairs on a lossy link): the control loop goes
-    // on, and the scan is taken at the first tick after it has arrived.
-    if ((s == scans_.end() || s->seq < p.scan_seq) && (p.lockstep || !running)) {
-      lack.what = Lack::What::kScan;
-      lack.why = "the own scan " + std::to_string(p.scan_seq);
-      return Result::kWaiting;
-    }
-    if (running && s != scans_.end() && s->seq > last_scan_seq_) {
-      if (s->data) scan = std::move(*s->data);
-      last_scan_seq_ = s->seq;
-      scans_.erase(scans_.begin(), std::next(s));
-    }
+  if (!takeScan(p, running, scan, lack)) return Result::kWaiting;
+  peersFor(p, out);
+  out.tick = p.tick;
+  out.continue_after = continue_after_;
+  out.time = p.stamp;
+  out.dt = p.dt;
+  out.lockstep = p.lockstep;
+  out.running = running;
+  out.own = *own;
+  out.scan = std::move(scan);
+  if (running) {
+    last_tick_ = p.tick;
+    have_tick_ = true;
   }
-  // What the tick sees of its peers: exactly the listed versions in lockstep, the newest in realtime.
+  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pick) + 1);
+  return Result::kTick;
+}
+
+// Which pending tick to act on: the next in order in lockstep, the newest in realtime; a waiting-phase clock
+// only while it is the newest. pending_.size() when none.
+std::size_t TickBarrier::pickTick() const {
+  std::size_t pick = pending_.size();
+  for (std::size_t i = 0; i < pending_.size(); ++i) {
+    const PendingTick& p = pending_[i];
+    // A waiting-phase clock is worth answering only while it is the newest: once anything newer is here,
+    // the world has moved on and its ground truth with it.
+    if (p.phase == PHASE_WAITING && i + 1 < pending_.size()) continue;
+    const bool fresh = p.phase == PHASE_WAITING || !have_tick_ || p.tick > last_tick_;
+    if (!fresh) continue;
+    pick = i;
+    if (p.lockstep) break;  // realtime: keep looking for a newer one
+  }
+  return pick;
+}
+
+// Lockstep: every live peer's pose, path, trajectory and priority sample the world listed for this tick.
+bool TickBarrier::peersHeld(const PendingTick& p, Lack& lack) const {
+  std::uint64_t lacking = 0;  // peers with something missing: each has at least one sample to come
+  for (const PeerTick& pt : p.peers) {
+    const PeerSamples* ps = peer(pt.id);
+    if (ps == nullptr || !pt.listed.live) continue;
+    const std::string missing = ps->missing(pt.listed);
+    if (!missing.empty() && lacking++ == 0) lack.why = "agent " + std::to_string(pt.id) + ": " + missing;
+  }
+  if (lacking == 0) return true;
+  lack.what = Lack::What::kPeers;
+  lack.samples = lacking;
+  return false;
+}
+
+// The own scan of this tick, into `scan` when a running tick takes it. While the world waits for agents to
+// join, the scan cast at tick 0 must have arrived (the world repeats it only while waiting; the scan topic
+// keeps no history for late readers) but is not handed over: the first running tick takes it, so the number of
+// waiting ticks answered changes nothing. False while the tick must wait for it.
+bool TickBarrier::takeScan(const PendingTick& p, bool running, std::optional<LidarScanData>& scan, Lack& lack) {
+  if (p.scan_seq <= last_scan_seq_) return true;
+  // Lockstep: the listed scan (the newest, as the world casts the next one only after this tick); realtime:
+  // the newest.
+  auto s = scans_.empty() ? scans_.end() : std::prev(scans_.end());
+  if (p.lockstep) {
+    const auto listed =
+        std::find_if(scans_.begin(), scans_.end(), [&](const ScanEntry& e) { return e.seq == p.scan_seq; });
+    if (listed != scans_.end()) s = listed;
+  }
+  // In realtime a running tick does not wait for a late scan (repairs on a lossy link): the control loop goes
+  // on, and the scan is taken at the first tick after it has arrived.
+  if ((s == scans_.end() || s->seq < p.scan_seq) && (p.lockstep || !running)) {
+    lack.what = Lack::What::kScan;
+    lack.why = "the own scan " + std::to_string(p.scan_seq);
+    return false;
+  }
+  if (running && s != scans_.end() && s->seq > last_scan_seq_) {
+    if (s->data) scan = std::move(*s->data);
+    last_scan_seq_ = s->seq;
+    scans_.erase(scans_.begin(), std::next(s));
+  }
+  return true;
+}
+
+// What the tick sees of its peers: exactly the listed versions in lockstep, the newest in realtime.
+void TickBarrier::peersFor(const PendingTick& p, TickInput& out) {
   out.peers.clear();
   out.priority_messages.clear();
   for (PeerSamples& ps : peers_) {
@@ -253,20 +284,6 @@ TickBarrier::Result TickBarrier::next(TickInput& out, Lack& lack) {
       out.peers.push_back(ps.selectNewest(live, out.priority_messages));
     }
   }
-  out.tick = p.tick;
-  out.continue_after = continue_after_;
-  out.time = p.stamp;
-  out.dt = p.dt;
-  out.lockstep = p.lockstep;
-  out.running = running;
-  out.own = *own;
-  out.scan = std::move(scan);
-  if (running) {
-    last_tick_ = p.tick;
-    have_tick_ = true;
-  }
-  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(pick) + 1);
-  return Result::kTick;
 }
 
 }  // namespace swarm::agent

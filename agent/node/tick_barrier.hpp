@@ -99,6 +99,11 @@ class TickBarrier {
     std::uint64_t seq;
     std::optional<LidarScanData> data;  // empty: it failed validation
   };
+  // The parts of next(), in the order it runs them.
+  std::size_t pickTick() const;
+  bool peersHeld(const PendingTick& p, Lack& lack) const;
+  bool takeScan(const PendingTick& p, bool running, std::optional<LidarScanData>& scan, Lack& lack);
+  void peersFor(const PendingTick& p, TickInput& out);
   PeerSamples* sender(std::uint32_t id, const char* topic);
   PeerSamples* peerSamples(std::uint32_t id);
   void firstTick(const ListedVersions& own);
