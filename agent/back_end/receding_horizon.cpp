@@ -169,6 +169,68 @@ void RecedingHorizon::reset(double time, const Eigen::Vector3d& position, const 
   trajectory_ = UniformBSpline(std::move(points), kOrder, time, dt);
 }
 
+// Why the optimised trajectory `o` (its horizon from `start`, the held segment ending at `t_c`, flown at
+// `speed` there) must not be flown, or "" when it may: too close to an obstacle or a peer's keep-out, unable
+// to stop in space seen free before the next replan takes effect, or too fast.
+std::string RecedingHorizon::refusal(const OptimizationResult& o, const HorizonInput& in, double start, double t_c,
+                                     double speed) const {
+  const double dt = params_.knot_interval;
+  if (in.distance && o.min_obstacle_distance < params_.optimizer.safe_clearance) {
+    // Where: the closest sample, for the log.
+    double worst = std::numeric_limits<double>::infinity(), when = start;
+    for (double t = start; t <= o.spline.endTime(); t += 0.05) {
+      const double d = in.distance(o.spline.evaluate(t), nullptr);
+      if (d < worst) {
+        worst = d;
+        when = t;
+      }
+    }
+    const Eigen::Vector3d at = o.spline.evaluate(when);
+    char where[96];
+    std::snprintf(where, sizeof where, " at [%.2f, %.2f, %.2f], %.2f s ahead", at.x(), at.y(), at.z(), when - in.time);
+    return "the trajectory comes within " + std::to_string(o.min_obstacle_distance).substr(0, 4) +
+           " m of an obstacle" + where;
+  }
+  // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation. Already inside a
+  // keep-out (it grew, or a peer went down next to us), a trajectory may stay but not get closer: otherwise
+  // every trajectory, the ones leaving too, would be refused. Never closer than d_uav + separation_margin.
+  for (const PeerTrajectory& peer : params_.optimizer.peer_check ? in.peers : std::vector<PeerTrajectory>{}) {
+    const double closest = closestApproach(o.spline, peer, in.time, o.spline.endTime());
+    const double now = (o.spline.evaluate(in.time) - peer.spline.evaluate(in.time)).norm();
+    const double floor = params_.d_uav + params_.optimizer.separation_margin;
+    const double required = std::max(floor, std::min(requiredSeparation(params_, peer), now - kKeepOutSlack));
+    if (closest < required) {
+      return "the trajectory comes within " + std::to_string(closest).substr(0, 4) + " m of peer agent " +
+             std::to_string(peer.id) + "'s";
+    }
+  }
+  // Until the next replan can take effect (the slot after at most 1.5 periods, then its held segment), a
+  // brake at a_max along the motion must end in space seen free.
+  if (in.known_free) {
+    const double until = std::min(o.spline.endTime(), in.time + 1.5 / params_.replan_rate_hz + dt);
+    for (double t = in.time; t <= until; t += 0.05) {
+      const Eigen::Vector3d p = o.spline.evaluate(t), v = o.spline.evaluate(t, 1);
+      const Eigen::Vector3d stop = p + v * (v.norm() / (2.0 * params_.a_max));
+      const int steps = static_cast<int>(std::ceil((stop - p).norm() / kFrontierStep));
+      for (int k = 0; k <= steps; ++k) {
+        const Eigen::Vector3d q = steps > 0 ? Eigen::Vector3d(p + (stop - p) * (static_cast<double>(k) / steps)) : p;
+        if (!in.known_free(q)) {
+          char where[96];
+          std::snprintf(where, sizeof where, " (unseen at [%.2f, %.2f, %.2f], %.2f s ahead)", q.x(), q.y(), q.z(),
+                        t - in.time);
+          return std::string("the trajectory could not stop in space seen free") + where;
+        }
+      }
+    }
+  }
+  double top = 0.0;
+  for (double t = t_c; t <= o.spline.endTime(); t += 0.05) top = std::max(top, o.spline.evaluate(t, 1).norm());
+  if (top > kSpeedTolerance * std::max(params_.v_max, speed)) {
+    return "the trajectory is too fast (" + std::to_string(top).substr(0, 4) + " m/s)";
+  }
+  return "";
+}
+
 HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
   HorizonResult r;
   if (trajectory_.empty() || (trajectory_.evaluate(in.time) - in.position).norm() > kTrackingLimit ||
@@ -247,61 +309,8 @@ HorizonResult RecedingHorizon::replan(const HorizonInput& in) {
 
   // 4. The checks.
   const OptimizationResult& o = r.optimization;
-  if (in.distance && o.min_obstacle_distance < params_.optimizer.safe_clearance) {
-    // Where: the closest sample, for the log.
-    double worst = std::numeric_limits<double>::infinity(), when = start;
-    for (double t = start; t <= o.spline.endTime(); t += 0.05) {
-      const double d = in.distance(o.spline.evaluate(t), nullptr);
-      if (d < worst) {
-        worst = d;
-        when = t;
-      }
-    }
-    const Eigen::Vector3d at = o.spline.evaluate(when);
-    char where[96];
-    std::snprintf(where, sizeof where, " at [%.2f, %.2f, %.2f], %.2f s ahead", at.x(), at.y(), at.z(), when - in.time);
-    r.detail = "the trajectory comes within " + std::to_string(o.min_obstacle_distance).substr(0, 4) +
-               " m of an obstacle" + where;
-    return r;
-  }
-  // Each peer's keep-out (its margin, uncertainty and staleness) on top of the separation. Already inside a
-  // keep-out (it grew, or a peer went down next to us), a trajectory may stay but not get closer: otherwise
-  // every trajectory, the ones leaving too, would be refused. Never closer than d_uav + separation_margin.
-  for (const PeerTrajectory& peer : params_.optimizer.peer_check ? in.peers : std::vector<PeerTrajectory>{}) {
-    const double closest = closestApproach(o.spline, peer, in.time, o.spline.endTime());
-    const double now = (o.spline.evaluate(in.time) - peer.spline.evaluate(in.time)).norm();
-    const double floor = params_.d_uav + params_.optimizer.separation_margin;
-    const double required = std::max(floor, std::min(requiredSeparation(params_, peer), now - kKeepOutSlack));
-    if (closest < required) {
-      r.detail = "the trajectory comes within " + std::to_string(closest).substr(0, 4) + " m of peer agent " +
-                 std::to_string(peer.id) + "'s";
-      return r;
-    }
-  }
-  // Until the next replan can take effect (the slot after at most 1.5 periods, then its held segment), a
-  // brake at a_max along the motion must end in space seen free.
-  if (in.known_free) {
-    const double until = std::min(o.spline.endTime(), in.time + 1.5 / params_.replan_rate_hz + dt);
-    for (double t = in.time; t <= until; t += 0.05) {
-      const Eigen::Vector3d p = o.spline.evaluate(t), v = o.spline.evaluate(t, 1);
-      const Eigen::Vector3d stop = p + v * (v.norm() / (2.0 * params_.a_max));
-      const int steps = static_cast<int>(std::ceil((stop - p).norm() / kFrontierStep));
-      for (int k = 0; k <= steps; ++k) {
-        const Eigen::Vector3d q = steps > 0 ? Eigen::Vector3d(p + (stop - p) * (static_cast<double>(k) / steps)) : p;
-        if (!in.known_free(q)) {
-          char where[96];
-          std::snprintf(where, sizeof where, " (unseen at [%.2f, %.2f, %.2f], %.2f s ahead)", q.x(), q.y(), q.z(),
-                        t - in.time);
-          r.detail = std::string("the trajectory could not stop in space seen free") + where;
-          return r;
-        }
-      }
-    }
-  }
-  double top = 0.0;
-  for (double t = t_c; t <= o.spline.endTime(); t += 0.05) top = std::max(top, o.spline.evaluate(t, 1).norm());
-  if (top > kSpeedTolerance * std::max(params_.v_max, speed)) {
-    r.detail = "the trajectory is too fast (" + std::to_string(top).substr(0, 4) + " m/s)";
+  if (std::string why = refusal(o, in, start, t_c, speed); !why.empty()) {
+    r.detail = std::move(why);
     return r;
   }
   trajectory_ = o.spline;

@@ -62,6 +62,9 @@ class RecedingHorizon {
   const UniformBSpline& trajectory() const { return trajectory_; }
 
  private:
+  // Why an optimised trajectory must not be flown ("" when it may): replan's step 4.
+  std::string refusal(const OptimizationResult& o, const HorizonInput& in, double start, double t_c,
+                      double speed) const;
   config::PlannerParams params_;
   BsplineOptimizer optimizer_;
   UniformBSpline trajectory_;
