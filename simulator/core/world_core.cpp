@@ -32,9 +32,12 @@ bool timing(const StageTiming& in, TimingStats& out) {
 
 const char* kindName(ContactEpisode::Kind k) {
   switch (k) {
-    case ContactEpisode::Kind::kVehicle: return "inter_agent";
-    case ContactEpisode::Kind::kGround: return "ground";
-    case ContactEpisode::Kind::kObstacle: return "obstacle";
+    case ContactEpisode::Kind::kVehicle:
+      return "inter_agent";
+    case ContactEpisode::Kind::kGround:
+      return "ground";
+    case ContactEpisode::Kind::kObstacle:
+      return "obstacle";
   }
   return "obstacle";
 }
@@ -264,8 +267,8 @@ std::vector<std::uint32_t> WorldCore::answersOverdue() {
   for (std::size_t i = 0; i < slots_.size(); ++i) {
     const Slot& s = slots_[i];
     if (waitingOn(i) && (!s.has_command || s.status_seen < s.listed.status_version)) {
-      spdlog::warn("agent {} silent for {} s at tick {}: declared lost, its vehicle goes to failsafe",
-                   sc_.agents[i].id, sc_.world.lost_agent_timeout_s, sim_.tick());
+      spdlog::warn("agent {} silent for {} s at tick {}: declared lost, its vehicle goes to failsafe", sc_.agents[i].id,
+                   sc_.world.lost_agent_timeout_s, sim_.tick());
       declareLost(i);
       lost.push_back(sc_.agents[i].id);
     }
@@ -402,8 +405,8 @@ ResumePoint readResumePoint(const std::string& gt_path, const std::string& event
     }
     // Every event but a resume names its agent (a world resumed twice reads its own "world_resumed").
     if (j["kind"] != "world_resumed" && !(j.contains("agent") && j["agent"].is_number_unsigned())) {
-      throw std::invalid_argument(events_path + ":" + std::to_string(number) + ": a " +
-                                  j["kind"].get<std::string>() + " event without its agent");
+      throw std::invalid_argument(events_path + ":" + std::to_string(number) + ": a " + j["kind"].get<std::string>() +
+                                  " event without its agent");
     }
     point.events.push_back(std::move(j));
   }

@@ -172,8 +172,8 @@ class WorldCore {
     double applied_stamp = -1.0;  // of the command in effect
     VehicleCommand command;
     std::uint64_t last_seq = 0;
-    AgentListing listed;          // the versions its last accepted command announced
-    std::uint32_t status_seen = 0;  // the newest swarm/status version applied
+    AgentListing listed;                        // the versions its last accepted command announced
+    std::uint32_t status_seen = 0;              // the newest swarm/status version applied
     std::vector<PendingStatus> pending_status;  // received, not yet covered by an accepted command
     bool done = false;                          // its status says goal reached
     std::uint64_t owner = 0;                    // CommandIn::owners of the id's last command

@@ -11,10 +11,10 @@
 
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
+#include "simulator/core/command_check.hpp"
 #include "simulator/core/mission_files.hpp"
 #include "simulator/core/world_core.hpp"
 #include "simulator/core/world_samples.hpp"
-#include "simulator/core/command_check.hpp"
 #include "simulator/node/world_description.hpp"
 
 namespace swarm::sim {
@@ -246,8 +246,9 @@ class WorldNode {
       schedule += behind - kMaxCatchUp;
       due += behind - kMaxCatchUp;
       if (slipped_s_ == 0.0) {
-        spdlog::warn("t={:.2f} s: the world fell {:.0f} ms behind real time; sim time slips instead of racing to catch up",
-                     core_.time(), seconds(behind) * 1e3);
+        spdlog::warn(
+            "t={:.2f} s: the world fell {:.0f} ms behind real time; sim time slips instead of racing to catch up",
+            core_.time(), seconds(behind) * 1e3);
       }
       slipped_s_ += seconds(behind - kMaxCatchUp);
     }

@@ -158,7 +158,8 @@ TEST(WorldCore, ANonFiniteCommandFromTheAgentIsAFaultButNotFromAWriterThatIsGone
   EXPECT_NE(core.state(0).mode, VehicleMode::kLost);
   const nlohmann::json report = core.report({});
   EXPECT_EQ(report["lost_agents"], nlohmann::json::array({2}));
-  EXPECT_EQ(report["rejected_commands"]["by_reason"]["non-finite rotor speed (a fault: the vehicle went to failsafe)"], 1);
+  EXPECT_EQ(report["rejected_commands"]["by_reason"]["non-finite rotor speed (a fault: the vehicle went to failsafe)"],
+            1);
 }
 
 TEST(WorldCore, ARestartedProcessNumbersAfreshAndIsHandedItsVehicleOnceTheFailsafeLandedIt) {

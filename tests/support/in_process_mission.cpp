@@ -64,7 +64,8 @@ InProcessResult flyInProcess(const Scenario& sc, const InProcessOptions& options
       agents[i]->barrier.clock(out.clock);
       agents[i]->barrier.groundTruth(out.ground_truth[i]);
     }
-    for (const LidarScan* s : out.scans) agents[static_cast<std::size_t>(world.indexOf(s->agent_id()))]->barrier.scan(*s);
+    for (const LidarScan* s : out.scans)
+      agents[static_cast<std::size_t>(world.indexOf(s->agent_id()))]->barrier.scan(*s);
     for (const auto& a : agents) {
       agent::TickInput in;
       agent::TickBarrier::Lack lack;
@@ -85,8 +86,9 @@ InProcessResult flyInProcess(const Scenario& sc, const InProcessOptions& options
         return true;
       };
       bool fault = false;
-      world.command({a->samples.answer(in, o, send, [] { return agent::OwnSamples::Counters{}; }, fault), 1,
-                     a->process, false});
+      world.command({a->samples.answer(
+                         in, o, send, [] { return agent::OwnSamples::Counters{}; }, fault),
+                     1, a->process, false});
     }
   };
 

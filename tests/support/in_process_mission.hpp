@@ -25,16 +25,16 @@ struct InProcessResult {
   double min_separation = 1e9;      // centre to centre over the mission [m]
   std::vector<double> path_length;  // flown until the goal, per agent in scenario order [m]
   std::string end_reason;
-  nlohmann::json report;            // the world's mission report
+  nlohmann::json report;  // the world's mission report
 };
 
 // Sees every agent's core with the inputs and outputs of each of its ticks.
 using TickObserver = std::function<void(const agent::AgentCore&, const agent::TickInput&, const agent::TickOutput&)>;
 
 struct InProcessOptions {
-  double timeout_s = 0.0;     // > 0 overrides the scenario's mission timeout [s of sim time]
-  std::string out_dir;        // when set, the mission's files go there (ground_truth.csv, events.jsonl, ...)
-  TickObserver observe;       // optional
+  double timeout_s = 0.0;  // > 0 overrides the scenario's mission timeout [s of sim time]
+  std::string out_dir;     // when set, the mission's files go there (ground_truth.csv, events.jsonl, ...)
+  TickObserver observe;    // optional
 };
 
 // Flies `scenario` in lockstep until the world ends the mission (every vehicle still in it at its goal, none
