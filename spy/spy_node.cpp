@@ -19,8 +19,8 @@
 
 #include "common/dds/participant.hpp"
 #include "common/dds/reader.hpp"
-#include "common/dds/writer.hpp"
 #include "common/dds/topics.hpp"
+#include "common/dds/writer.hpp"
 #include "spy/idl_json.hpp"
 
 namespace swarm::spy {
@@ -88,8 +88,8 @@ namespace {
 template <class T>
 class TypedStream : public Stream {
  public:
-  TypedStream(dds::Participant& participant, Wakeup* wakeup, bool history, Content content)
-      : content_(content), reader_(participant, options(wakeup, history)) {}
+  TypedStream(dds::Participant& participant, Wakeup* wakeup, Reading reading, Content content)
+      : content_(content), reader_(participant, options(wakeup, profile(participant, reading))) {}
 
   void take(const std::function<void(Sample&&)>& on) override {
     for (auto& r : reader_.takeReceived()) {
@@ -113,11 +113,21 @@ class TypedStream : public Stream {
 
  private:
   using Traits = dds::TopicTraits<T>;
-  static dds::ReaderOptions options(Wakeup* wakeup, bool history) {
+  // A reliable reader matches no best-effort writer (swarm/fleet's): those are read best effort.
+  static std::string profile(dds::Participant& participant, Reading reading) {
+    if (reading == Reading::kLive) return "spy";
+    if (latched(Traits::kTopic)) return "spy-latched";
+    fdds::DataWriterQos writers;
+    const bool reliable =
+        participant.publisher()->get_datawriter_qos_from_profile(Traits::kTopic, writers) == ReturnCode_t::RETCODE_OK &&
+        writers.reliability().kind == fdds::RELIABLE_RELIABILITY_QOS;
+    return reading == Reading::kEvery && reliable ? "spy-every" : "spy";
+  }
+  static dds::ReaderOptions options(Wakeup* wakeup, const std::string& profile) {
     dds::ReaderOptions o;
     o.queue_capacity = 1 << 16;
     o.wakeup = wakeup;
-    o.profile = history && latched(Traits::kTopic) ? "spy-latched" : "spy";
+    o.profile = profile;
     // A vehicle's data is read in every agent's partition (kEveryPartition: the spy knows no scenario).
     return o;
   }
@@ -135,9 +145,8 @@ struct SwarmTypes {
   template <class... Args>
   static std::unique_ptr<Stream> open(const std::string& topic, Args&&... args);
 };
-using AllTypes =
-    SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority, Trajectory, Status,
-               WorldDescription, FleetTruth>;
+using AllTypes = SwarmTypes<Clock, GroundTruth, LidarScan, ControlCommand, CollisionEvent, Pose, Path, Priority,
+                            Trajectory, Status, WorldDescription, FleetTruth>;
 
 const std::vector<std::string>& swarmTopics() {
   static const std::vector<std::string> topics = AllTypes::topics();
@@ -267,7 +276,8 @@ std::vector<EndpointInfo> Spy::endpoints() const {
   for (EndpointInfo& e : out) {
     const bool ours = roleOf(e.participant) != "unknown";
     std::string profile = e.topic;
-    if (roleOf(e.participant) == "spy" || roleOf(e.participant) == "view") profile = latched(e.topic) ? "spy-latched" : "spy";
+    if (roleOf(e.participant) == "spy" || roleOf(e.participant) == "view")
+      profile = latched(e.topic) ? "spy-latched" : "spy";
     std::string history = "not announced in discovery";
     if (ours) {
       if (e.writer) {
@@ -342,7 +352,7 @@ template <class... Types>
 std::unique_ptr<TypedWriters> writersOf(const std::string& topic, SwarmTypes<Types...>*) {
   std::unique_ptr<TypedWriters> w;
   ((w == nullptr && topic == dds::TopicTraits<Types>::kTopic ? void(w = std::make_unique<TypedWritersOf<Types>>())
-                                                              : void()),
+                                                             : void()),
    ...);
   return w;
 }
@@ -377,8 +387,8 @@ bool Publisher::write(const std::string& topic, const std::vector<std::uint8_t>&
   return impl_->of(topic).write(impl_->participant, cdr);
 }
 
-std::unique_ptr<Stream> Spy::open(const std::string& topic, bool history, Content content) {
-  if (auto stream = AllTypes::open(topic, *participant_, &wakeup_, history, content)) return stream;
+std::unique_ptr<Stream> Spy::open(const std::string& topic, Reading reading, Content content) {
+  if (auto stream = AllTypes::open(topic, *participant_, &wakeup_, reading, content)) return stream;
   std::string known;
   for (const std::string& t : swarmTopics()) known += (known.empty() ? "" : ", ") + t;
   throw std::invalid_argument("unknown topic '" + topic + "' (the swarm's topics: " + known + ")");

@@ -2,7 +2,8 @@
 // swarm-spy's DDS side: one participant that listens to discovery (participants with their liveliness,
 // every writer and reader with its QoS) and opens readers on the swarm's topics that only ever take
 // samples. Readers use the "spy" profile (best effort, volatile: a writer never waits for a spy) or, on the
-// topics whose last samples survive for late joiners, "spy-latched" (deploy/qos/skyswarm_qos.xml). What it
+// topics whose last samples survive for late joiners, "spy-latched", or, to record, "spy-every" (reliable;
+// deploy/qos/skyswarm_qos.xml). What it
 // learns goes into the DDS-free model (spy_model.hpp).
 
 #include <nlohmann/json.hpp>
@@ -35,6 +36,14 @@ bool latched(const std::string& topic);
 
 // What a stream hands over of each sample: its content as JSON (echo), or as it travelled, in CDR (record).
 enum class Content { kJson, kCdr };
+
+// Which samples a stream is after.
+enum class Reading {
+  kLive,    // live samples only, best effort and volatile ("spy"): for rates
+  kLatest,  // as kLive, but a topic whose writers keep their last samples hands them over at once ("spy-latched")
+  kEvery,   // as kLatest, and the streams read reliably ("spy-every"), so that a loaded host drops none: for
+            // recording. Their writers keep a bounded history (KEEP_LAST), so none ever waits for the reader.
+};
 
 // A received sample: its agent_id, its serialized size, when it arrived, its content.
 struct Sample {
@@ -71,11 +80,9 @@ class Spy {
   std::vector<ParticipantInfo> participants() const;
   std::vector<EndpointInfo> endpoints() const;
 
-  // A reader of `topic` (one of swarmTopics(); throws std::invalid_argument for another name). With
-  // `history`, a topic whose writers keep their last samples for late joiners hands them over at once (the
-  // "spy-latched" profile); without, every reader is best effort and volatile ("spy": live samples only, for
-  // rates).
-  std::unique_ptr<Stream> open(const std::string& topic, bool history = true, Content content = Content::kJson);
+  // A reader of `topic` (one of swarmTopics(); throws std::invalid_argument for another name).
+  std::unique_ptr<Stream> open(const std::string& topic, Reading reading = Reading::kLatest,
+                               Content content = Content::kJson);
   // Rung on every arrival of any open stream.
   Wakeup& wakeup() { return wakeup_; }
 

@@ -83,7 +83,7 @@ int recordMission(Spy& spy, const dds::DdsOptions& options, const SpyArgs& a) {
   }
   Recorder& recorder = *made;
   std::vector<std::pair<std::string, std::unique_ptr<Stream>>> streams;
-  for (const std::string& t : topics) streams.emplace_back(t, spy.open(t, true, Content::kCdr));
+  for (const std::string& t : topics) streams.emplace_back(t, spy.open(t, Reading::kEvery, Content::kCdr));
   // Arrivals are on the steady clock; log times on the system clock.
   const auto system0 = std::chrono::system_clock::now();
   const double steady0 = steadySeconds(SteadyClock::now());
@@ -207,7 +207,7 @@ int listParticipants(Spy& spy, const SpyArgs& a) {
 int listTopics(Spy& spy, const SpyArgs& a) {
   std::map<std::string, std::unique_ptr<Stream>> streams;
   std::map<std::string, RateMeter> meters;
-  for (const std::string& t : swarmTopics()) streams[t] = spy.open(t, false);
+  for (const std::string& t : swarmTopics()) streams[t] = spy.open(t, Reading::kLive);
   const double t0 = steadySeconds(SteadyClock::now());
   runFor(spy, a.discovery_s, [&] {
     for (auto& [name, s] : streams) {
@@ -237,7 +237,7 @@ int showInfo(Spy& spy, const SpyArgs& a) {
 
 // swarm-spy echo TOPIC: its samples as YAML or JSON lines, until --count, --timeout without one, or a signal.
 int echoTopic(Spy& spy, const SpyArgs& a) {
-  auto stream = spy.open(a.topic, true);
+  auto stream = spy.open(a.topic, Reading::kLatest);
   int printed = 0;
   bool no_such_field = false;
   auto last = SteadyClock::now();
@@ -278,7 +278,7 @@ int echoTopic(Spy& spy, const SpyArgs& a) {
 
 // swarm-spy hz / bw TOPIC: its rate or bandwidth per agent, every --every seconds and at the end.
 int measureTopic(Spy& spy, const SpyArgs& a) {
-  auto stream = spy.open(a.topic, false);  // rates count live samples only
+  auto stream = spy.open(a.topic, Reading::kLive);  // rates count live samples only
   const auto table = [&](const RateMeter& m) { return a.verb == Verb::kHz ? hzTable(m) : bwTable(m); };
   RateMeter meter;
   const auto t0 = SteadyClock::now();

@@ -9,8 +9,8 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -209,7 +209,6 @@ AgentCore::CommandMode commandModeOf(const std::string& name, const std::string&
   throw ReplayInputError(file + ": metadata skyswarm.command: unknown command mode \"" + name + "\"");
 }
 
-
 // The recording opened: its scenario (with --planner laid over) and how the agents were run.
 struct Recording {
   std::unique_ptr<McapReader> reader;
@@ -383,8 +382,10 @@ CommandChannel firstProcess(Channels& channels, const FirstPass& pass, std::uint
 
 // How many waiting ticks K's first process answered. Commands are numbered from 1 per process: the one that
 // answered the first running tick says how many waiting ticks were answered before it, even when the recorder
-// missed those. (The first running tick is the waiting phase's or the next one; in realtime the agent may have
-// skipped it: then its first command for a later tick.)
+// missed those. (The first running tick is the waiting phase's or the next one.) Where the recorder missed that
+// one too: in lockstep every running tick is answered once, so a later command's number, less the ticks between,
+// is its number; in realtime the agent may have skipped ticks, and its first command for a later tick is taken
+// (the realtime replay is not exact).
 std::uint64_t waitingAnswers(const std::string& file, std::uint32_t id, const Scenario& sc, const FirstPass& pass,
                              const CommandChannel& own) {
   if (!pass.first_running) throw ReplayInputError(file + ": the recording holds no running tick of the mission");
@@ -394,9 +395,13 @@ std::uint64_t waitingAnswers(const std::string& file, std::uint32_t id, const Sc
   std::uint64_t first_running_seq = 0;
   if (auto it = own.last_seq.find(*pass.first_running); it != own.last_seq.end()) {
     first_running_seq = it->second;
-  } else if (auto later = own.last_seq.upper_bound(*pass.first_running);
-             !pass.lockstep && later != own.last_seq.end()) {
-    first_running_seq = later->second;  // (the newest number for that tick: the realtime replay is not exact)
+  } else if (auto later = own.last_seq.upper_bound(*pass.first_running); later != own.last_seq.end()) {
+    const std::uint64_t between = later->first - *pass.first_running;
+    if (!pass.lockstep) {
+      first_running_seq = later->second;
+    } else if (later->second > between) {
+      first_running_seq = later->second - between;
+    }
   }
   if (first_running_seq == 0) {
     throw ReplayInputError(file + ": agent " + std::to_string(id) + "'s answer to the first running tick (" +
@@ -519,7 +524,8 @@ class ReplayRun {
     }
     return feedAs<GroundTruth>(r, "swarm/ground_truth", m, &TickBarrier::groundTruth) ||
            feedAs<LidarScan>(r, "swarm/lidar", m, &TickBarrier::scan) ||
-           feedAs<Pose>(r, "swarm/pose", m, &TickBarrier::pose) || feedAs<Path>(r, "swarm/path", m, &TickBarrier::path) ||
+           feedAs<Pose>(r, "swarm/pose", m, &TickBarrier::pose) ||
+           feedAs<Path>(r, "swarm/path", m, &TickBarrier::path) ||
            feedAs<Trajectory>(r, "swarm/trajectory", m, &TickBarrier::trajectory) ||
            feedAs<Priority>(r, "swarm/priority", m, &TickBarrier::priority);
   }
@@ -556,7 +562,8 @@ class ReplayRun {
       if constexpr (!std::is_same_v<S, Status>) put(dds::TopicTraits<S>::kTopic, sample);
       return true;  // a status is numbered as sent; CPU times are not compared
     };
-    put("swarm/control", samples_.answer(in, o, send, [] { return OwnSamples::Counters{}; }, fault));
+    put("swarm/control", samples_.answer(
+                             in, o, send, [] { return OwnSamples::Counters{}; }, fault));
   }
 
   void compare() {

@@ -440,6 +440,17 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
+    <!-- "spy-every": the recorder's streams, reliable and volatile, so that a sample lost on a loaded host is
+         repaired; their writers keep a bounded history (KEEP_LAST) and never wait for it. (A topic whose writers
+         are best effort, swarm/fleet, is read with "spy": a reliable reader would match none.) -->
+    <data_reader profile_name="spy-every">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos><resourceLimitsQos><max_samples>65536</max_samples><max_instances>256</max_instances><max_samples_per_instance>256</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_reader>
     <data_reader profile_name="spy-latched">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos><resourceLimitsQos><max_samples>4096</max_samples><max_instances>256</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>

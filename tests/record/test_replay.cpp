@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <optional>
 #include <regex>
 #include <string>
@@ -54,13 +56,37 @@ class Replay : public ::testing::Test {
     });
     return static_cast<std::uint64_t>(std::llround(first / 0.01));
   }
+  // The recording copied to `out` without the messages `drop` picks.
+  static void copyWithout(const std::string& out,
+                          const std::function<bool(const record::McapChannel&, const record::McapMessage&)>& drop) {
+    const record::McapReader reader(*file_);
+    const record::McapSummary& in = reader.summary();
+    record::McapWriter w(out, in.profile, in.library);
+    std::map<std::uint16_t, std::uint16_t> schemas, channels;
+    for (const auto& [id, s] : in.schemas) {
+      schemas[id] = w.addSchema(s.name, s.encoding, std::string(s.data.begin(), s.data.end()));
+    }
+    for (const auto& [id, c] : in.channels) {
+      channels[id] = w.addChannel(schemas.at(c.schema_id), c.topic, c.message_encoding, c.metadata);
+    }
+    for (const record::McapAttachment& a : in.attachments) w.attach(a);
+    for (const record::McapMetadata& m : in.metadata) w.addMetadata(m);
+    reader.forEachMessage([&](const record::McapMessage& m) {
+      if (drop(in.channels.at(m.channel_id), m)) return;
+      record::McapMessage copy = m;
+      copy.channel_id = channels.at(m.channel_id);
+      w.write(copy);
+    });
+    w.close();
+  }
   struct Divergence {
     std::uint64_t tick = 0;
     std::string topic, field;
   };
   static std::optional<Divergence> divergenceIn(const std::string& output) {
     std::smatch m;
-    if (!std::regex_search(output, m, std::regex(R"(diverges at tick (\d+) \(t = [0-9.]+ s\): (\S+) (\S+): recorded)"))) {
+    if (!std::regex_search(output, m,
+                           std::regex(R"(diverges at tick (\d+) \(t = [0-9.]+ s\): (\S+) (\S+): recorded)"))) {
       return std::nullopt;
     }
     return Divergence{std::stoull(m[1]), m[2], m[3]};
@@ -74,19 +100,43 @@ TEST_F(Replay, EveryAgentOfALockstepForest3RecordingReplaysByteIdentically) {
     const Run r = replay({"--replay", *file_, "--id", id});
     EXPECT_EQ(r.exit, 0) << r.output;
     std::smatch m;
-    ASSERT_TRUE(std::regex_search(r.output, m,
-                                  std::regex(R"((\d+) ticks replayed, every output identical to the recording \((\d+) swarm/control, (\d+) swarm/path, (\d+) swarm/pose, (\d+) swarm/priority, (\d+) swarm/trajectory\))")))
+    ASSERT_TRUE(std::regex_search(
+        r.output, m,
+        std::regex(
+            R"((\d+) ticks replayed, every output identical to the recording \((\d+) swarm/control, (\d+) swarm/path, (\d+) swarm/pose, (\d+) swarm/priority, (\d+) swarm/trajectory\))")))
         << r.output;
     EXPECT_GT(std::stoull(m[1]), 4000u) << "agent " << id;  // the whole flight (48 s at 100 Hz)
-    // One command per tick, each byte-identical (exit 0), but for the few a loaded host may drop: the recorder
-    // reads swarm/control best effort, so that no agent ever waits for it, and a sample it did not receive is
-    // not compared (seen once in a -j2 run: 4815 of 4816).
+    // One command per tick, each byte-identical (exit 0). The recorder reads reliably, but a command its
+    // writer's history (keep last 16) replaced before the repair is lost, and is not compared (seen with
+    // best-effort readers once in a -j2 run: 4815 of 4816).
     EXPECT_LE(std::stoull(m[2]), std::stoull(m[1]));
     EXPECT_GE(std::stoull(m[2]) + 5, std::stoull(m[1])) << "agent " << id << ": commands missing\n" << r.output;
     EXPECT_GT(std::stoull(m[3]), 3u);
     EXPECT_GT(std::stoull(m[4]), 1000u);
     EXPECT_GT(std::stoull(m[6]), 40u) << "the optimiser ran";
   }
+}
+
+// A recorder may miss the very first running command (seen on a loaded CI host). In lockstep every running tick
+// is answered once, so a later command's number says how many waiting ticks were answered before.
+TEST_F(Replay, ARecordingWithoutTheFirstRunningCommandsStillReplaysExactly) {
+  const std::string missing = test::makeTempDir("replay-missing") + "/recording.mcap";
+  std::uint64_t first_running = 0, dropped = 0;
+  copyWithout(missing, [&](const record::McapChannel& c, const record::McapMessage& m) {
+    if (c.topic == "swarm/clock" && first_running == 0) {
+      Clock k;
+      if (dds::fromCdr(m.data, k) && k.phase() == PHASE_RUNNING) first_running = k.tick();
+    }
+    if (c.topic != "swarm/control" || c.metadata.at("agent_id") != "1" || first_running == 0) return false;
+    ControlCommand k;
+    const bool drop = dds::fromCdr(m.data, k) && k.tick() >= first_running && k.tick() < first_running + 3;
+    dropped += drop ? 1 : 0;
+    return drop;
+  });
+  ASSERT_EQ(dropped, 3u);
+  const Run r = replay({"--replay", missing, "--id", "1"});
+  EXPECT_EQ(r.exit, 0) << r.output;
+  EXPECT_NE(r.output.find("every output identical to the recording"), std::string::npos) << r.output;
 }
 
 // λ_c weighs the reciprocal term, which is not zero only where a peer's trajectory comes near: the first
@@ -102,7 +152,8 @@ TEST_F(Replay, AChangedOptimiserWeightDivergesAtATickWhereTheOptimiserRan) {
   EXPECT_GT(d->tick, firstTrajectoryTick(1));
   // The optimiser ran at that tick (the dump is written only for a tick whose back end ran).
   const std::string dump = test::makeTempDir("replay-dump") + "/tick.json";
-  const Run at = replay({"--replay", *file_, "--id", "1", "--dump-tick", std::to_string(d->tick * 0.01), "--dump-out", dump});
+  const Run at =
+      replay({"--replay", *file_, "--id", "1", "--dump-tick", std::to_string(d->tick * 0.01), "--dump-out", dump});
   ASSERT_EQ(at.exit, 0) << at.output;
   EXPECT_EQ(json::parse(test::slurp(dump))["tick"].get<std::uint64_t>(), d->tick);
 
@@ -131,7 +182,8 @@ TEST_F(Replay, ATicksPlannerInternalsAreDumpedAndPlotted) {
   const json& opt = d["back_end"]["optimizer"];
   EXPECT_EQ(opt["evaluation_costs"].size(), opt["evaluations"].get<std::size_t>());
   EXPECT_GT(opt["evaluations"].get<int>(), 0);
-  for (const char* term : {"endpoint", "obstacle", "reciprocal", "quadratic", "limits"}) EXPECT_TRUE(opt["terms"].contains(term));
+  for (const char* term : {"endpoint", "obstacle", "reciprocal", "quadratic", "limits"})
+    EXPECT_TRUE(opt["terms"].contains(term));
   EXPECT_LE(opt["cost"].get<double>(), opt["initial_cost"].get<double>());
   EXPECT_EQ(d["peers"].size(), 2u);
   EXPECT_GT(d["grid"]["occupied"].size(), 10u) << "the agent had mapped trunks by then";
@@ -147,9 +199,7 @@ TEST_F(Replay, ATicksPlannerInternalsAreDumpedAndPlotted) {
 
 TEST_F(Replay, AFileThatCannotBeReplayedExitsTwoAndSaysWhy) {
   const std::string dir = test::makeTempDir("replay-bad");
-  {
-    std::ofstream(dir + "/not.mcap") << "this is not a recording\n";
-  }
+  { std::ofstream(dir + "/not.mcap") << "this is not a recording\n"; }
   Run r = replay({"--replay", dir + "/not.mcap", "--id", "1"});
   EXPECT_EQ(r.exit, 2);
   EXPECT_NE(r.output.find(dir + "/not.mcap: not a readable recording"), std::string::npos) << r.output;
