@@ -282,6 +282,8 @@ json toJson(const Status& s) {
   j["overflowed_samples"] = s.overflowed_samples();
   j["refused_writes"] = s.refused_writes();
   j["replans"] = s.replans();
+  j["peers_down"] = s.peers_down();
+  j["peers_off_trajectory"] = s.peers_off_trajectory();
   return j;
 }
 

@@ -78,7 +78,13 @@ std::optional<AgentCore::CommandMode> AgentCore::commandModeNamed(const std::str
 
 // One tick: the own state estimate, then (while the mission runs) the scan into the map and the planner's
 // step, then the state machine and the command, then the status when it is due.
-TickOutput AgentCore::step(const TickInput& in) {
+TickOutput AgentCore::step(const TickInput& input) {
+  TickInput unhandled;
+  if (!scenario_.planner.peer_down_handling) {  // test-only: see PlannerParams
+    unhandled = input;
+    for (PeerState& p : unhandled.peers) p.live = true;
+  }
+  const TickInput& in = scenario_.planner.peer_down_handling ? input : unhandled;
   TickOutput out;
   const double t0 = threadCpuMs();
   const OwnState est = estimate(in);
@@ -254,7 +260,17 @@ std::optional<StatusReport> AgentCore::statusDue(const TickInput& in, const OwnS
   const std::string& planner_detail = planner_ ? planner_->detail() : last_planner_detail_;
   const bool detail_changed = planner_detail != last_planner_detail_;
   last_planner_detail_ = planner_detail;
-  if (!(mo.changed || detail_changed || in.time - last_status_ >= kStatusPeriod || !in.running)) return std::nullopt;
+  std::vector<std::uint32_t> down, off;
+  if (planner_) {
+    down = planner_->peersDown();
+    off = planner_->peersOffTrajectory();
+  }
+  const bool peers_changed = down != last_peers_down_ || off != last_peers_off_;
+  if (!(mo.changed || detail_changed || peers_changed || in.time - last_status_ >= kStatusPeriod || !in.running)) {
+    return std::nullopt;
+  }
+  last_peers_down_ = down;
+  last_peers_off_ = off;
   StatusReport status;
   status.state = static_cast<int>(mo.state);
   status.goal_reached = mo.state == MissionState::kGoalReached || mo.state == MissionState::kLanding ||
@@ -266,6 +282,8 @@ std::optional<StatusReport> AgentCore::statusDue(const TickInput& in, const OwnS
   status.mapping = mapping_ms_;
   status.frontend = frontend_ms_;
   status.backend = backend_ms_;
+  status.peers_down = std::move(down);
+  status.peers_off_trajectory = std::move(off);
   last_status_ = in.time;
   return status;
 }

@@ -79,6 +79,8 @@ struct StatusReport {
   std::string detail;
   std::uint64_t replans = 0;
   TimingStats mapping, frontend, backend, control;  // CPU time per scan / replan / tick [ms]
+  std::vector<std::uint32_t> peers_down;            // the peers counted out, ascending
+  std::vector<std::uint32_t> peers_off_trajectory;  // the live peers kept clear of where they are, ascending
 };
 
 struct TickOutput {
@@ -153,6 +155,7 @@ class AgentCore {
   bool keep_internals_ = false;
   bool setpoints_ = false;  // this tick's command is a setpoint (from command_mode_ and the clock)
   std::string last_planner_detail_;
+  std::vector<std::uint32_t> last_peers_down_, last_peers_off_;  // in the last status
   double last_status_ = -1e9;
   std::vector<mapping::GlobalGrid2D::Mark> flown_;  // for the grid's picture
   TimingStats mapping_ms_, frontend_ms_, backend_ms_, control_ms_;

@@ -105,6 +105,10 @@ class AgentPlanner {
   // Why the front end is where it is ("waiting for agent 2 to re-plan", "yielding to agent 1", ...).
   const std::string& detail() const { return detail_; }
   std::uint64_t replans() const { return replans_; }
+  // The peers counted out (the world's liveness flag), ascending.
+  std::vector<std::uint32_t> peersDown() const { return sorted(down_); }
+  // The live peers whose last trajectory no longer explains them, ascending.
+  std::vector<std::uint32_t> peersOffTrajectory() const { return sorted(uncertain_); }
   const BackEndRun& lastBackEnd() const { return last_backend_; }
   const FrontEndRun& lastFrontEnd() const { return last_frontend_run_; }
   // Keep the front end's search trees in lastFrontEnd() (for one tick's plot; off by default).
@@ -153,7 +157,11 @@ class AgentPlanner {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> trajectories_seen_;
   double committed_at_ = -1e9;           // sim time of our newest trajectory [s]
   std::vector<std::uint32_t> uncertain_;  // peers whose trajectory no longer explains them
-  std::vector<std::uint32_t> down_;       // peers the world counts out (crashed, lost, failsafe)
+  static std::vector<std::uint32_t> sorted(std::vector<std::uint32_t> ids) {
+    std::sort(ids.begin(), ids.end());
+    return ids;
+  }
+  std::vector<std::uint32_t> down_;  // peers the world counts out (crashed, lost, failsafe)
 };
 
 }  // namespace swarm::planning

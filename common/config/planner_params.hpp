@@ -32,6 +32,9 @@ struct PlannerParams {
   double localization_noise = 0.0;      // 1-sigma Gaussian noise on the own position estimate [m]
   double pose_rate_hz = 25.0;           // the own estimate goes out on swarm/pose at this rate, on control ticks
                                         // (every round(1 / (rate dt))-th), and at every tick while waiting [Hz]
+  bool peer_down_handling = true;       // test-only: false ignores the clock's word that a peer is counted out,
+                                        // so the agent goes on trusting its last trajectory and carving it out of
+                                        // the map (the control of the fault tests, which must then fail)
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
@@ -55,6 +58,7 @@ struct PlannerParams {
     v.number("emergency_distance_m", s.emergency_distance, "m", 0.0, 10.0);
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
     v.number("pose_rate_hz", s.pose_rate_hz, "Hz", 1.0, 1000.0);
+    v.flag("peer_down_handling", s.peer_down_handling);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);

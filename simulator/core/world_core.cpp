@@ -30,6 +30,18 @@ bool timing(const StageTiming& in, TimingStats& out) {
   return true;
 }
 
+// What is wrong with the list of peers `field` in agent `self`'s status ("" when nothing): each a known agent
+// of the scenario but the sender, ascending, none twice.
+std::string peersProblem(const char* field, const std::vector<std::uint32_t>& ids, std::uint32_t self,
+                         const Scenario& sc) {
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const bool known = std::any_of(sc.agents.begin(), sc.agents.end(), [&](const auto& a) { return a.id == ids[i]; });
+    if (!known || ids[i] == self) return std::string(field) + " names agent " + std::to_string(ids[i]) + ", not a peer";
+    if (i > 0 && ids[i] <= ids[i - 1]) return std::string(field) + " is not ascending";
+  }
+  return "";
+}
+
 const char* kindName(ContactEpisode::Kind k) {
   switch (k) {
     case ContactEpisode::Kind::kVehicle:
@@ -225,6 +237,13 @@ void WorldCore::applyStatuses() {
         spdlog::warn("swarm/status of agent {} has inconsistent timing statistics; ignored", st.agent_id());
         continue;
       }
+      std::string why = peersProblem("peers_down", st.peers_down(), st.agent_id(), sc_);
+      if (why.empty()) why = peersProblem("peers_off_trajectory", st.peers_off_trajectory(), st.agent_id(), sc_);
+      if (!why.empty()) {
+        spdlog::warn("swarm/status of agent {}: {}; ignored", st.agent_id(), why);
+        continue;
+      }
+      peersSeen(slot, st);
       slot.status_seen = st.version();
       recorder_.planning(st.agent_id(), planning);
       recorder_.agentDrops(st.agent_id(), {st.rejected_samples(), st.overflowed_samples(), st.refused_writes()});
@@ -232,6 +251,21 @@ void WorldCore::applyStatuses() {
     }
     pending = std::move(waiting);
   }
+}
+
+// Every peer an agent newly counts out, or newly finds off its trajectory, is an event: when the world learnt
+// that this agent keeps clear of it.
+void WorldCore::peersSeen(Slot& slot, const Status& st) {
+  const auto newly = [&](const std::vector<std::uint32_t>& now, std::vector<std::uint32_t>& before, const char* kind) {
+    for (const std::uint32_t peer : now) {
+      if (!std::binary_search(before.begin(), before.end(), peer)) {
+        event({{"t", sim_.time()}, {"kind", kind}, {"agent", st.agent_id()}, {"peer", peer}});
+      }
+    }
+    before = now;
+  };
+  newly(st.peers_down(), slot.peers_down, "peer_down_seen");
+  newly(st.peers_off_trajectory(), slot.peers_off, "peer_off_trajectory_seen");
 }
 
 bool WorldCore::participantGone(std::uint32_t id) {

@@ -176,6 +176,7 @@ class WorldCore {
     std::uint32_t status_seen = 0;              // the newest swarm/status version applied
     std::vector<PendingStatus> pending_status;  // received, not yet covered by an accepted command
     bool done = false;                          // its status says goal reached
+    std::vector<std::uint32_t> peers_down, peers_off;  // what its last applied status names
     std::uint64_t owner = 0;                    // CommandIn::owners of the id's last command
     std::optional<ProcessId> speaker;           // the process that speaks for the id
     bool rejoining = false;  // a new process took the id over; its vehicle is handed back once landed
@@ -185,6 +186,7 @@ class WorldCore {
   void takenOver(std::size_t i);
   void handBackRestarted();
   void applyStatuses();
+  void peersSeen(Slot& slot, const Status& st);
   std::optional<End> ended() const;
   void castScansIfDue();
   void event(nlohmann::json j);

@@ -1,13 +1,15 @@
 // Fault tests: whole missions (swarm-world and one swarm-agent process per vehicle over DDS) in which a part
 // fails, and the rest of the swarm must stay safe. Each checks the world's report: no collision, every pair of
-// vehicles at least d_uav apart, the other vehicles at their goals; and, from the agents' logs, that the peers
-// noticed in time.
-//   - an agent SIGKILLed mid-flight (realtime): its vehicle fails safe; its peers notice within 1 s (the
-//     world counts it out of the clock once its failsafe starts) and keep clear of where it was;
+// vehicles at least d_uav apart, the other vehicles at their goals; and, from the report's events (the peers'
+// swarm/status samples name the peers they count out), that every peer noticed in time.
+//   - an agent SIGKILLed, or frozen with SIGSTOP for 2 s, as it reaches the middle of transition-4, where the
+//     three others pass after it (realtime): its vehicle fails safe there, on their paths; every peer notices
+//     within 1 s of its last command (the world counts it out of the clock once its failsafe starts) and keeps
+//     clear of where it hovers and lands. The control: the same mission with planner.peer_down_handling
+//     false (the peers ignore the clock's word and trust its last trajectory) must fail those assertions;
 //   - that agent restarted with the same id (realtime): the new process takes the id over once the old one's
 //     lease has expired, gets the landed vehicle back, and finishes; also when its first tick comes before
 //     the old one's failsafe, so that it began to climb before the failsafe took the vehicle;
-//   - an agent frozen with SIGSTOP for 2 s, then SIGCONT (realtime): the same, and the process lives on;
 //   - an agent whose trajectories stop while its poses go on (lockstep, fault injection in swarm-agent):
 //     its peers notice that its last trajectory no longer explains it and keep clear of where it is.
 #include <gtest/gtest.h>
@@ -34,9 +36,15 @@ using test::MissionSetup;
 
 constexpr double kFailsafeTimeout = 0.5;  // world.failsafe_timeout_s (the default, transition-4 keeps it)
 
-MissionSetup transition(const std::vector<std::string>& world_args) {
+// transition-4, with the peers' handling of a counted-out peer on or (the control) off.
+MissionSetup transition(const std::vector<std::string>& world_args, bool peer_down_handling = true) {
   MissionSetup s;
   s.scenario = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/transition-4.yaml";
+  if (!peer_down_handling) {
+    const std::string copy = test::makeTempDir("skyswarm-unhandled") + "/transition-4-unhandled.yaml";
+    std::ofstream(copy) << test::slurp(s.scenario) << "planner: {peer_down_handling: false}\n";
+    s.scenario = copy;
+  }
   s.agent_binary = "swarm-agent";
   s.agents = 4;
   s.world_args = world_args;
@@ -59,28 +67,25 @@ double firstInMode(const std::string& csv, unsigned id, const std::string& mode)
   return -1.0;
 }
 
-// The first sim time at which agent `peer`'s log says `what` ("t=7.12 s: ... what ..."; < 0: never).
-double firstSaid(const test::MissionRun& run, int peer, const std::string& what) {
-  std::istringstream in(test::slurp(run.out_dir + "/agent" + std::to_string(peer) + ".log"));
-  std::string line;
-  static const std::regex stamp("t=([0-9.]+) s: ");
-  while (std::getline(in, line)) {
-    std::smatch m;
-    if (line.find(what) != std::string::npos && std::regex_search(line, m, stamp)) return std::stod(m[1]);
+// When the world first learnt, from agent `peer`'s swarm/status, that it counts `down` out (< 0: never).
+double noticedAt(const nlohmann::json& report, unsigned peer, unsigned down) {
+  for (const auto& e : report["events"]) {
+    if (e["kind"] == "peer_down_seen" && e["agent"] == peer && e["peer"] == down) return e["t"].get<double>();
   }
   return -1.0;
 }
 
 // Every other agent noticed that `down` was counted out within 1 s of its last command (its failsafe starts
-// failsafe_timeout after that).
+// failsafe_timeout after that), as its status samples told the world.
 void expectPeersNoticed(const test::MissionRun& run, unsigned down) {
   const double failsafe = firstInMode(run.ground_truth_csv, down, "failsafe");
   ASSERT_GT(failsafe, 0.0) << "vehicle " << down << " never went to failsafe";
   const double last_command = failsafe - kFailsafeTimeout;
-  for (int peer = 1; peer <= 4; ++peer) {
-    if (static_cast<unsigned>(peer) == down) continue;
-    const double noticed = firstSaid(run, peer, "agent " + std::to_string(down) + " is down");
-    EXPECT_GT(noticed, last_command) << "agent " << peer;
+  for (unsigned peer = 1; peer <= 4; ++peer) {
+    if (peer == down) continue;
+    const double noticed = noticedAt(run.report, peer, down);
+    EXPECT_GT(noticed, last_command) << "agent " << peer << " never noticed agent " << down << "\n"
+                                     << run.report["events"].dump(1);
     EXPECT_LE(noticed - last_command, 1.0) << "agent " << peer << " noticed agent " << down << " late";
   }
 }
@@ -96,19 +101,68 @@ void expectLanded(const test::MissionRun& run, unsigned id) {
   EXPECT_LT(last->z, 0.3) << "vehicle " << id << " did not land";
 }
 
-TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
-  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
-  ASSERT_TRUE(test::waitForSimTime(m, 6.5));  // agent 1 flies towards the middle, the others are on their way
-  m.agents[1]->signal(SIGKILL);
-  const test::MissionRun run = test::finishMission(m);
+// Agent 1, the highest priority, flies straight through the middle while the others wait for it there (at
+// t = 9.2 s it is 0.5 m short of it): killed or frozen then, its vehicle coasts on for the failsafe timeout,
+// then hovers 1 s and descends at 0.5 m/s, right where the others cross after it.
+enum class Fault { kKill, kFreeze };
+struct FaultCase {
+  Fault fault;
+  bool handling;
+};
+std::string faultName(const ::testing::TestParamInfo<FaultCase>& info) {
+  return info.param.fault == Fault::kKill ? "Killed" : "FrozenForTwoSeconds";
+}
+constexpr double kAtTheMiddle = 9.2;
+
+class DownAtTheCrossing : public ::testing::TestWithParam<FaultCase> {
+ protected:
+  test::MissionRun fly() {
+    test::RunningMission m = test::startMission(transition({"--clock", "realtime"}, GetParam().handling));
+    EXPECT_TRUE(test::waitForSimTime(m, kAtTheMiddle));
+    if (GetParam().fault == Fault::kKill) {
+      m.agents[1]->signal(SIGKILL);
+    } else {
+      m.agents[1]->signal(SIGSTOP);
+      std::this_thread::sleep_for(2s);
+      m.agents[1]->signal(SIGCONT);
+    }
+    return test::finishMission(m);
+  }
+};
+
+TEST_P(DownAtTheCrossing, ItsVehicleFailsSafeOnThePeersPathsAndEveryPeerNoticesAndKeepsClear) {
+  const test::MissionRun run = fly();
   EXPECT_EQ(run.report["agents"][0]["final_state"], "failsafe") << run.report.dump(1);
+  test::expectRealtimeHeld(run.report);  // the 2 s of a freeze were 2 s of sim time too
+  // Where it failed safe is where the others cross: within 1 m of the middle.
+  const double failsafe = firstInMode(run.ground_truth_csv, 1, "failsafe");
+  for (const test::GtRow& r : test::parseGroundTruth(run.ground_truth_csv)) {
+    if (r.id == 1 && r.t >= failsafe) {
+      EXPECT_LT(std::hypot(r.x, r.y), 1.0) << "vehicle 1 failed safe at t = " << r.t << " off the crossing";
+      break;
+    }
+  }
   test::expectSafeDespite(run.report, {1});
-  // The mission ends when the others are at their goals, and says that one vehicle left it.
-  EXPECT_EQ(run.report["end_reason"], "every vehicle still in the mission reached its goal; 1 left it");
-  EXPECT_EQ(run.report["success"], false);
   expectPeersNoticed(run, 1);
   expectLanded(run, 1);
+  if (GetParam().fault == Fault::kKill) {
+    // The mission ends when the others are at their goals, and says that one vehicle left it.
+    EXPECT_EQ(run.report["end_reason"], "every vehicle still in the mission reached its goal; 1 left it");
+    EXPECT_EQ(run.report["success"], false);
+  } else {
+    EXPECT_EQ(run.agent_exits[0], 0) << "the frozen agent lived on and exited with the mission";
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Faults, DownAtTheCrossing,
+                         ::testing::Values(FaultCase{Fault::kKill, true}, FaultCase{Fault::kFreeze, true}), faultName);
+// The controls: the same missions with planner.peer_down_handling false must go red. Disabled, as they fail by
+// design; run them by hand: test_faults --gtest_also_run_disabled_tests --gtest_filter='*WithoutTheHandling*'.
+// (Measured: no peer notices; they still kept 1.16-1.29 m from the failed vehicle, as their lidar maps it once
+// it has coasted out of the sphere carved around its last pose.)
+INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, DownAtTheCrossing,
+                         ::testing::Values(FaultCase{Fault::kKill, false}, FaultCase{Fault::kFreeze, false}),
+                         faultName);
 
 // The killed agent is started again 1 s later, as a supervisor would. Until its old process's lease expires
 // the world refuses the new one as a second process speaking for the id; then it takes the id over, the
@@ -116,17 +170,22 @@ TEST(Faults, AnAgentKilledMidFlightFailsSafeAndItsPeersKeepClear) {
 TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
   test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
   ASSERT_TRUE(test::waitForSimTime(m, 5.0));
+  const double before_kill = test::simTimeOf(m);
   m.agents[1]->signal(SIGKILL);
+  const double after_kill = test::simTimeOf(m);
   std::this_thread::sleep_for(1s);
   EXPECT_EQ(test::restartAgent(m, 1), 128 + SIGKILL);
   const test::MissionRun run = test::finishMission(m);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
+  test::expectRealtimeHeld(run.report);
   EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array({1})) << run.report.dump(1);
   EXPECT_EQ(run.report["lost_agents"], nlohmann::json::array()) << run.report.dump(1);
-  // The vehicle went through the failsafe, landed, and flew again from where it stood.
+  // The vehicle went through the failsafe (the failsafe timeout after its last command, which came at most a
+  // tick or two before the kill), landed, and flew again from where it stood.
   const double failsafe = firstInMode(run.ground_truth_csv, 1, "failsafe");
-  EXPECT_GT(failsafe, 5.0);
+  EXPECT_GE(failsafe, before_kill + kFailsafeTimeout - 0.03);
+  EXPECT_LE(failsafe, after_kill + kFailsafeTimeout + 0.03);
   double handed_back = -1.0;
   for (const auto& e : run.report["events"]) {
     if (e["kind"] == "handed_back" && e["agent"] == 1) handed_back = e["t"];
@@ -167,6 +226,7 @@ TEST_P(WorldRestart, TheWorldKilledMidMissionResumesAndTheMissionFinishes) {
   const test::MissionRun run = test::finishMission(m);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
+  if (std::string(GetParam()) == "realtime") test::expectRealtimeHeld(run.report);  // the resumed world's run
   EXPECT_EQ(run.report["lost_agents"], nlohmann::json::array()) << run.report.dump(1);
   double resumed = -1.0;
   for (const auto& e : run.report["events"]) {
@@ -196,21 +256,6 @@ TEST(Faults, ResumingWithoutALogIsBadInput) {
   EXPECT_NE(out.find(dir + "/ground_truth.csv: cannot read it"), std::string::npos) << out;
 }
 
-TEST(Faults, AnAgentFrozenForTwoSecondsFailsSafeAndItsPeersKeepClear) {
-  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
-  ASSERT_TRUE(test::waitForSimTime(m, 6.5));
-  m.agents[3]->signal(SIGSTOP);
-  std::this_thread::sleep_for(2s);
-  m.agents[3]->signal(SIGCONT);
-  const test::MissionRun run = test::finishMission(m);
-  EXPECT_EQ(run.report["agents"][2]["final_state"], "failsafe") << run.report.dump(1);
-  test::expectSafeDespite(run.report, {3});
-  expectPeersNoticed(run, 3);
-  expectLanded(run, 3);
-  EXPECT_EQ(run.agent_exits[2], 0) << "the frozen agent lived on and exited with the mission";
-  test::expectRealtimeHeld(run.report);  // the 2 s were 2 s of sim time too
-}
-
 TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {
   MissionSetup s = transition({});
   s.agent_args = {{"--inject-fault", "silent-trajectories@4"}};  // agent 1, the highest priority
@@ -218,8 +263,10 @@ TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
   int noticed = 0;
-  for (int peer = 2; peer <= 4; ++peer) noticed += firstSaid(run, peer, "agent 1's trajectory is") > 4.0 ? 1 : 0;
-  EXPECT_GE(noticed, 1) << "no peer found agent 1 off its last trajectory";
+  for (const auto& e : run.report["events"]) {
+    noticed += e["kind"] == "peer_off_trajectory_seen" && e["peer"] == 1 && e["t"].get<double>() > 4.0 ? 1 : 0;
+  }
+  EXPECT_GE(noticed, 1) << "no peer found agent 1 off its last trajectory\n" << run.report["events"].dump(1);
 }
 
 TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
@@ -253,6 +300,7 @@ TEST(Faults, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehic
   const test::MissionRun run = test::finishMission(m);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
+  test::expectRealtimeHeld(run.report);
   const std::string log = test::slurp(run.out_dir + "/agent1.log");
   // The order this test is about: a climb where the vehicle stands, then the wait for the vehicle.
   const auto climb = log.find("climbing to the start altitude where the vehicle stands");

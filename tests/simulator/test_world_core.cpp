@@ -143,6 +143,48 @@ TEST(WorldCore, ALockstepTickWaitsForTheStatusItsAnswerAnnouncedFromTheProcessTh
   EXPECT_TRUE(core.missing().none());
 }
 
+// An agent's status names the peers it counts out, and those off their trajectories: each newly named one is
+// an event (the evidence that the agent noticed), once; a list that names the agent itself or an unknown id,
+// or is out of order, is refused.
+TEST(WorldCore, APeerAnAgentNewlyCountsOutIsAnEventOnceAndAForgedListIsRefused) {
+  const Scenario sc = scenario(3);
+  WorldCore core(sc, {});
+  answerAll(core);
+  ASSERT_FALSE(core.step().end);
+  const auto announce = [&](std::uint32_t version, std::vector<std::uint32_t> down,
+                            std::vector<std::uint32_t> off = {}) {
+    Status st = status(2, version, false);
+    st.peers_down(std::move(down));
+    st.peers_off_trajectory(std::move(off));
+    core.status({st, process(2)});
+    for (const AgentSpec& a : sc.agents) {
+      core.command(from(answer(a.id, core.tick(), core.tick() + 1, 0.0, a.id == 2 ? version : 0)));
+    }
+    ASSERT_FALSE(core.step().end);
+  };
+  const auto seen = [&](const char* kind = "peer_down_seen") {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+    const nlohmann::json report = core.report({});
+    for (const nlohmann::json& e : report["events"]) {
+      if (e["kind"] == kind) out.emplace_back(e["agent"], e["peer"]);
+    }
+    return out;
+  };
+  announce(1, {2});  // itself
+  announce(2, {7});  // no such agent
+  announce(3, {3, 1});
+  EXPECT_TRUE(seen().empty());
+  announce(4, {1});
+  announce(5, {1, 3});
+  announce(6, {1, 3});
+  announce(7, {});
+  announce(8, {3});  // counted out again after it came back
+  EXPECT_EQ(seen(), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}, {2, 3}, {2, 3}}));
+  announce(9, {3}, {4});  // no such agent
+  announce(10, {3}, {1});
+  EXPECT_EQ(seen("peer_off_trajectory_seen"), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}}));
+}
+
 TEST(WorldCore, ANonFiniteCommandFromTheAgentIsAFaultButNotFromAWriterThatIsGone) {
   const Scenario sc = scenario(2);
   WorldCore core(sc, {});
