@@ -260,7 +260,9 @@ json statusSample() {
                  {"rejected_samples", integer()},
                  {"overflowed_samples", integer()},
                  {"refused_writes", integer()},
-                 {"replans", integer()}});
+                 {"replans", integer()},
+                 {"peers_down", array(integer(), 256)},
+                 {"peers_off_trajectory", array(integer(), 256)}});
 }
 json worldSample() {
   return sample({{"scenario", str()},

@@ -391,9 +391,18 @@ struct LinkFault {
   const char* name;
   double delay_ms, jitter_ms, loss;
   bool setpoints = false;  // the agents command setpoints, not rotor speeds (swarm-agent --command)
+  const char* scenario = "head-on-2";
+  int agents = 2;  // each on its own host
 };
 
-class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {};
+class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(geteuid(), 0u) << "network namespaces need root (CI runs as root); run the netns label as root";
+    net_ = std::make_unique<PrivateNetwork>(1 + std::max(3, GetParam().agents));
+    ASSERT_TRUE(net_->ok()) << "could not build the private network: " << net_->error();
+  }
+};
 
 TEST_P(HostsLink, RealtimeFlies) {
   const LinkFault f = GetParam();
@@ -403,7 +412,7 @@ TEST_P(HostsLink, RealtimeFlies) {
   std::printf("round trip host 1 -> world: %.1f ms (min of 20 pings)\n", rtt);
   EXPECT_GE(rtt, 2 * (f.delay_ms - f.jitter_ms) - 0.5);
   const HostsRun r =
-      fly(*net_, "head-on-2", 2, {"--clock", "realtime"}, {"--command", f.setpoints ? "setpoints" : "rotor-speeds"});
+      fly(*net_, f.scenario, f.agents, {"--clock", "realtime"}, {"--command", f.setpoints ? "setpoints" : "rotor-speeds"});
   const std::vector<PrivateNetwork::Shaped> shaped = net_->stopShaping();
   for (std::size_t h = 0; h < shaped.size(); ++h) {
     std::printf("host %zu: %lld packets delayed, %lld dropped\n", h, shaped[h].delayed, shaped[h].dropped);
@@ -425,12 +434,24 @@ std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.pa
 // With rotor speeds over the link the agent closes the vehicle's attitude loop over DDS (100 Hz), and the
 // loop-delay predictor holds it only while the delay is steady: 20 ms flies. With setpoints the controller
 // next to the vehicle (in the world) closes the loops and bridges a late or lost setpoint along its
-// derivatives: 100 ms each way and 10 % or 30 % loss fly.
+// derivatives: 100 ms each way and 10 % or 30 % loss fly, and so do eight vehicles in a circle with 10 % loss
+// and 50 ms each way.
 INSTANTIATE_TEST_SUITE_P(Links, HostsLink,
                          ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0},
                                            LinkFault{"SetpointsDelay100ms", 100, 10, 0.0, true},
                                            LinkFault{"SetpointsLoss10PercentDelay20ms", 20, 5, 0.10, true},
-                                           LinkFault{"SetpointsLoss30PercentDelay20ms", 20, 5, 0.30, true}),
+                                           LinkFault{"SetpointsLoss30PercentDelay20ms", 20, 5, 0.30, true},
+                                           LinkFault{"SetpointsCircle8Loss10PercentDelay50ms", 50, 5, 0.10, true,
+                                                     "circle-8", 8}),
+                         linkName);
+
+// The forest over the same link does not fly yet (measured once: agent 2 braked to a hover again and again for
+// want of a safe trajectory, hit a trunk at t = 52 s, and the mission timed out at 120 s with one of three at
+// its goal; the world held real time, 1.000x). Disabled until it does; run it with
+// --gtest_also_run_disabled_tests.
+INSTANTIATE_TEST_SUITE_P(DISABLED_ForestOverALossyLink, HostsLink,
+                         ::testing::Values(LinkFault{"SetpointsForest3Loss10PercentDelay50ms", 50, 5, 0.10, true,
+                                                     "forest-3", 3}),
                          linkName);
 
 // Rotor speeds over links that rotor speeds cannot fly: with 100 ms each way one vehicle crashed and the
