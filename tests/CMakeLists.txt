@@ -149,6 +149,10 @@ add_dependencies(test_docker swarm-world skyswarm_share)
 skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process faults
   REALTIME "Faults.AnAgentKilled*:Faults.AKilledAgent*:Faults.ARestartedAgent*:Faults.AnAgentFrozen*:*WorldRestart*/1")
 add_dependencies(test_faults swarm-world swarm-agent)
+# What the sanitizer build flies besides the unit tests (scripts/swarm sanitize): the DDS boundary, security,
+# forest-3 in-process and over DDS, and the fault set, with sanitized processes.
+add_custom_target(skyswarm_sanitized_missions)
+add_dependencies(skyswarm_sanitized_missions skyswarm_share test_dds test_agent_link test_security test_faults test_determinism)
 # The live view (view/): its scene and schemas without DDS; then whole missions watched by Foxglove's reference
 # client (Node) and by the page in headless Chromium (label view: needs node_modules from scripts/install-deps).
 skyswarm_test(test_scene_model SOURCES view/test_scene_model.cpp DEPS swarm_view_model LABELS unit)
