@@ -115,6 +115,10 @@ class AgentPlanner {
   void keepInternals(bool on) { front_end_.keepTrees(on); }
 
  private:
+  static std::vector<std::uint32_t> sorted(std::vector<std::uint32_t> ids) {
+    std::sort(ids.begin(), ids.end());
+    return ids;
+  }
   std::string frontEndTrigger(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers);
   void runFrontEnd(const PlanningInput& in, const std::vector<front_end::PeerPath>& peers,
                    const std::string& trigger, PlanningOutput& out);
@@ -157,11 +161,7 @@ class AgentPlanner {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> trajectories_seen_;
   double committed_at_ = -1e9;           // sim time of our newest trajectory [s]
   std::vector<std::uint32_t> uncertain_;  // peers whose trajectory no longer explains them
-  static std::vector<std::uint32_t> sorted(std::vector<std::uint32_t> ids) {
-    std::sort(ids.begin(), ids.end());
-    return ids;
-  }
-  std::vector<std::uint32_t> down_;  // peers the world counts out (crashed, lost, failsafe)
+  std::vector<std::uint32_t> down_;       // peers the world counts out (crashed, lost, failsafe)
 };
 
 }  // namespace swarm::planning

@@ -562,8 +562,8 @@ class ReplayRun {
       if constexpr (!std::is_same_v<S, Status>) put(dds::TopicTraits<S>::kTopic, sample);
       return true;  // a status is numbered as sent; CPU times are not compared
     };
-    put("swarm/control", samples_.answer(
-                             in, o, send, [] { return OwnSamples::Counters{}; }, fault));
+    const auto no_counters = [] { return OwnSamples::Counters{}; };
+    put("swarm/control", samples_.answer(in, o, send, no_counters, fault));
   }
 
   void compare() {
