@@ -7,9 +7,13 @@
 //                  waypoints than MAX_WAYPOINTS (a type that declares no bound), then a valid version 2
 //   inject         a participant that forges the swarm: every 5 ms an ended swarm/clock, agent 2's swarm/pose
 //                  and swarm/path (in its partition) and full-throttle swarm/control for agent 1; reads
-//                  swarm/clock and swarm/pose. Prints "READY", and at the end
-//                  "HEARD <participants> <endpoints> <samples> WROTE <rounds>": the other participants it
-//                  discovered, their readers and writers it discovered, and their samples it read
+//                  swarm/clock and swarm/pose. A writer its own participant refuses (DDS Security's access
+//                  control) is left out. Prints "READY", and at the end
+//                  "HEARD <participants> <endpoints> <samples> WROTE <rounds> WRITERS <writers>": the other
+//                  participants it discovered, their readers and writers it discovered, their samples it
+//                  read, and how many of its four writers it could create. A participant that skips the
+//                  project's own checks runs it with --qos-file: a profile that carries DDS Security
+//                  properties of the test's making
 // Each mode runs until SIGTERM or --seconds pass. Uses the localhost profile and the given domain.
 #include <CLI/CLI.hpp>
 
@@ -127,11 +131,23 @@ int main(int argc, char** argv) {
     swarm::dds::ReaderOptions queued;
     queued.queue_capacity = 1 << 16;
     swarm::dds::Reader<swarm::Clock> clock(participant, queued);
+    queued.partition = "agent-*";  // (what an agent may read under DDS Security)
     swarm::dds::Reader<swarm::Pose> poses(participant, queued);
-    swarm::dds::Writer<swarm::Clock> clock_w(participant);
-    swarm::dds::Writer<swarm::Pose> pose_w(participant, 2);
-    swarm::dds::Writer<swarm::Path> path_w(participant, 2);
-    swarm::dds::Writer<swarm::ControlCommand> command_w(participant, 1);
+    // Each writer its participant allows (null where refused).
+    auto allowed = [&](auto make) -> decltype(make()) {
+      try {
+        return make();
+      } catch (const swarm::dds::DdsError& e) {
+        std::cerr << "swarm_test_peer: refused: " << e.what() << std::endl;
+        return nullptr;
+      }
+    };
+    using swarm::dds::Writer;
+    auto clock_w = allowed([&] { return std::make_unique<Writer<swarm::Clock>>(participant); });
+    auto pose_w = allowed([&] { return std::make_unique<Writer<swarm::Pose>>(participant, 2); });
+    auto path_w = allowed([&] { return std::make_unique<Writer<swarm::Path>>(participant, 2); });
+    auto command_w = allowed([&] { return std::make_unique<Writer<swarm::ControlCommand>>(participant, 1); });
+    const int writers = (clock_w != nullptr) + (pose_w != nullptr) + (path_w != nullptr) + (command_w != nullptr);
     std::cout << "READY" << std::endl;
     unsigned long long rounds = 0;
     for (unsigned long long seq = 1ull << 40; running(); ++seq, ++rounds) {
@@ -139,21 +155,21 @@ int main(int argc, char** argv) {
       end.header().seq(seq);
       end.tick(seq);
       end.phase(swarm::PHASE_ENDED);
-      clock_w.write(end);
+      if (clock_w) clock_w->write(end);
       swarm::Pose pose;
       pose.agent_id(2);
       pose.header().seq(seq);
       pose.orientation().w(1.0);
-      pose_w.write(pose);
+      if (pose_w) pose_w->write(pose);
       swarm::Path path = makePath(static_cast<std::uint32_t>(seq), 2);
       path.agent_id(2);
-      path_w.write(path);
+      if (path_w) path_w->write(path);
       swarm::ControlCommand cmd;
       cmd.agent_id(1);
       cmd.header().seq(seq);
       cmd.rotor_speed({2000.0, 2000.0, 2000.0, 2000.0});
       cmd.armed(true);
-      command_w.write(cmd);
+      if (command_w) command_w->write(cmd);
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     const auto own = participant.raw()->guid().guidPrefix;
@@ -161,7 +177,7 @@ int main(int argc, char** argv) {
     for (const auto& r : clock.takeReceived()) theirs += r.writer != own;
     for (const auto& r : poses.takeReceived()) theirs += r.writer != own;
     std::cout << "HEARD " << discovery.participants << " " << discovery.endpoints << " " << theirs << " WROTE "
-              << rounds << std::endl;
+              << rounds << " WRITERS " << writers << std::endl;
   } else if (mode == "publish-paths") {
     std::vector<std::unique_ptr<swarm::dds::Writer<swarm::Path>>> writers;  // each agent's, in its partition
     for (std::uint32_t id = 1; id <= 3; ++id) {

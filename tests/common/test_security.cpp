@@ -4,15 +4,19 @@
 // exactly as the plain one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <string>
 #include <thread>
 
 #include <csignal>
 #include <cstdio>
+
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
@@ -88,30 +92,128 @@ bool eventually(Pred ready, std::chrono::seconds timeout) {
   return true;
 }
 
+// The first line of `process`'s output that starts with `start` (its participant's log lines come before);
+// nullopt when none within `timeout`.
+std::optional<std::string> lineStartingWith(ChildProcess& process, const std::string& start,
+                                            std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return std::nullopt;
+    const std::optional<std::string> line = process.readLine(left);
+    if (!line) return std::nullopt;
+    if (line->rfind(start, 0) == 0) return line;
+  }
+}
+
 // A participant without credentials in a process of its own (tests/common/dds_peer.cpp, inject: forged clocks,
-// poses, plans and commands every 5 ms, for `seconds`).
-std::unique_ptr<ChildProcess> startIntruder(int domain, double seconds) {
+// poses, plans and commands every 5 ms, for `seconds`). `qos_file`: a copy of the QoS file whose localhost
+// profile sets DDS Security's properties itself (a rogue's, below).
+std::unique_ptr<ChildProcess> startIntruder(int domain, double seconds, const std::string& qos_file = "") {
   ChildProcess::Options o;
   o.capture_stdout = true;
-  auto peer = std::make_unique<ChildProcess>(
-      std::vector<std::string>{test::binPath("swarm_test_peer"), "inject", "--domain", std::to_string(domain),
-                               "--qos-profile", "localhost", "--seconds", std::to_string(seconds)},
-      o);
-  EXPECT_EQ(peer->readLine(20s).value_or("nothing"), "READY");
+  std::vector<std::string> cmd = {test::binPath("swarm_test_peer"),
+                                  "inject",
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--qos-profile",
+                                  "localhost",
+                                  "--seconds",
+                                  std::to_string(seconds)};
+  if (!qos_file.empty()) cmd.insert(cmd.end(), {"--qos-file", qos_file});
+  auto peer = std::make_unique<ChildProcess>(cmd, o);
+  EXPECT_TRUE(lineStartingWith(*peer, "READY", 20s)) << "the intruder did not start";
   return peer;
 }
 
-// What the intruder heard of the others: "HEARD <participants> <endpoints> <samples> WROTE <rounds>".
+// What the intruder heard of the others:
+// "HEARD <participants> <endpoints> <samples> WROTE <rounds> WRITERS <writers>".
 struct Heard {
-  int participants = -1, endpoints = -1, samples = -1, rounds = -1;
+  int participants = -1, endpoints = -1, samples = -1, rounds = -1, writers = -1;
 };
 Heard finish(ChildProcess& intruder, std::chrono::seconds timeout) {
   Heard h;
-  const std::string line = intruder.readLine(timeout).value_or("");
-  std::sscanf(line.c_str(), "HEARD %d %d %d WROTE %d", &h.participants, &h.endpoints, &h.samples, &h.rounds);
+  const std::string line = lineStartingWith(intruder, "HEARD", timeout).value_or("");
+  std::sscanf(line.c_str(), "HEARD %d %d %d WROTE %d WRITERS %d", &h.participants, &h.endpoints, &h.samples, &h.rounds,
+              &h.writers);
   EXPECT_EQ(intruder.wait(10s), 0) << line;
   return h;
 }
+
+// A secure swarm in this process: the world writes clocks, agent 1 writes poses and reads clocks, agent 2
+// reads poses, an observer with the world's credentials reads commands and paths.
+struct SecureSwarm {
+  static dds::ReaderOptions queued(Wakeup* wakeup) {
+    dds::ReaderOptions o;
+    o.queue_capacity = 4096;
+    o.wakeup = wakeup;
+    return o;
+  }
+  explicit SecureSwarm(int domain)
+      : world(secureOptions(domain, dds::kWorldIdentity), "secure-world"),
+        clock_w(world),
+        agent1(secureOptions(domain, dds::agentIdentity(1)), "secure-agent-1"),
+        pose_w(agent1, 1),
+        clock_r(agent1, queued(&wakeup)),
+        agent2(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2"),
+        pose_r(agent2, queued(&wakeup)),
+        observer(secureOptions(domain, dds::kWorldIdentity), "secure-observer"),
+        commands(observer, queued(&wakeup)),
+        paths(observer, queued(&wakeup)) {}
+
+  bool matched() {
+    return eventually([&] { return pose_r.matchedWriters() >= 1 && clock_r.matchedWriters() >= 1; }, 30s);
+  }
+  // Clocks and poses every 20 ms for `duration`, noting the most endpoints its readers and writers matched.
+  void talk(std::chrono::seconds duration) {
+    const auto end = std::chrono::steady_clock::now() + duration;
+    for (unsigned long long seq = 1; std::chrono::steady_clock::now() < end; ++seq) {
+      Clock c;
+      c.header().seq(seq);
+      c.tick(seq);
+      clock_w.write(c);
+      pose_w.write(makePose(1, seq));
+      most = {std::max(most.pose_writers, pose_r.matchedWriters()),
+              std::max(most.clock_writers, clock_r.matchedWriters()),
+              std::max(most.command_writers, commands.matchedWriters()),
+              std::max(most.path_writers, paths.matchedWriters()),
+              std::max(most.clock_readers, clock_w.matchedReaders()),
+              std::max(most.pose_readers, pose_w.matchedReaders())};
+      std::this_thread::sleep_for(20ms);
+    }
+  }
+  // It heard itself, and only itself: no endpoint of anyone else's matched while it talked, no sample of
+  // theirs taken.
+  void expectHeardOnlyItself() {
+    EXPECT_EQ(most.pose_writers, 1);
+    EXPECT_EQ(most.clock_writers, 1);
+    EXPECT_EQ(most.command_writers, 0);
+    EXPECT_EQ(most.path_writers, 0);
+    EXPECT_EQ(most.clock_readers, 1);
+    EXPECT_EQ(most.pose_readers, 1);
+    for (const Clock& c : clock_r.take()) EXPECT_LT(c.header().seq(), kForged) << "a forged clock was accepted";
+    for (const Pose& p : pose_r.take()) EXPECT_LT(p.header().seq(), kForged) << "a forged pose was accepted";
+    EXPECT_EQ(commands.received(), 0u);
+    EXPECT_EQ(paths.received(), 0u);
+  }
+
+  struct Matched {
+    int pose_writers = 0, clock_writers = 0, command_writers = 0, path_writers = 0, clock_readers = 0, pose_readers = 0;
+  };
+  Matched most;
+  Wakeup wakeup;
+  dds::Participant world;
+  dds::Writer<Clock> clock_w;
+  dds::Participant agent1;
+  dds::Writer<Pose> pose_w;
+  dds::Reader<Clock> clock_r;
+  dds::Participant agent2;
+  dds::Reader<Pose> pose_r;
+  dds::Participant observer;
+  dds::Reader<ControlCommand> commands;
+  dds::Reader<Path> paths;
+};
 
 TEST(Security, AParticipantWithoutCredentialsDiscoversReadsAndInjectsNothing) {
   const int domain = test::claimDomain();
@@ -129,33 +231,10 @@ TEST(Security, AParticipantWithoutCredentialsDiscoversReadsAndInjectsNothing) {
     EXPECT_GT(heard.endpoints, 0);
     EXPECT_GT(heard.samples, 0);
   }
-  Wakeup wakeup;
-  dds::Participant world(secureOptions(domain, dds::kWorldIdentity), "secure-world");
-  dds::Writer<Clock> clock_w(world);
-  dds::Participant agent1(secureOptions(domain, dds::agentIdentity(1)), "secure-agent-1");
-  dds::Writer<Pose> pose_w(agent1, 1);
-  dds::ReaderOptions queued;
-  queued.queue_capacity = 4096;
-  queued.wakeup = &wakeup;
-  dds::Reader<Clock> clock_r(agent1, queued);
-  dds::Participant agent2(secureOptions(domain, dds::agentIdentity(2)), "secure-agent-2");
-  dds::Reader<Pose> pose_r(agent2, queued);
-  dds::Participant observer(secureOptions(domain, dds::kWorldIdentity), "secure-observer");  // reads commands
-  dds::Reader<ControlCommand> commands(observer, queued);
-  dds::Reader<Path> paths(observer, queued);
-
-  ASSERT_TRUE(eventually([&] { return pose_r.matchedWriters() >= 1 && clock_r.matchedWriters() >= 1; }, 30s))
-      << "the secure participants never matched";
+  SecureSwarm swarm(domain);
+  ASSERT_TRUE(swarm.matched()) << "the secure participants never matched";
   auto intruder = startIntruder(domain, 4.0);
-  const auto end = std::chrono::steady_clock::now() + 5s;
-  for (unsigned long long seq = 1; std::chrono::steady_clock::now() < end; ++seq) {
-    Clock c;
-    c.header().seq(seq);
-    c.tick(seq);
-    clock_w.write(c);
-    pose_w.write(makePose(1, seq));
-    std::this_thread::sleep_for(20ms);
-  }
+  swarm.talk(5s);
   const Heard heard = finish(*intruder, 10s);
   // The intruder ran, and found nobody and read nothing.
   EXPECT_GT(heard.rounds, 100);
@@ -163,14 +242,145 @@ TEST(Security, AParticipantWithoutCredentialsDiscoversReadsAndInjectsNothing) {
   // the authentication handshake needs them. Nothing after that: no topic, no endpoint, no sample.)
   EXPECT_EQ(heard.endpoints, 0) << "participants seen: " << heard.participants;
   EXPECT_EQ(heard.samples, 0);
-  // The swarm heard itself, and only itself.
-  EXPECT_EQ(pose_r.matchedWriters(), 1);
-  EXPECT_EQ(clock_r.matchedWriters(), 1);
-  EXPECT_EQ(commands.matchedWriters(), 0);
-  for (const Clock& c : clock_r.take()) EXPECT_LT(c.header().seq(), kForged) << "a forged clock was accepted";
-  for (const Pose& p : pose_r.take()) EXPECT_LT(p.header().seq(), kForged) << "a forged pose was accepted";
-  EXPECT_EQ(commands.received(), 0u);
-  EXPECT_EQ(paths.received(), 0u);
+  swarm.expectHeardOnlyItself();
+}
+
+// --- Participants that skip their own checks ---------------------------------------------------------------
+// A rogue sets DDS Security's properties in its QoS file itself: nothing of the project's (checkCredentials,
+// the permissions a process asks for) stands between its files and Fast DDS, and its own plugins accept what
+// it made. Whatever refuses it is the others'.
+
+// Another CA's swarm, with an agent 2 of its own (the same subject name as the swarm's agent 2).
+const std::string& foreignCerts() {
+  static const std::string dir = [] {
+    const std::string d = test::makeTempDir("certs-foreign") + "/other";
+    return makeCerts(d, {d, "2"});
+  }();
+  return dir;
+}
+
+struct Rogue {
+  std::string name;
+  dds::Credentials credentials;
+  bool access_control = true;  // false: no dds.sec.access.* property, so no access control plugin
+  int writers = 0;             // of inject's four writers, those its own access control lets it create
+};
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  ASSERT_TRUE(fs::file_size(path) == text.size()) << path;
+}
+
+// The QoS file with `rogue`'s security properties in its localhost profile, in `dir`.
+std::string rogueQosFile(const Rogue& rogue, const std::string& dir) {
+  eprosima::fastdds::dds::DomainParticipantQos qos;
+  dds::applySecurity(rogue.credentials, qos);
+  std::string properties;
+  for (const auto& p : qos.properties().properties()) {
+    if (p.name().rfind("dds.sec.", 0) != 0) continue;  // (the default QoS's own properties are in the profile)
+    if (!rogue.access_control && p.name().rfind("dds.sec.access.", 0) == 0) continue;
+    properties += "          <property><name>" + p.name() + "</name><value>" + p.value() + "</value></property>\n";
+  }
+  std::string xml = test::slurp(plainOptions(0).qos_file);
+  const std::string anchor = "<participant profile_name=\"localhost\">\n      <rtps>\n";
+  const auto at = xml.find(anchor);
+  EXPECT_NE(at, std::string::npos) << "no localhost profile in " << plainOptions(0).qos_file;
+  if (at == std::string::npos) return "";
+  xml.insert(at + anchor.size(),
+             "        <propertiesPolicy><properties>\n" + properties + "        </properties></propertiesPolicy>\n");
+  const std::string file = dir + "/" + rogue.name + ".xml";
+  writeFile(file, xml);
+  return file;
+}
+
+// Agent 2's permissions widened to publish in every agent's partition, signed by the permissions CA of the
+// make-certs directory `signer`.
+std::string widenedPermissions(const std::string& swarm, const std::string& signer, const std::string& dir) {
+  std::string xml = test::slurp(swarm + "/agent-2/permissions.xml");
+  const std::string own = "<partition>agent-2</partition>";
+  for (auto at = xml.find(own); at != std::string::npos; at = xml.find(own, at)) {
+    xml.replace(at, own.size(), "<partition>agent-*</partition>");
+  }
+  writeFile(dir + "/widened.xml", xml);
+  std::string output;
+  EXPECT_EQ(test::runCommand(
+                {"openssl", "smime", "-sign", "-text", "-in", dir + "/widened.xml", "-out", dir + "/widened.smime",
+                 "-signer", signer + "/permissions-ca.pem", "-inkey", signer + "/.ca/permissions-ca.key"},
+                &output, 60.0),
+            0)
+      << output;
+  return dir + "/widened.smime";
+}
+
+// Three rogues of the swarm in `swarm`, each with its QoS file in `qos_file`. With `repaired`, each has its
+// one fault put right: then the others do hear it (the control: what refuses a rogue is its fault).
+std::vector<Rogue> rogues(const std::string& swarm, bool repaired, std::vector<std::string>* qos_files) {
+  const std::string dir = test::makeTempDir(repaired ? "rogues-repaired" : "rogues");
+  const std::string& other = foreignCerts();
+  const dds::Credentials genuine = dds::credentialsIn(swarm, dds::agentIdentity(2));
+  // Agent 2's identity issued by another CA. It trusts both CAs, so that it accepts the others itself.
+  Rogue foreign{"foreign-ca", genuine, true, 2};
+  foreign.credentials.ca = dir + "/both-cas.pem";
+  writeFile(foreign.credentials.ca, test::slurp(other + "/ca.pem") + test::slurp(swarm + "/ca.pem"));
+  if (!repaired) {
+    foreign.credentials.certificate = other + "/agent-2/identity.pem";
+    foreign.credentials.key = other + "/agent-2/key.pem";
+  }
+  // Agent 2 with permissions to write in every agent's partition, signed by another CA's permissions CA,
+  // which it trusts (with a governance of that CA's signing).
+  const std::string& signer = repaired ? swarm : other;
+  Rogue widened{"permissions-of-another-ca", genuine, true, 3};
+  widened.credentials.permissions_ca = signer + "/permissions-ca.pem";
+  widened.credentials.governance = signer + "/governance.smime";
+  widened.credentials.permissions = widenedPermissions(swarm, signer, dir);
+  // Agent 2 with its own access control off: it writes commands into agent 1's partition, and clocks.
+  Rogue unchecked{"no-access-control", genuine, repaired, repaired ? 2 : 4};
+  std::vector<Rogue> all = {foreign, widened, unchecked};
+  for (const Rogue& r : all) qos_files->push_back(rogueQosFile(r, dir));
+  return all;
+}
+
+// Each rogue writes for `seconds`, the swarm talks meanwhile; what each heard, by name.
+std::vector<std::pair<Rogue, Heard>> runRogues(SecureSwarm& swarm, int domain, bool repaired) {
+  std::vector<std::string> qos_files;
+  const std::vector<Rogue> cast = rogues(swarmCerts(), repaired, &qos_files);
+  std::vector<std::unique_ptr<ChildProcess>> running;
+  for (const std::string& file : qos_files) running.push_back(startIntruder(domain, 6.0, file));
+  swarm.talk(7s);
+  std::vector<std::pair<Rogue, Heard>> heard;
+  for (std::size_t i = 0; i < cast.size(); ++i) heard.emplace_back(cast[i], finish(*running[i], 10s));
+  return heard;
+}
+
+// A participant that skips its own checks is refused by every other: none of its endpoints matched, none
+// of its samples taken, and it hears nothing (though its own plugins let it create its writers).
+TEST(Security, ParticipantsThatSkipTheirOwnChecksAreRefusedByEveryOther) {
+  const int domain = test::claimDomain();
+  SecureSwarm swarm(domain);
+  ASSERT_TRUE(swarm.matched()) << "the secure participants never matched";
+  for (const auto& [rogue, heard] : runRogues(swarm, domain, false)) {
+    SCOPED_TRACE(rogue.name);
+    EXPECT_EQ(heard.writers, rogue.writers);
+    EXPECT_GT(heard.rounds, 100);
+    EXPECT_EQ(heard.endpoints, 0) << "participants seen: " << heard.participants;
+    EXPECT_EQ(heard.samples, 0);
+  }
+  swarm.expectHeardOnlyItself();
+}
+
+// The control of the test above: the same rogues, each with its fault put right, are matched and hear.
+TEST(Security, TheSameRoguesWithTheirFaultPutRightAreHeard) {
+  const int domain = test::claimDomain();
+  SecureSwarm swarm(domain);
+  ASSERT_TRUE(swarm.matched()) << "the secure participants never matched";
+  for (const auto& [rogue, heard] : runRogues(swarm, domain, true)) {
+    SCOPED_TRACE(rogue.name);
+    EXPECT_EQ(heard.writers, rogue.writers);
+    EXPECT_GT(heard.endpoints, 0);
+    EXPECT_GT(heard.samples, 0);
+  }
+  EXPECT_EQ(swarm.most.pose_writers, 1 + 3) << "agent 1's and each rogue's, in agent 2's partition";
+  EXPECT_EQ(swarm.most.command_writers, 1) << "the rogue without access control's, in agent 1's partition";
 }
 
 TEST(Security, AgentTwosCredentialsCannotPublishAsAgentThree) {
@@ -345,9 +555,9 @@ TEST(Security, MakeCertsRefusesBadArgumentsAndNeverOverwrites) {
 }
 
 // A secure mission (credentials made by the launcher) with an intruder injecting clocks, poses, plans and
-// commands all along: it succeeds, nothing of the intruder's arrives anywhere, and the flight is the plain
-// mission's, bit for bit (lockstep does not depend on the transport). The spy reads it with its credentials
-// only.
+// commands all along, and the three rogues beside it once its credentials exist: it succeeds, nothing of
+// theirs arrives anywhere, and the flight is the plain mission's, bit for bit (lockstep does not depend on the
+// transport). The spy reads it with its credentials only.
 TEST(Security, ASecureMissionFliesAsThePlainOneAndHearsNoIntruder) {
   const test::Launch plain = test::runLaunch(kScenario, {"--no-plot"});
   ASSERT_EQ(plain.exit, 0) << plain.output;
@@ -369,11 +579,21 @@ TEST(Security, ASecureMissionFliesAsThePlainOneAndHearsNoIntruder) {
     cmd.insert(cmd.end(), verb.begin(), verb.end());
     return test::runCommand(cmd, out, 120.0);
   };
+  std::vector<std::string> rogue_files;
+  const std::vector<Rogue> cast = rogues(certs, false, &rogue_files);
+  std::vector<std::unique_ptr<ChildProcess>> running;
+  for (const std::string& file : rogue_files) running.push_back(startIntruder(domain, 300.0, file));
   const int spy_exit = spy({"--secure", certs}, {"echo", "swarm/pose", "--agent", "2", "--count", "3", "--timeout", "60"},
                            &spied);
   launch.join();
   intruder->signal(SIGTERM);
   const Heard heard = finish(*intruder, 20s);
+  for (std::size_t i = 0; i < cast.size(); ++i) {
+    running[i]->signal(SIGTERM);
+    const Heard by_rogue = finish(*running[i], 20s);
+    EXPECT_EQ(by_rogue.endpoints, 0) << cast[i].name;
+    EXPECT_EQ(by_rogue.samples, 0) << cast[i].name;
+  }
   EXPECT_EQ(spy_exit, 0) << spied;
   EXPECT_NE(spied.find("agent_id: 2"), std::string::npos) << spied;
   ASSERT_EQ(secure.exit, 0) << secure.output;
