@@ -173,6 +173,7 @@ Prepared prepare(LaunchOptions& o) {
   fs::create_directories(p.out_dir + "/logs", ec);
   if (ec) throw Exit(2, "--out " + p.out_dir + ": cannot create it: " + ec.message());
   fs::remove(p.out_dir + "/report.json", ec);
+  fs::remove(p.out_dir + "/start_failure.json", ec);
   // The processes append to their logs: a previous run's lines in the same folder would read as this run's.
   for (const auto& entry : fs::directory_iterator(p.out_dir + "/logs", ec)) {
     if (entry.path().extension() == ".log") fs::remove(entry.path(), ec);
@@ -428,7 +429,14 @@ int finish(const LaunchOptions& o, const Prepared& p, const Outcome& outcome) {
   }
   std::ifstream in(p.out_dir + "/report.json");
   if (!in) {
-    spdlog::error("the world wrote no report (exit status {}); see {}/logs/world.log", outcome.exit_code, p.out_dir);
+    std::string why;
+    try {
+      std::ifstream failure(p.out_dir + "/start_failure.json");
+      if (failure) why = nlohmann::json::parse(failure).value("reason", "") + " (" + p.out_dir + "/start_failure.json); ";
+    } catch (const std::exception&) {
+    }
+    spdlog::error("the world wrote no report (exit status {}): {}see {}/logs/world.log", outcome.exit_code, why,
+                  p.out_dir);
     return outcome.exit_code == 0 ? 1 : outcome.exit_code;
   }
   nlohmann::json report;

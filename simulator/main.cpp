@@ -81,6 +81,7 @@ int world(const WorldArgs& a) {
     options.out_dir = a.out_dir.empty() ? "out/" + scenario.name : a.out_dir;
     options.timeout_s = a.timeout;
     options.resume = a.resume;
+    options.scenario_file = scenario_file;
     swarm::terminateWithLauncher();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

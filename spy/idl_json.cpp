@@ -281,6 +281,7 @@ json toJson(const Status& s) {
   j["rejected_samples"] = s.rejected_samples();
   j["overflowed_samples"] = s.overflowed_samples();
   j["refused_writes"] = s.refused_writes();
+  j["reconnects"] = s.reconnects();
   j["replans"] = s.replans();
   j["peers_down"] = s.peers_down();
   j["peers_off_trajectory"] = s.peers_off_trajectory();

@@ -101,7 +101,8 @@ skyswarm_test(test_latency_predictor SOURCES agent/test_latency_predictor.cpp DE
 skyswarm_test(test_mission_fsm SOURCES agent/test_mission_fsm.cpp DEPS swarm_mission LABELS unit)
 skyswarm_test(test_mapping SOURCES agent/test_mapping.cpp DEPS swarm_mapping swarm_sim LABELS unit)
 skyswarm_test(test_front_end SOURCES agent/test_front_end.cpp DEPS swarm_front_end LABELS unit)
-skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_dds swarm_common LABELS process
+skyswarm_test(test_launch_process SOURCES agent/test_launch_process.cpp DEPS swarm_dds swarm_common swarm_mapping
+  LABELS process
   REALTIME "Launch.RealtimeModeFliesTheReferences")
 add_dependencies(test_launch_process swarm-launch swarm-world swarm-agent)
 add_subdirectory(interop)

@@ -260,6 +260,7 @@ json statusSample() {
                  {"rejected_samples", integer()},
                  {"overflowed_samples", integer()},
                  {"refused_writes", integer()},
+                 {"reconnects", integer()},
                  {"replans", integer()},
                  {"peers_down", array(integer(), 256)},
                  {"peers_off_trajectory", array(integer(), 256)}});

@@ -358,7 +358,7 @@ void AgentLink::watchLink() {
 void AgentLink::answer(const TickInput& tick, const TickOutput& o) {
   const auto counters = [this] {
     countDropped();
-    return OwnSamples::Counters{rejected_, overflowed_, refused_};
+    return OwnSamples::Counters{rejected_, overflowed_, refused_, reconnects_};
   };
   bool fault = false;
   const ControlCommand c = samples_.answer(tick, o, [this](const auto& sample) { return send(sample); }, counters, fault);

@@ -72,6 +72,7 @@ Status OwnSamples::status(double stamp, const StatusReport& r, const Counters& c
   s.rejected_samples(static_cast<std::uint32_t>(counters.rejected));
   s.overflowed_samples(static_cast<std::uint32_t>(counters.overflowed));
   s.refused_writes(static_cast<std::uint32_t>(counters.refused));
+  s.reconnects(static_cast<std::uint32_t>(counters.reconnects));
   s.replans(static_cast<std::uint32_t>(r.replans));
   s.peers_down(r.peers_down);
   s.peers_off_trajectory(r.peers_off_trajectory);

@@ -30,7 +30,7 @@ class OwnSamples {
   Priority priority(double stamp, const planning::PriorityMessage& message);
   Trajectory trajectory(double stamp, const planning::SharedTrajectory& trajectory);
   struct Counters {
-    std::uint64_t rejected = 0, overflowed = 0, refused = 0;
+    std::uint64_t rejected = 0, overflowed = 0, refused = 0, reconnects = 0;
   };
   Status status(double stamp, const StatusReport& report, const Counters& counters);
   void withdraw(const Pose&) { pose_seq_ = previous_pose_seq_; }

@@ -54,6 +54,7 @@ nlohmann::json worldJson(const Scenario& sc, const MissionRecorder& recorder) {
 
 MissionFiles::MissionFiles(const std::string& out_dir, const ResumePoint* resume) : dir_(out_dir) {
   std::filesystem::create_directories(out_dir);
+  std::filesystem::remove(startFailurePath(out_dir));  // a previous run's, not this one's
   const std::string gt_path = groundTruthPath(out_dir);
   // A tick the killed world did not finish is cut off before the log goes on.
   if (resume != nullptr) std::filesystem::resize_file(gt_path, resume->log.complete_bytes);

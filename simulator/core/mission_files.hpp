@@ -3,7 +3,8 @@
 //   world.json         the world as flown (the forest generated, the shortest paths), for plots and tools
 //   ground_truth.csv   every vehicle at every tick (ground_truth_log.hpp), flushed each tick
 //   events.jsonl       the report's events, one per line as they happen (a resumed world reads both back)
-// report.json is written at the end (writeJson).
+// report.json is written at the end (writeJson); start_failure.json instead when the mission never started
+// (which agents did not join, and how far discovery got with each).
 
 #include <cstdio>
 #include <string>
@@ -29,6 +30,7 @@ class MissionFiles : public WorldObserver {
   const std::string& dir() const { return dir_; }
   static std::string groundTruthPath(const std::string& out_dir) { return out_dir + "/ground_truth.csv"; }
   static std::string eventsPath(const std::string& out_dir) { return out_dir + "/events.jsonl"; }
+  static std::string startFailurePath(const std::string& out_dir) { return out_dir + "/start_failure.json"; }
 
  private:
   std::string dir_;

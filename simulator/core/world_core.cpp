@@ -42,6 +42,34 @@ std::string peersProblem(const char* field, const std::vector<std::uint32_t>& id
   return "";
 }
 
+// The report's name of an agent's state; nullptr for a value the IDL does not define.
+const char* agentStateName(AgentState s) {
+  switch (s) {
+    case AGENT_STARTING:
+      return "starting";
+    case AGENT_TAKING_OFF:
+      return "taking_off";
+    case AGENT_FLYING:
+      return "flying";
+    case AGENT_GOAL_REACHED:
+      return "goal_reached";
+    case AGENT_LANDING:
+      return "landing";
+    case AGENT_LANDED:
+      return "landed";
+    case AGENT_EMERGENCY:
+      return "emergency";
+    case AGENT_FAILED:
+      return "failed";
+  }
+  return nullptr;
+}
+
+// Whether a status's detail is printable ASCII (as every agent writes it), so that it can go into JSON as it is.
+bool printable(const std::string& text) {
+  return std::all_of(text.begin(), text.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+}
+
 const char* kindName(ContactEpisode::Kind k) {
   switch (k) {
     case ContactEpisode::Kind::kVehicle:
@@ -239,14 +267,27 @@ void WorldCore::applyStatuses() {
       }
       std::string why = peersProblem("peers_down", st.peers_down(), st.agent_id(), sc_);
       if (why.empty()) why = peersProblem("peers_off_trajectory", st.peers_off_trajectory(), st.agent_id(), sc_);
+      if (why.empty() && agentStateName(st.state()) == nullptr) {
+        why = "state " + std::to_string(static_cast<int>(st.state())) + " is not an AgentState";
+      }
+      if (why.empty() && !printable(st.detail().to_string())) why = "detail is not printable ASCII";
       if (!why.empty()) {
         spdlog::warn("swarm/status of agent {}: {}; ignored", st.agent_id(), why);
         continue;
       }
       peersSeen(slot, st);
+      if (st.state() != slot.state) {  // (not every change of detail: a planner's reasons change often)
+        slot.state = st.state();
+        event({{"t", sim_.time()},
+               {"kind", "agent_state"},
+               {"agent", st.agent_id()},
+               {"state", agentStateName(st.state())},
+               {"detail", st.detail().to_string()}});
+      }
       slot.status_seen = st.version();
       recorder_.planning(st.agent_id(), planning);
-      recorder_.agentDrops(st.agent_id(), {st.rejected_samples(), st.overflowed_samples(), st.refused_writes()});
+      recorder_.agentDrops(st.agent_id(),
+                           {st.rejected_samples(), st.overflowed_samples(), st.refused_writes(), st.reconnects()});
       slot.done = st.goal_reached() && (st.state() == AGENT_GOAL_REACHED || st.state() == AGENT_LANDED);
     }
     pending = std::move(waiting);

@@ -177,6 +177,7 @@ class WorldCore {
     std::vector<PendingStatus> pending_status;  // received, not yet covered by an accepted command
     bool done = false;                          // its status says goal reached
     std::vector<std::uint32_t> peers_down, peers_off;  // what its last applied status names
+    std::optional<AgentState> state;                   // and the state it gives (an agent_state event when it changes)
     std::uint64_t owner = 0;                    // CommandIn::owners of the id's last command
     std::optional<ProcessId> speaker;           // the process that speaks for the id
     bool rejoining = false;  // a new process took the id over; its vehicle is handed back once landed

@@ -133,6 +133,8 @@ class WorldNode {
     MissionRecorder::Context ctx;
     ctx.clock = clockName();
     ctx.secure = participant_.options().secure();
+    ctx.scenario_file = options_.scenario_file;
+    ctx.qos_file = participant_.options().qos_file;
     ctx.sim_time_s = core_.time();
     ctx.wall_time_s = seconds(WallClock::now() - wall_start);
     ctx.run_wall_time_s = seconds(run_end - run_start);
@@ -186,25 +188,40 @@ class WorldNode {
   }
 
   // Why the mission could not start: how far discovery got with each agent that did not join, to tell a
-  // process that never came from one that is not matched.
+  // process that never came from one that is not matched. Logged, and written to start_failure.json.
   void reportNotJoined() {
     const std::vector<std::uint32_t> missing = core_.notJoined();
     std::string ids;
     for (std::uint32_t id : missing) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
-    spdlog::error("agents {} did not join within {} s (world.start_timeout_s)", ids, sc_.world.start_timeout_s);
+    const std::string why = "agents " + ids + " did not join within " + fmt::format("{}", sc_.world.start_timeout_s) +
+                            " s (world.start_timeout_s)";
+    spdlog::error("{}", why);
+    nlohmann::json record = {{"scenario", sc_.name}, {"reason", why}, {"not_joined", nlohmann::json::array()}};
     for (std::uint32_t id : missing) {
       const std::size_t i = static_cast<std::size_t>(core_.indexOf(id));
       const int readers = own_[i]->ground_truth.matchedReaders();
+      const int scan_readers = own_[i]->lidar.matchedReaders();
       const std::uint64_t last_seq = commands_seen_[id];
       spdlog::error("agent {}: its ground truth has {} reader(s) matched, its scans {}; commands from it: {}{}", id,
-                    readers, own_[i]->lidar.matchedReaders(),
+                    readers, scan_readers,
                     last_seq == 0 ? std::string("none") : "up to seq " + std::to_string(last_seq),
                     readers > 0 && last_seq == 0
                         ? " (it is there: an agent answers once it hears every peer, its log says whom it waits for)"
                         : "");
+      record["not_joined"].push_back({{"agent", id},
+                                      {"ground_truth_readers", readers},
+                                      {"scan_readers", scan_readers},
+                                      {"last_command_seq", last_seq}});
     }
     spdlog::error("the command reader has {} writer(s) matched, the status reader {}", command_r_.matchedWriters(),
                   status_r_.matchedWriters());
+    record["command_writers"] = command_r_.matchedWriters();
+    record["status_writers"] = status_r_.matchedWriters();
+    try {
+      writeJson(MissionFiles::startFailurePath(options_.out_dir), record);
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+    }
   }
 
   // Lockstep: wait until every agent still flying answered the current tick, and the world holds the status

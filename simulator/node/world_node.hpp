@@ -20,6 +20,7 @@ struct WorldOptions {
   // Continue the mission a killed world left in out_dir (its ground_truth.csv and events.jsonl) instead of
   // starting one: vehicles where the log ends, agents joining at that tick.
   bool resume = false;
+  std::string scenario_file;  // where the scenario came from (for the report)
 };
 
 // Exit status 2 is kept for bad input (main.cpp): a mission whose agents never joined failed (1).

@@ -150,6 +150,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
       a["agent_rejected_samples"] = it->second.rejected;
       a["agent_overflowed_samples"] = it->second.overflowed;
       a["agent_refused_writes"] = it->second.refused_writes;
+      a["agent_reconnects"] = it->second.reconnects;
     }
     if (auto it = planning_.find(k.id); it != planning_.end()) {
       a["planning"] = {{"mapping_ms", timingJson(it->second.mapping)},
@@ -184,6 +185,7 @@ nlohmann::json MissionRecorder::report(const Context& c) const {
   j["end_reason"] = c.end_reason;
   j["timed_out"] = c.timed_out;
   j["seed"] = scenario_.seed;
+  j["inputs"] = {{"scenario_file", c.scenario_file}, {"qos_file", c.qos_file}};
   j["lost_agents"] = c.lost_agents;
   j["restarted_agents"] = c.restarted_agents;
   j["rejected_commands"] = {{"total", rejectedTotal()}, {"unknown_agent", rejected_unknown_},

@@ -50,9 +50,9 @@ class MissionRecorder {
   void planning(std::uint32_t agent_id, const AgentPlanning& cumulative);   // the agent's latest totals
   // What the agent says it dropped, by reason (its own counts, reported for diagnosis): received samples that
   // failed validation or came from a second process, samples pushed out of a full reader queue, and its
-  // writes the middleware refused.
+  // writes the middleware refused; and how often it started a new DDS participant (agents only).
   struct Drops {
-    std::uint64_t rejected = 0, overflowed = 0, refused_writes = 0;
+    std::uint64_t rejected = 0, overflowed = 0, refused_writes = 0, reconnects = 0;
   };
   void agentDrops(std::uint32_t agent_id, const Drops& drops);
   // The world's own: commands and status samples pushed out of its full reader queues, and its refused writes.
@@ -86,6 +86,7 @@ class MissionRecorder {
     std::string end_reason;     // why the mission ended
     std::vector<std::uint32_t> lost_agents;
     std::vector<std::uint32_t> restarted_agents;  // a new process took over their id
+    std::string scenario_file, qos_file;          // the files the world read (absolute paths)
   };
   bool success() const;
   nlohmann::json report(const Context& context) const;

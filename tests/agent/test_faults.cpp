@@ -52,6 +52,34 @@ MissionSetup transition(const std::vector<std::string>& world_args, bool peer_do
   return s;
 }
 
+// The states agent `id`'s statuses gave the world, in order: the report's agent_state events.
+struct StateChange {
+  double t;
+  std::string state, detail;
+};
+std::vector<StateChange> statesOf(const nlohmann::json& report, unsigned id) {
+  std::vector<StateChange> out;
+  for (const auto& e : report["events"]) {
+    if (e["kind"] == "agent_state" && e["agent"] == id) out.push_back({e["t"], e["state"], e["detail"]});
+  }
+  return out;
+}
+std::string describe(const std::vector<StateChange>& changes) {
+  std::string out;
+  for (const StateChange& c : changes) out += "  t=" + std::to_string(c.t) + " " + c.state + ": " + c.detail + "\n";
+  return out;
+}
+// The index of the first change to `state` at or after `from` (with this detail, when given); -1: none.
+int firstChange(const std::vector<StateChange>& changes, const std::string& state, double from = -1.0,
+                const std::string& detail = "") {
+  for (std::size_t i = 0; i < changes.size(); ++i) {
+    if (changes[i].t >= from && changes[i].state == state && (detail.empty() || changes[i].detail == detail)) {
+      return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
 // The first sim time at which vehicle `id` is in `mode` in ground_truth.csv (< 0: never).
 double firstInMode(const std::string& csv, unsigned id, const std::string& mode) {
   std::istringstream in(csv);
@@ -191,9 +219,14 @@ TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
     if (e["kind"] == "handed_back" && e["agent"] == 1) handed_back = e["t"];
   }
   ASSERT_GT(handed_back, failsafe) << run.report.dump(1);
-  const std::string log = test::slurp(run.out_dir + "/agent1.log");
-  EXPECT_NE(log.find("this one continues after them"), std::string::npos) << log;
-  EXPECT_NE(log.find("climbing to the start altitude where the vehicle stands"), std::string::npos) << log;
+  // Its statuses (which the world applies only from the process that speaks for the id): after the hand-back
+  // a climb where the vehicle stood, then flight, and never a failure.
+  const std::vector<StateChange> states = statesOf(run.report, 1);
+  const int climb =
+      firstChange(states, "taking_off", handed_back, "climbing to the start altitude where the vehicle stands");
+  EXPECT_GE(climb, 0) << describe(states);
+  EXPECT_GT(firstChange(states, "flying", handed_back), climb) << describe(states);
+  EXPECT_LT(firstChange(states, "failed"), 0) << describe(states);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
   EXPECT_EQ(run.agent_exits[0], 0);
 }
@@ -236,11 +269,12 @@ TEST_P(WorldRestart, TheWorldKilledMidMissionResumesAndTheMissionFinishes) {
   // The report covers the whole mission: the time to the goals counts from the start.
   for (const auto& a : run.report["agents"]) EXPECT_GT(a["time_to_goal_s"].get<double>(), resumed) << a.dump(1);
   EXPECT_LT(largestStep(run.ground_truth_csv), 0.05) << "a vehicle jumped at the resume";
-  EXPECT_NE(run.world_log.find("resuming mission"), std::string::npos);
-  for (int id = 1; id <= 4; ++id) {
-    EXPECT_EQ(run.agent_exits[static_cast<std::size_t>(id - 1)], 0) << "agent " << id;
-    const std::string log = test::slurp(run.out_dir + "/agent" + std::to_string(id) + ".log");
-    EXPECT_NE(log.find("no clock from the world"), std::string::npos) << "agent " << id << "\n" << log;
+  for (unsigned id = 1; id <= 4; ++id) {
+    EXPECT_EQ(run.agent_exits[id - 1], 0) << "agent " << id;
+    // The agents waited for the world instead of giving up: none failed. (In realtime some brake to a hover
+    // for about a second after the resume, "no safe trajectory": safe, if not smooth.)
+    const std::vector<StateChange> states = statesOf(run.report, id);
+    EXPECT_LT(firstChange(states, "failed"), 0) << "agent " << id << "\n" << describe(states);
   }
 }
 
@@ -301,14 +335,18 @@ TEST(Faults, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehic
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
   test::expectRealtimeHeld(run.report);
-  const std::string log = test::slurp(run.out_dir + "/agent1.log");
-  // The order this test is about: a climb where the vehicle stands, then the wait for the vehicle.
-  const auto climb = log.find("climbing to the start altitude where the vehicle stands");
-  const auto wait = log.find("waiting for the world to hand the vehicle back");
-  ASSERT_NE(climb, std::string::npos) << log;
-  ASSERT_NE(wait, std::string::npos) << log;
-  EXPECT_LT(climb, wait) << log;
-  EXPECT_EQ(log.find("failed (the vehicle crashed"), std::string::npos) << log;
+  // The order this test is about, from agent 1's statuses: a climb where the vehicle stands, then the wait for
+  // the vehicle (back to starting), then flight again; never a failure.
+  const std::vector<StateChange> states = statesOf(run.report, 1);
+  const int climb = firstChange(states, "taking_off", 0.0, "climbing to the start altitude where the vehicle stands");
+  ASSERT_GE(climb, 0) << describe(states);
+  const int wait =
+      firstChange(states, "starting", states[static_cast<std::size_t>(climb)].t,
+                  "waiting for the world to hand the vehicle back (its failsafe holds it until it has landed)");
+  EXPECT_GT(wait, climb) << describe(states);
+  EXPECT_GT(firstChange(states, "flying", wait >= 0 ? states[static_cast<std::size_t>(wait)].t : 1e9), wait)
+      << describe(states);
+  EXPECT_LT(firstChange(states, "failed"), 0) << describe(states);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
 }
 

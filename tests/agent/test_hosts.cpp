@@ -345,12 +345,10 @@ TEST_F(Hosts, TwoAgentsThatCannotHearEachOtherYetHoldTheStartUntilTheyDo) {
     EXPECT_TRUE(net_->cut(1, 2, false)) << "could not mend the link";
   });
   ASSERT_NO_FATAL_FAILURE(expectSafeSuccess(r));
-  for (int k = 1; k <= 2; ++k) {
-    EXPECT_NE(r.agent_logs[k - 1].find("joins the mission once it hears agent " + std::to_string(3 - k)),
-              std::string::npos)
-        << "agent " << k << " did not say whom it waited for\n"
-        << r.agent_logs[k - 1];
-  }
+  // The world's first running tick waited for the link to be mended (10 s after every process started): the
+  // report's wall time before the run.
+  const double waited = r.report["wall_time_s"].get<double>() - r.report["run_wall_time_s"].get<double>();
+  EXPECT_GE(waited, 9.0) << r.report.dump(1);
 }
 
 // DDS Security across hosts (credentials from scripts/make-certs, the same folder on every host): with

@@ -1,7 +1,7 @@
 // cmake --install: the binaries, the QoS file, the plot script and the shipped scenarios land in an FHS layout
 // and are found relative to the installed binary. The prefix is moved after installing, so nothing may point
-// into the build or the source tree: the installed launcher flies a shipped scenario by name, the world says
-// which QoS file it loaded, and the plot is drawn.
+// into the build or the source tree: the installed launcher flies a shipped scenario by name, the report names
+// the QoS and scenario files the world read, and the plot is drawn.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -45,10 +45,8 @@ TEST(Install, TheInstalledTreeIsRelocatableAndFliesAShippedScenario) {
   ASSERT_EQ(launch.wait(std::chrono::seconds(300)), 0) << slurp(tmp / "launch.log");
   const nlohmann::json report = nlohmann::json::parse(slurp(out / "report.json"));
   EXPECT_TRUE(report.value("success", false));
-  const std::string world_log = slurp(out / "logs/world.log");
-  EXPECT_NE(world_log.find((tmp / "b/share/skyswarm/qos/skyswarm_qos.xml").string()), std::string::npos) << world_log;
-  EXPECT_NE(world_log.find((tmp / "b/share/skyswarm/scenarios/head-on-2.yaml").string()), std::string::npos)
-      << world_log;
+  EXPECT_EQ(report["inputs"].value("qos_file", ""), (tmp / "b/share/skyswarm/qos/skyswarm_qos.xml").string());
+  EXPECT_EQ(report["inputs"].value("scenario_file", ""), (tmp / "b/share/skyswarm/scenarios/head-on-2.yaml").string());
   EXPECT_TRUE(fs::exists(out / "trajectories.png")) << slurp(out / "logs/plot.log");
   fs::remove_all(tmp);
 }

@@ -18,6 +18,8 @@
 #include <sstream>
 #include <thread>
 
+#include <octomap/OcTree.h>
+
 #include "common/core/process.hpp"
 #include "common/dds/reader.hpp"
 #include "common/dds/writer.hpp"
@@ -29,6 +31,15 @@
 
 namespace swarm {
 namespace {
+
+// The occupied leaves of the OctoMap an agent left (a .bt file); 0 when it cannot be read.
+std::size_t occupiedLeaves(const std::string& path) {
+  octomap::OcTree tree(0.1);
+  if (!tree.readBinary(path)) return 0;
+  std::size_t n = 0;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) n += tree.isNodeOccupied(*it) ? 1 : 0;
+  return n;
+}
 
 using namespace std::chrono_literals;
 
@@ -76,11 +87,7 @@ TEST(Launch, ReferenceMissionSucceedsAndTheReportMatchesTheFixture) {
   for (const nlohmann::json& a : r["agents"]) {
     EXPECT_GT(a["planning"]["mapping_ms"]["count"].get<int>(), 50) << a.dump();  // 10 Hz over > 5 s
   }
-  std::ifstream log3(l.out + "/logs/agent-3.log");
-  const std::string text3((std::istreambuf_iterator<char>(log3)), std::istreambuf_iterator<char>());
-  const auto at = text3.find("OctoMap ");
-  ASSERT_NE(at, std::string::npos) << text3;
-  EXPECT_GT(std::stoi(text3.substr(at + 8)), 100) << "the wall beside agent 3 is not in its map";
+  EXPECT_GT(occupiedLeaves(l.out + "/map3d-agent-3.bt"), 100u) << "the wall beside agent 3 is not in its map";
   for (const auto& a : r["agents"]) {
     const AgentSpec& spec = *sc.findAgent(a["id"].get<std::uint32_t>());
     const UniformBSpline ref = loadReferenceFile(refs + "/agent-" + std::to_string(spec.id) + ".json");

@@ -667,11 +667,10 @@ TEST(Security, AnAgentFrozenLongerThanItsLeaseBeforeTheStartReconnects) {
   const test::MissionRun run = test::finishMission(m);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
-  const std::string agent3 = test::slurp(m.out_dir + "/agent3.log");
-  EXPECT_NE(run.world_log.find("dropped: nothing from it within its lease"), std::string::npos) << run.world_log;
-  // It held the waiting tick back: for agent 2, which is not there, or first for agent 1, not matched yet.
-  EXPECT_NE(agent3.find("joins the mission once it hears agent"), std::string::npos) << agent3;
-  EXPECT_NE(agent3.find("starting a new one"), std::string::npos) << agent3;
+  // What agent 3's statuses say: it started a new participant (once: the old one was dropped).
+  EXPECT_EQ(run.report["agents"][2].value("agent_reconnects", -1), 1) << run.report["agents"][2].dump(1);
+  EXPECT_EQ(run.report["agents"][0].value("agent_reconnects", -1), 0);
+  EXPECT_EQ(run.report["agents"][1].value("agent_reconnects", -1), 0);
   EXPECT_EQ(run.report["restarted_agents"], nlohmann::json::array()) << run.report.dump(1);
   for (int exit : run.agent_exits) EXPECT_EQ(exit, 0);
 }

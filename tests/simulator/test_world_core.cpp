@@ -185,6 +185,42 @@ TEST(WorldCore, APeerAnAgentNewlyCountsOutIsAnEventOnceAndAForgedListIsRefused) 
   EXPECT_EQ(seen("peer_off_trajectory_seen"), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}}));
 }
 
+// Each change of an agent's state in its statuses is an agent_state event, with the status's reason; a status
+// with a state the IDL does not define, or a detail that is not printable text, is ignored whole.
+TEST(WorldCore, AnAgentsStateChangesAreEventsAndAForgedStateOrDetailIsRefused) {
+  const Scenario sc = scenario(2);
+  WorldCore core(sc, {});
+  answerAll(core);
+  ASSERT_FALSE(core.step().end);
+  const auto say = [&](std::uint32_t version, AgentState state, const std::string& detail) {
+    Status st = status(2, version, false);
+    st.state(state);
+    st.detail(detail);
+    core.status({st, process(2)});
+    for (const AgentSpec& a : sc.agents) {
+      core.command(from(answer(a.id, core.tick(), core.tick() + 1, 0.0, a.id == 2 ? version : 0)));
+    }
+    ASSERT_FALSE(core.step().end);
+  };
+  const auto states = [&] {
+    std::vector<std::pair<std::string, std::string>> out;
+    const nlohmann::json report = core.report({});
+    for (const nlohmann::json& e : report["events"]) {
+      if (e["kind"] == "agent_state" && e["agent"] == 2) out.emplace_back(e["state"], e["detail"]);
+    }
+    return out;
+  };
+  say(1, AGENT_TAKING_OFF, "climbing");
+  say(2, AGENT_TAKING_OFF, "still climbing");  // the same state: no event
+  say(3, static_cast<AgentState>(42), "forged");
+  say(4, AGENT_FLYING,
+      "bad\x01"
+      "byte");
+  say(5, AGENT_FLYING, "following the trajectory");
+  EXPECT_EQ(states(), (std::vector<std::pair<std::string, std::string>>{{"taking_off", "climbing"},
+                                                                        {"flying", "following the trajectory"}}));
+}
+
 TEST(WorldCore, ANonFiniteCommandFromTheAgentIsAFaultButNotFromAWriterThatIsGone) {
   const Scenario sc = scenario(2);
   WorldCore core(sc, {});

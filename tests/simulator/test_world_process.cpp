@@ -187,7 +187,6 @@ TEST(WorldProcess, NonFiniteCommandIsAFaultAndTheVehicleFailsSafe) {
   EXPECT_EQ(
       r["rejected_commands"]["by_reason"].value("non-finite rotor speed (a fault: the vehicle went to failsafe)", 0),
       1);
-  EXPECT_NE(run.world_log.find("agent 2 commanded a non-finite rotor speed"), std::string::npos) << run.world_log;
   // It hovered where it was at 3 s, then came down there under the world's autopilot.
   const auto rows = test::parseGroundTruth(run.ground_truth_csv);
   const test::GtRow* at_fault = nullptr;
@@ -248,8 +247,9 @@ TEST(WorldProcess, ARealtimeWorldThatFellBehindSlipsInsteadOfRacing) {
   EXPECT_LT(run.report["realtime_factor"].get<double>(), 2.0 * 0.97) << run.report.dump(1);
 }
 
-// An agent that never comes: the world gives up after start_timeout_s and says how far discovery got. The agents
-// that are there do not answer either: each joins only once it hears every peer.
+// An agent that never comes: the world gives up after start_timeout_s and says how far discovery got (its log,
+// and start_failure.json instead of a report). The agents that are there do not answer either: each joins only
+// once it hears every peer.
 TEST(WorldProcess, AnAgentThatNeverJoinsIsNamedWithWhatDiscoveryMatched) {
   MissionSetup setup = threeAgents();
   setup.scenario = scenarioWithWorldKeys("  start_timeout_s: 3.0\n");
@@ -258,16 +258,18 @@ TEST(WorldProcess, AnAgentThatNeverJoinsIsNamedWithWhatDiscoveryMatched) {
   const MissionRun run = test::runMission(setup);
   EXPECT_NE(run.world_exit, 0) << run.world_log;
   EXPECT_TRUE(run.report.is_null());
-  EXPECT_NE(run.world_log.find("agents 1, 2, 3 did not join within 3 s"), std::string::npos) << run.world_log;
-  EXPECT_NE(run.world_log.find("agent 1: its ground truth has 1 reader(s) matched, its scans 1; commands from it: "
-                               "none (it is there: an agent answers once it hears every peer"),
-            std::string::npos)
-      << run.world_log;
-  EXPECT_NE(
-      run.world_log.find("agent 3: its ground truth has 0 reader(s) matched, its scans 0; commands from it: none"),
-      std::string::npos)
-      << run.world_log;
-  EXPECT_NE(run.world_log.find("the command reader has 2 writer(s) matched"), std::string::npos) << run.world_log;
+  // The start-failure record: agents 1 and 2 are there (their readers matched) but sent nothing, agent 3
+  // never came; two command writers matched.
+  const nlohmann::json failure = nlohmann::json::parse(test::slurp(run.out_dir + "/start_failure.json"));
+  EXPECT_EQ(failure["reason"], "agents 1, 2, 3 did not join within 3 s (world.start_timeout_s)") << failure.dump(1);
+  ASSERT_EQ(failure["not_joined"].size(), 3u) << failure.dump(1);
+  for (const nlohmann::json& a : failure["not_joined"]) {
+    const int there = a["agent"] == 3 ? 0 : 1;
+    EXPECT_EQ(a["ground_truth_readers"], there) << a.dump();
+    EXPECT_EQ(a["scan_readers"], there) << a.dump();
+    EXPECT_EQ(a["last_command_seq"], 0) << a.dump();
+  }
+  EXPECT_EQ(failure["command_writers"], 2) << failure.dump(1);
 }
 
 TEST(WorldProcess, MalformedScenarioExitsTwoBeforeAnythingStarts) {
