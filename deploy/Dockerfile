@@ -8,7 +8,8 @@ ARG BASE=debian:bookworm
 # Build stage: the toolchain and -dev packages (scripts/install-deps --build), a build without the tests at -O2
 # (the optimisation the test suite runs at), installed stripped to /opt/skyswarm (bin/ and share/skyswarm/, which
 # the binaries find relative to themselves).
-# It also lists the Debian packages that hold the shared libraries the binaries load, for the runtime stage.
+# It also lists the Debian packages that hold the shared libraries the binaries load, for the runtime stage
+# (deploy/runtime-packages; CI, which has no engine, checks that list in a root of deploy/make-runtime-root).
 FROM ${BASE} AS build
 COPY scripts/install-deps /src/scripts/install-deps
 RUN /src/scripts/install-deps --build && rm -rf /var/lib/apt/lists/*
@@ -17,8 +18,7 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAG
       -DSKYSWARM_BUILD_TESTS=OFF \
  && cmake --build /build -j "$(nproc)" \
  && cmake --install /build --prefix /opt/skyswarm --strip \
- && ldd /opt/skyswarm/bin/* | awk '$2 == "=>" && $3 ~ /^\// { print $3 }' | sort -u \
-    | xargs -r realpath | xargs -r dpkg -S | cut -d: -f1 | sort -u > /opt/skyswarm/share/skyswarm/runtime-packages \
+ && /src/deploy/runtime-packages /opt/skyswarm > /opt/skyswarm/share/skyswarm/runtime-packages \
  && echo "runtime packages:" $(cat /opt/skyswarm/share/skyswarm/runtime-packages)
 
 # Runtime stage: only the packages of those libraries (and iproute2, to look at a container's interfaces).

@@ -146,6 +146,16 @@ add_dependencies(test_compose swarm-world skyswarm_share)
 skyswarm_test(test_docker SOURCES deploy/test_docker.cpp DEPS swarm_common nlohmann_json::nlohmann_json
   LABELS docker TIMEOUT 3000)
 add_dependencies(test_docker swarm-world skyswarm_share)
+# The runtime stage's package list where no engine runs (label runtime-root: root, Debian's archive): the root
+# is made (a few minutes, kept in build/runtime-root) beside other tests, then head-on-2 flies in it under the
+# mission lock.
+skyswarm_executable(test_runtime_root SOURCES deploy/test_runtime_root.cpp
+  DEPS swarm_common nlohmann_json::nlohmann_json swarm_test_support GTest::gtest_main)
+target_compile_definitions(test_runtime_root PRIVATE SKYSWARM_BUILD_DIR="${CMAKE_BINARY_DIR}")
+skyswarm_discover(test_runtime_root "RuntimeRoot.ItsRootIsMade*" "runtime-root" 1800 FIXTURES_SETUP runtime_root)
+skyswarm_discover(test_runtime_root "RuntimeRoot.HeadOn2*" "runtime-root" 600
+  FIXTURES_REQUIRED runtime_root RESOURCE_LOCK mission)
+add_dependencies(test_runtime_root swarm-world swarm-agent swarm-launch swarm-spy swarm-view skyswarm_share)
 # Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
 skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process faults
   REALTIME "Faults.AnAgentKilled*:Faults.AKilledAgent*:Faults.ARestartedAgent*:Faults.AnAgentFrozen*:*WorldRestart*/1")
