@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/dds/convert.hpp"
 #include "common/math/bspline.hpp"
 
 namespace swarm::view {
@@ -79,26 +80,10 @@ const char* vehicleStateName(VehicleState s) {
   return "unknown";
 }
 
-const char* agentStateName(AgentState s) {
-  switch (s) {
-    case AGENT_STARTING:
-      return "starting";
-    case AGENT_TAKING_OFF:
-      return "taking_off";
-    case AGENT_FLYING:
-      return "flying";
-    case AGENT_GOAL_REACHED:
-      return "goal_reached";
-    case AGENT_LANDING:
-      return "landing";
-    case AGENT_LANDED:
-      return "landed";
-    case AGENT_EMERGENCY:
-      return "emergency";
-    case AGENT_FAILED:
-      return "failed";
-  }
-  return "unknown";
+// The state's name, "unknown" for a value the IDL does not name.
+const char* stateName(AgentState s) {
+  const char* name = dds::agentStateName(s);
+  return name != nullptr ? name : "unknown";
 }
 
 std::string base64(const std::uint8_t* data, std::size_t n) {
@@ -296,9 +281,11 @@ bool SceneModel::status(const Status& s) {
   }
   const std::string detail = s.detail().c_str();
   if (v->agent_state != s.state()) {
-    log(s.state() == AGENT_FAILED ? 4 : s.state() == AGENT_EMERGENCY ? 3 : 2, "agent " + std::to_string(v->id),
-        "agent " + std::to_string(v->id) + ": " + agentStateName(s.state()) +
-            (detail.empty() ? "" : " (" + detail + ")"));
+    log(s.state() == AGENT_FAILED      ? 4
+        : s.state() == AGENT_EMERGENCY ? 3
+                                       : 2,
+        "agent " + std::to_string(v->id),
+        "agent " + std::to_string(v->id) + ": " + stateName(s.state()) + (detail.empty() ? "" : " (" + detail + ")"));
   }
   v->agent_state = s.state();
   v->at_goal = s.goal_reached();
@@ -478,7 +465,7 @@ json SceneModel::summary() const {
   json agents = json::array();
   for (const Vehicle& v : vehicles_) {
     agents.push_back({{"id", v.id},
-                      {"state", v.agent_state ? agentStateName(*v.agent_state) : "unknown"},
+                      {"state", v.agent_state ? stateName(*v.agent_state) : "unknown"},
                       {"vehicle", vehicleStateName(v.state)},
                       {"at_goal", v.at_goal},
                       {"distance_to_goal", v.distance_to_goal},

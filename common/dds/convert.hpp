@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "common/types/vehicle_mode.hpp"
+#include "idl/agent.h"
 #include "idl/common.h"
 #include "idl/world.h"
 
@@ -59,6 +60,30 @@ inline std::optional<VehicleMode> vehicleModeOf(VehicleState s) {
     case VEHICLE_LOST: return VehicleMode::kLost;
   }
   return std::nullopt;
+}
+
+// An agent's state (swarm/status's) by the report's and the view's name ("starting", "taking_off", "flying",
+// "goal_reached", "landing", "landed", "emergency", "failed"); nullptr for a value the IDL does not name.
+inline const char* agentStateName(AgentState s) {
+  switch (s) {
+    case AGENT_STARTING:
+      return "starting";
+    case AGENT_TAKING_OFF:
+      return "taking_off";
+    case AGENT_FLYING:
+      return "flying";
+    case AGENT_GOAL_REACHED:
+      return "goal_reached";
+    case AGENT_LANDING:
+      return "landing";
+    case AGENT_LANDED:
+      return "landed";
+    case AGENT_EMERGENCY:
+      return "emergency";
+    case AGENT_FAILED:
+      return "failed";
+  }
+  return nullptr;
 }
 
 }  // namespace swarm::dds

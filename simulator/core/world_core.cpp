@@ -42,29 +42,6 @@ std::string peersProblem(const char* field, const std::vector<std::uint32_t>& id
   return "";
 }
 
-// The report's name of an agent's state; nullptr for a value the IDL does not define.
-const char* agentStateName(AgentState s) {
-  switch (s) {
-    case AGENT_STARTING:
-      return "starting";
-    case AGENT_TAKING_OFF:
-      return "taking_off";
-    case AGENT_FLYING:
-      return "flying";
-    case AGENT_GOAL_REACHED:
-      return "goal_reached";
-    case AGENT_LANDING:
-      return "landing";
-    case AGENT_LANDED:
-      return "landed";
-    case AGENT_EMERGENCY:
-      return "emergency";
-    case AGENT_FAILED:
-      return "failed";
-  }
-  return nullptr;
-}
-
 // Whether a status's detail is printable ASCII (as every agent writes it), so that it can go into JSON as it is.
 bool printable(const std::string& text) {
   return std::all_of(text.begin(), text.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
@@ -267,7 +244,7 @@ void WorldCore::applyStatuses() {
       }
       std::string why = peersProblem("peers_down", st.peers_down(), st.agent_id(), sc_);
       if (why.empty()) why = peersProblem("peers_off_trajectory", st.peers_off_trajectory(), st.agent_id(), sc_);
-      if (why.empty() && agentStateName(st.state()) == nullptr) {
+      if (why.empty() && dds::agentStateName(st.state()) == nullptr) {
         why = "state " + std::to_string(static_cast<int>(st.state())) + " is not an AgentState";
       }
       if (why.empty() && !printable(st.detail().to_string())) why = "detail is not printable ASCII";
@@ -281,7 +258,7 @@ void WorldCore::applyStatuses() {
         event({{"t", sim_.time()},
                {"kind", "agent_state"},
                {"agent", st.agent_id()},
-               {"state", agentStateName(st.state())},
+               {"state", dds::agentStateName(st.state())},
                {"detail", st.detail().to_string()}});
       }
       slot.status_seen = st.version();
