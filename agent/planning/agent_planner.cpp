@@ -69,7 +69,7 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
     t.extra_keep_out = back_end::peerKeepOut(o, p.position_sigma, silent);
     const double age = in.time - p.trajectory.stamp;
     bool uncertain = false;
-    if (has_trajectory && p.stamp >= 0 && age > o.trajectory_timeout) {
+    if (params_.off_trajectory_handling && has_trajectory && p.stamp >= 0 && age > o.trajectory_timeout) {
       const UniformBSpline& s = p.trajectory.spline;
       const double off = (s.evaluate(std::clamp(p.stamp, s.startTime(), s.endTime())) - p.position).norm();
       uncertain = off > kTrajectoryTolerance + p.position_sigma;

@@ -35,6 +35,8 @@ struct PlannerParams {
   bool peer_down_handling = true;       // test-only: false ignores the clock's word that a peer is counted out,
                                         // so the agent goes on trusting its last trajectory and carving it out of
                                         // the map (the control of the fault tests, which must then fail)
+  bool off_trajectory_handling = true;  // test-only: false never takes a live peer for off its last trajectory
+                                        // (the control of the silent-trajectory test)
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
@@ -59,6 +61,7 @@ struct PlannerParams {
     v.number("localization_noise_m", s.localization_noise, "m", 0.0, 1.0);
     v.number("pose_rate_hz", s.pose_rate_hz, "Hz", 1.0, 1000.0);
     v.flag("peer_down_handling", s.peer_down_handling);
+    v.flag("off_trajectory_handling", s.off_trajectory_handling);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);

@@ -36,13 +36,14 @@ using test::MissionSetup;
 
 constexpr double kFailsafeTimeout = 0.5;  // world.failsafe_timeout_s (the default, transition-4 keeps it)
 
-// transition-4, with the peers' handling of a counted-out peer on or (the control) off.
-MissionSetup transition(const std::vector<std::string>& world_args, bool peer_down_handling = true) {
+// transition-4; `unhandled`: a test-only planner flag that turns a fault's handling off (the control), e.g.
+// "peer_down_handling".
+MissionSetup transition(const std::vector<std::string>& world_args, const std::string& unhandled = "") {
   MissionSetup s;
   s.scenario = std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/transition-4.yaml";
-  if (!peer_down_handling) {
+  if (!unhandled.empty()) {
     const std::string copy = test::makeTempDir("skyswarm-unhandled") + "/transition-4-unhandled.yaml";
-    std::ofstream(copy) << test::slurp(s.scenario) << "planner: {peer_down_handling: false}\n";
+    std::ofstream(copy) << test::slurp(s.scenario) << "planner: {" << unhandled << ": false}\n";
     s.scenario = copy;
   }
   s.agent_binary = "swarm-agent";
@@ -145,7 +146,8 @@ constexpr double kAtTheMiddle = 9.2;
 class DownAtTheCrossing : public ::testing::TestWithParam<FaultCase> {
  protected:
   test::MissionRun fly() {
-    test::RunningMission m = test::startMission(transition({"--clock", "realtime"}, GetParam().handling));
+    test::RunningMission m =
+        test::startMission(transition({"--clock", "realtime"}, GetParam().handling ? "" : "peer_down_handling"));
     EXPECT_TRUE(test::waitForSimTime(m, kAtTheMiddle));
     if (GetParam().fault == Fault::kKill) {
       m.agents[1]->signal(SIGKILL);
@@ -290,18 +292,37 @@ TEST(Faults, ResumingWithoutALogIsBadInput) {
   EXPECT_NE(out.find(dir + "/ground_truth.csv: cannot read it"), std::string::npos) << out;
 }
 
-TEST(Faults, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsKeptClearOf) {
-  MissionSetup s = transition({});
-  s.agent_args = {{"--inject-fault", "silent-trajectories@4"}};  // agent 1, the highest priority
+// Agent 1, the highest priority (the others plan around its trajectories), stops sharing them at 4 s and
+// flies on. Its last trajectory ends by 4 s + the horizon (7 segments of 0.5 s); past its end the vehicle
+// leaves it, and a peer takes it for off its trajectory once that is 1.5 s old and the pose 0.5 m off it.
+// Every peer (all are within reach at the crossing) must notice within 1 s of that end, and the mission
+// stays safe. Lockstep: the same times on any host.
+constexpr double kSilentFrom = 4.0, kHorizon = 7 * 0.5;
+class SilentTrajectories : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SilentTrajectories, APeerWhoseTrajectoriesStopWhileItsPosesGoOnIsNoticedByEveryPeerAndKeptClearOf) {
+  MissionSetup s = transition({}, GetParam() ? "" : "off_trajectory_handling");
+  s.agent_args = {{"--inject-fault", "silent-trajectories@" + std::to_string(kSilentFrom)}};
   const test::MissionRun run = test::runMission(s);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
-  int noticed = 0;
+  std::map<unsigned, double> noticed;  // each peer's first notice
   for (const auto& e : run.report["events"]) {
-    noticed += e["kind"] == "peer_off_trajectory_seen" && e["peer"] == 1 && e["t"].get<double>() > 4.0 ? 1 : 0;
+    if (e["kind"] == "peer_off_trajectory_seen" && e["peer"] == 1 && e["t"].get<double>() > kSilentFrom) {
+      noticed.emplace(e["agent"].get<unsigned>(), e["t"].get<double>());
+    }
   }
-  EXPECT_GE(noticed, 1) << "no peer found agent 1 off its last trajectory\n" << run.report["events"].dump(1);
+  for (unsigned peer = 2; peer <= 4; ++peer) {
+    ASSERT_EQ(noticed.count(peer), 1u) << "agent " << peer << " never found agent 1 off its last trajectory\n"
+                                       << run.report["events"].dump(1);
+    EXPECT_LE(noticed[peer], kSilentFrom + kHorizon + 1.0) << "agent " << peer;
+    std::printf("agent %u noticed at t = %.2f s\n", peer, noticed[peer]);
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Faults, SilentTrajectories, ::testing::Values(true));
+// The control, with planner.off_trajectory_handling false: run by hand, as for DownAtTheCrossing.
+INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, SilentTrajectories, ::testing::Values(false));
 
 TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
   std::string out;
