@@ -231,7 +231,7 @@ MissionOutput AgentCore::command(const TickInput& in, const OwnState& est, Missi
   }
   // Realtime over a network: the command of this tick takes effect `lead` ticks late (0 in lockstep).
   // With setpoints the vehicle's own controller closes the loop and extrapolates the setpoint to its now.
-  const int lead = in.lockstep || mi.on_ground || setpoints_
+  const int lead = in.lockstep || mi.on_ground || setpoints_ || !scenario_.planner.latency_prediction
                        ? 0
                        : control::LatencyPredictor::steps(in.own.stamp, in.own.command_stamp, in.dt);
   mi.reference_lead = lead * in.dt;

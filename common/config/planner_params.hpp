@@ -37,6 +37,8 @@ struct PlannerParams {
                                         // the map (the control of the fault tests, which must then fail)
   bool off_trajectory_handling = true;  // test-only: false never takes a live peer for off its last trajectory
                                         // (the control of the silent-trajectory test)
+  bool latency_prediction = true;       // test-only: false closes the rotor-speed loop on the state as it came,
+                                        // however late (the control of the link-delay tests)
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
@@ -62,6 +64,7 @@ struct PlannerParams {
     v.number("pose_rate_hz", s.pose_rate_hz, "Hz", 1.0, 1000.0);
     v.flag("peer_down_handling", s.peer_down_handling);
     v.flag("off_trajectory_handling", s.off_trajectory_handling);
+    v.flag("latency_prediction", s.latency_prediction);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);

@@ -14,7 +14,8 @@
   Endpoint profiles are named after their topic ("swarm/path"), one data_writer and one data_reader each, so
   the code picks QoS by topic name and never sets QoS fields by hand. What lockstep depends on (clock, ground
   truth, scans, commands, paths, trajectories, priorities) is RELIABLE: a lost sample would stall or fork the
-  run. Ground truth and lidar are KEEP_LAST 1 per key, so a reliable writer never blocks on a slow reader.
+  run. Ground truth is KEEP_LAST 1 per key and lidar KEEP_LAST 4, so a reliable writer never blocks on a slow
+  reader.
   Pose, path and trajectory keep the last 4 per key: in lockstep an agent uses exactly the version the clock
   lists, and a peer one tick ahead has already written the next one; a deeper history keeps the listed sample
   deliverable (repaired, if need be) until it has arrived.
@@ -216,9 +217,13 @@
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>
 
-    <!-- swarm/lidar: ~100 kB per scan (fragmented over UDP, whole over SHM); readers filter to their own key. -->
+    <!-- swarm/lidar: ~100 kB per scan (fragmented over UDP, whole over SHM); readers filter to their own key.
+         The last 4 per key: over a lossy link nearly every scan loses one of its ~80 packets, and its repair
+         (a heartbeat, then a round trip) outlasts the 0.1 s to the next scan. With 1 kept, the writer had
+         dropped each scan before it could repair it: at 10 % loss and 50 ms each way an agent got 4 scans in
+         120 s and flew the forest blind. -->
     <data_writer profile_name="swarm/lidar">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -227,7 +232,7 @@
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="swarm/lidar">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos><resourceLimitsQos><max_samples>256</max_samples><max_instances>256</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

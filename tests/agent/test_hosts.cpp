@@ -3,9 +3,10 @@
 // process runs on the `network` profile bound to its namespace's one interface, and a whole mission flies:
 // with multicast discovery, through a discovery server (the world's --serve-discovery), and in realtime mode
 // with a delay of 20 +- 5 ms on every packet every host sends, and with setpoint commands under 100 ms each way
-// or 10 % / 30 % loss (netem's job, done in user space through NFQUEUE by swarm_link_shaper, because this
-// kernel has no netem). Each time: the report (success, no
-// collision, min separation >= d_uav), every socket of every process on its namespace's address (or a
+// or 10 % / 30 % loss, and circle-8 and forest-3 over 10 % loss and 50 ms each way (netem's job, done in user
+// space through NFQUEUE by swarm_link_shaper, because this kernel has no netem), each link with a control run
+// that turns its handling off. Each time: the report (success, no collision, min separation >= d_uav, every
+// agent mapped with most of its scans), every socket of every process on its namespace's address (or a
 // multicast listener), and each agent host received about its own scans only.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -304,6 +305,13 @@ void expectSafeSuccess(const HostsRun& r) {
               num("sim_time_s"), num("wall_time_s"), num("run_wall_time_s"), num("realtime_factor"),
               num("sim_time_slipped_s"), num("min_separation_m"), num("spl"));
   test::expectSafeSuccess(r.report);
+  // Each agent mapped with most of its scans (10 Hz of sim time): a link that loses them flies blind.
+  for (const auto& a : r.report["agents"]) {
+    const double scans =
+        a.value("planning", nlohmann::json::object()).value("mapping_ms", nlohmann::json::object()).value("count", 0.0);
+    std::printf("agent %u integrated %.0f scans\n", a["id"].get<unsigned>(), scans);
+    EXPECT_GE(scans, 0.5 * 10.0 * num("sim_time_s")) << "agent " << a["id"] << " mapped with few of its scans";
+  }
   EXPECT_TRUE(r.stray_sockets.empty()) << ::testing::PrintToString(r.stray_sockets);
 }
 
@@ -391,7 +399,62 @@ struct LinkFault {
   bool setpoints = false;  // the agents command setpoints, not rotor speeds (swarm-agent --command)
   const char* scenario = "head-on-2";
   int agents = 2;  // each on its own host
+  // The control: this link's handling turned off, so that the same assertions must fail. "section.flag" sets
+  // a test-only scenario flag to false; the others fly with an edited copy of the QoS file:
+  // "lidar_history_1" keeps 1 scan per key on swarm/lidar instead of 4, "realtime_readers_reliable" makes the
+  // best-effort realtime readers of the clock and the commands reliable.
+  const char* unhandled = "";
 };
+
+// The scenario and extra process flags a link test flies with: its own, or its control's (in `dir`).
+struct Flown {
+  std::string scenario;
+  std::vector<std::string> extra;
+};
+Flown withoutTheHandling(const LinkFault& f, const std::string& dir) {
+  const std::string unhandled = f.unhandled;
+  if (unhandled.empty()) return {f.scenario, {}};
+  // QoS edits: in the data_reader or data_writer profile named `profile`, `from` becomes `to`.
+  struct Edit {
+    const char *kind, *profile, *from, *to;
+  };
+  std::vector<Edit> edits;
+  if (unhandled == "lidar_history_1") {
+    for (const char* kind : {"data_writer", "data_reader"}) {
+      edits.push_back({kind, "swarm/lidar", "<depth>4</depth>", "<depth>1</depth>"});
+      edits.push_back({kind, "swarm/lidar", "<max_samples_per_instance>4</", "<max_samples_per_instance>1</"});
+    }
+  } else if (unhandled == "realtime_readers_reliable") {
+    for (const char* profile : {"swarm/clock/realtime", "swarm/control/realtime"}) {
+      edits.push_back({"data_reader", profile, "<kind>BEST_EFFORT</kind>", "<kind>RELIABLE</kind>"});
+    }
+  }
+  if (!edits.empty()) {
+    std::string xml = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/deploy/qos/skyswarm_qos.xml");
+    for (const Edit& e : edits) {
+      const auto at = xml.find(std::string("<") + e.kind + " profile_name=\"" + e.profile + "\">");
+      const auto from = at == std::string::npos ? at : xml.find(e.from, at);
+      EXPECT_LT(from, xml.find(std::string("</") + e.kind + ">", at)) << e.profile << ": no " << e.from;
+      if (from != std::string::npos) xml.replace(from, std::string(e.from).size(), e.to);
+    }
+    const std::string file = dir + "/qos-" + unhandled + ".xml";
+    std::ofstream(file) << xml;
+    return {f.scenario, {"--qos-file", file}};
+  }
+  // A block section ("world:" on a line of its own) gets the flag as its first entry; else it is appended.
+  const std::string section = unhandled.substr(0, unhandled.find('.'));
+  const std::string flag = unhandled.substr(unhandled.find('.') + 1);
+  std::string yaml = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/" + f.scenario + ".yaml");
+  const std::string block = "\n" + section + ":\n";
+  if (const auto at = yaml.find(block); at != std::string::npos) {
+    yaml.insert(at + block.size(), "  " + flag + ": false\n");
+  } else {
+    yaml += section + ": {" + flag + ": false}\n";
+  }
+  const std::string file = dir + "/" + f.scenario + "-without-" + flag + ".yaml";
+  std::ofstream(file) << yaml;
+  return {file, {}};
+}
 
 class HostsLink : public Hosts, public ::testing::WithParamInterface<LinkFault> {
  protected:
@@ -409,8 +472,12 @@ TEST_P(HostsLink, RealtimeFlies) {
   const double rtt = net_->minRoundTripMs(1, 0);
   std::printf("round trip host 1 -> world: %.1f ms (min of 20 pings)\n", rtt);
   EXPECT_GE(rtt, 2 * (f.delay_ms - f.jitter_ms) - 0.5);
-  const HostsRun r =
-      fly(*net_, f.scenario, f.agents, {"--clock", "realtime"}, {"--command", f.setpoints ? "setpoints" : "rotor-speeds"});
+  const Flown flown = withoutTheHandling(f, test::makeTempDir("skyswarm-link-control"));
+  std::vector<std::string> world = {"--clock", "realtime"};
+  std::vector<std::string> agent = {"--command", f.setpoints ? "setpoints" : "rotor-speeds"};
+  world.insert(world.end(), flown.extra.begin(), flown.extra.end());
+  agent.insert(agent.end(), flown.extra.begin(), flown.extra.end());
+  const HostsRun r = fly(*net_, flown.scenario, f.agents, world, agent);
   const std::vector<PrivateNetwork::Shaped> shaped = net_->stopShaping();
   for (std::size_t h = 0; h < shaped.size(); ++h) {
     std::printf("host %zu: %lld packets delayed, %lld dropped\n", h, shaped[h].delayed, shaped[h].dropped);
@@ -432,25 +499,33 @@ std::string linkName(const ::testing::TestParamInfo<LinkFault>& p) { return p.pa
 // With rotor speeds over the link the agent closes the vehicle's attitude loop over DDS (100 Hz), and the
 // loop-delay predictor holds it only while the delay is steady: 20 ms flies. With setpoints the controller
 // next to the vehicle (in the world) closes the loops and bridges a late or lost setpoint along its
-// derivatives: 100 ms each way and 10 % or 30 % loss fly.
-INSTANTIATE_TEST_SUITE_P(Links, HostsLink,
-                         ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0},
-                                           LinkFault{"SetpointsDelay100ms", 100, 10, 0.0, true},
-                                           LinkFault{"SetpointsLoss10PercentDelay20ms", 20, 5, 0.10, true},
-                                           LinkFault{"SetpointsLoss30PercentDelay20ms", 20, 5, 0.30, true}),
-                         linkName);
+// derivatives: 100 ms each way and 10 % or 30 % loss fly; so do eight vehicles in a circle and three in the
+// forest over 10 % loss and 50 ms each way, where nearly every scan needs a repair (swarm/lidar keeps 4).
+INSTANTIATE_TEST_SUITE_P(
+    Links, HostsLink,
+    ::testing::Values(LinkFault{"Delay20ms", 20, 5, 0.0}, LinkFault{"SetpointsDelay100ms", 100, 10, 0.0, true},
+                      LinkFault{"SetpointsLoss10PercentDelay20ms", 20, 5, 0.10, true},
+                      LinkFault{"SetpointsLoss30PercentDelay20ms", 20, 5, 0.30, true},
+                      LinkFault{"SetpointsCircle8Loss10PercentDelay50ms", 50, 5, 0.10, true, "circle-8", 8},
+                      LinkFault{"SetpointsForest3Loss10PercentDelay50ms", 50, 5, 0.10, true, "forest-3", 3}),
+    linkName);
 
-// Wider missions over 10 % loss and 50 ms each way do not fly safely yet, and are disabled until they do (run
-// them with --gtest_also_run_disabled_tests). Measured: eight vehicles in a circle passed once on this machine,
-// and on a fresh one flew at 1.000x with every goal reached but a minimum separation of 0.9987 m, under d_uav;
-// in the forest agent
-// 2 braked to a hover again and again for want of a safe trajectory, hit a trunk at t = 52 s, and the
-// mission timed out at 120 s with one of three at its goal (the world held real time, 1.000x).
-INSTANTIATE_TEST_SUITE_P(DISABLED_WiderMissionsOverALossyLink, HostsLink,
-                         ::testing::Values(LinkFault{"SetpointsCircle8Loss10PercentDelay50ms", 50, 5, 0.10, true,
-                                                     "circle-8", 8},
-                                           LinkFault{"SetpointsForest3Loss10PercentDelay50ms", 50, 5, 0.10, true,
-                                                     "forest-3", 3}),
+// The controls: the same links with their handling turned off must go red. Disabled, as they fail by design;
+// run them by hand: test_hosts --gtest_also_run_disabled_tests --gtest_filter='*LinksWithoutTheHandling*'.
+// Measured: without the loop-delay prediction, agent 2 flew away (19 m/s, 20 m up) and never reached its goal;
+// with 1 scan kept, each agent of the forest got 3-6 scans in 120 s and none reached its goal; with the realtime
+// readers reliable, both vehicles' commands stalled behind repairs at 30 % loss and both went to failsafe by
+// t = 7.5 s. (With setpoints,
+// the controller next to the vehicle is the delay's handling: its control is DISABLED_RotorSpeedsCannotFly's
+// Delay100ms. Its bridging along the setpoint's derivatives is not needed here: 100 ms, or 30 % loss, flew
+// as well with the setpoint tracked as it came.)
+INSTANTIATE_TEST_SUITE_P(DISABLED_LinksWithoutTheHandling, HostsLink,
+                         ::testing::Values(LinkFault{"Delay20msWithoutLatencyPrediction", 20, 5, 0.0, false,
+                                                     "head-on-2", 2, "planner.latency_prediction"},
+                                           LinkFault{"SetpointsLoss30PercentDelay20msWithReliableRealtimeReaders", 20,
+                                                     5, 0.30, true, "head-on-2", 2, "realtime_readers_reliable"},
+                                           LinkFault{"SetpointsForest3Loss10PercentDelay50msWithLidarHistory1", 50, 5,
+                                                     0.10, true, "forest-3", 3, "lidar_history_1"}),
                          linkName);
 
 // Rotor speeds over links that rotor speeds cannot fly: with 100 ms each way one vehicle crashed and the
