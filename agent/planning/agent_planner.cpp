@@ -69,22 +69,24 @@ std::vector<back_end::PeerTrajectory> AgentPlanner::peerTrajectories(const Plann
     t.extra_keep_out = back_end::peerKeepOut(o, p.position_sigma, silent);
     const double age = in.time - p.trajectory.stamp;
     bool uncertain = false;
+    double off = 0.0;
     if (params_.off_trajectory_handling && has_trajectory && p.stamp >= 0 && age > o.trajectory_timeout) {
       const UniformBSpline& s = p.trajectory.spline;
-      const double off = (s.evaluate(std::clamp(p.stamp, s.startTime(), s.endTime())) - p.position).norm();
+      off = (s.evaluate(std::clamp(p.stamp, s.startTime(), s.endTime())) - p.position).norm();
       uncertain = off > kTrajectoryTolerance + p.position_sigma;
-      const bool known = std::find(uncertain_.begin(), uncertain_.end(), p.id) != uncertain_.end();
-      if (uncertain && !known) {
-        uncertain_.push_back(p.id);
-        need_backend_ = true;  // what we planned against no longer holds: re-plan now
-        std::ostringstream why;
-        why.precision(2);
-        why << "agent " << p.id << "'s trajectory is " << age << " s old and its pose " << off
-            << " m off it: keeping clear of where it is";
-        log += (log.empty() ? "" : "; ") + why.str();
-      } else if (!uncertain && known) {
-        uncertain_.erase(std::find(uncertain_.begin(), uncertain_.end(), p.id));
-      }
+    }
+    // (A fresh trajectory, too, takes it off the list: a restarted peer's first one, say.)
+    const auto known = std::find(uncertain_.begin(), uncertain_.end(), p.id);
+    if (uncertain && known == uncertain_.end()) {
+      uncertain_.push_back(p.id);
+      need_backend_ = true;  // what we planned against no longer holds: re-plan now
+      std::ostringstream why;
+      why.precision(2);
+      why << "agent " << p.id << "'s trajectory is " << age << " s old and its pose " << off
+          << " m off it: keeping clear of where it is";
+      log += (log.empty() ? "" : "; ") + why.str();
+    } else if (!uncertain && known != uncertain_.end()) {
+      uncertain_.erase(known);
     }
     if (uncertain) {
       // Its pose is fresh, only where it goes is unknown: as far as it can get before our next replan.

@@ -271,19 +271,26 @@ void WorldCore::applyStatuses() {
   }
 }
 
-// Every peer an agent newly counts out, or newly finds off its trajectory, is an event: when the world learnt
-// that this agent keeps clear of it.
+// Every peer an agent newly counts out, or newly finds off its trajectory, is an event (KIND_seen): when the
+// world learnt that this agent keeps clear of it; and so is every peer it no longer does (KIND_cleared): when it
+// takes that peer's samples as they come again.
 void WorldCore::peersSeen(Slot& slot, const Status& st) {
-  const auto newly = [&](const std::vector<std::uint32_t>& now, std::vector<std::uint32_t>& before, const char* kind) {
-    for (const std::uint32_t peer : now) {
-      if (!std::binary_search(before.begin(), before.end(), peer)) {
-        event({{"t", sim_.time()}, {"kind", kind}, {"agent", st.agent_id()}, {"peer", peer}});
+  const auto changed = [&](const std::vector<std::uint32_t>& now, std::vector<std::uint32_t>& before,
+                           const std::string& kind) {
+    const auto note = [&](const std::vector<std::uint32_t>& in, const std::vector<std::uint32_t>& notIn,
+                          const char* what) {
+      for (const std::uint32_t peer : in) {
+        if (!std::binary_search(notIn.begin(), notIn.end(), peer)) {
+          event({{"t", sim_.time()}, {"kind", kind + what}, {"agent", st.agent_id()}, {"peer", peer}});
+        }
       }
-    }
+    };
+    note(now, before, "_seen");
+    note(before, now, "_cleared");
     before = now;
   };
-  newly(st.peers_down(), slot.peers_down, "peer_down_seen");
-  newly(st.peers_off_trajectory(), slot.peers_off, "peer_off_trajectory_seen");
+  changed(st.peers_down(), slot.peers_down, "peer_down");
+  changed(st.peers_off_trajectory(), slot.peers_off, "peer_off_trajectory");
 }
 
 bool WorldCore::participantGone(std::uint32_t id) {

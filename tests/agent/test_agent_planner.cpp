@@ -286,6 +286,17 @@ TEST(AgentPlanner, APeerWhosePoseLeftItsOldTrajectoryIsKeptClearOfWhereItIs) {
     closest = std::min(closest, (ours->evaluate(time) - Eigen::Vector3d(8, 0, 1.5)).norm());
   }
   EXPECT_GE(closest, params.d_uav) << log;
+  EXPECT_EQ(f.planner.peersOffTrajectory(), std::vector<std::uint32_t>({1}));
+  // Then it shares a trajectory again (a restarted peer's first one, say): it is off the list at once, though
+  // the check of an old trajectory never runs on a fresh one.
+  t.version = 2;
+  t.stamp = 4.01;
+  t.spline =
+      UniformBSpline(std::vector<Eigen::Vector3d>(6, Eigen::Vector3d(8, 0, 1.5)), 6, t.stamp, params.knot_interval);
+  f.peers[0].trajectory = t;
+  f.peers[0].stamp = t.stamp;
+  f.step(t.stamp, m.clearance, false);
+  EXPECT_TRUE(f.planner.peersOffTrajectory().empty());
 }
 
 // A peer the world counts out (its agent died) no longer flies its trajectory: we keep clear of its last pose

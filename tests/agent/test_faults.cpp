@@ -7,9 +7,10 @@
 //     within 1 s of its last command (the world counts it out of the clock once its failsafe starts) and keeps
 //     clear of where it hovers and lands. The control: the same mission with planner.peer_down_handling
 //     false (the peers ignore the clock's word and trust its last trajectory) must fail those assertions;
-//   - that agent restarted with the same id (realtime): the new process takes the id over once the old one's
-//     lease has expired, gets the landed vehicle back, and finishes; also when its first tick comes before
-//     the old one's failsafe, so that it began to climb before the failsafe took the vehicle;
+//   - that agent, killed at the crossing, restarted with the same id (realtime): the new process takes the id
+//     over once the old one's lease has expired, gets the landed vehicle back, and finishes, and every peer
+//     takes it back within 1 s (its control: peer_down_handling false); also, killed earlier, when its first
+//     tick comes before the old one's failsafe, so that it began to climb before the failsafe took the vehicle;
 //   - an agent whose trajectories stop while its poses go on (lockstep, fault injection in swarm-agent):
 //     its peers notice that its last trajectory no longer explains it and keep clear of where it is.
 #include <gtest/gtest.h>
@@ -96,10 +97,14 @@ double firstInMode(const std::string& csv, unsigned id, const std::string& mode)
   return -1.0;
 }
 
-// When the world first learnt, from agent `peer`'s swarm/status, that it counts `down` out (< 0: never).
-double noticedAt(const nlohmann::json& report, unsigned peer, unsigned down) {
+// When the world first learnt (at or after `from`), from agent `agent`'s swarm/status, what event `kind` says
+// of `peer`, e.g. that it counts `peer` out: "peer_down_seen" (< 0: never).
+double eventAt(const nlohmann::json& report, const std::string& kind, unsigned agent, unsigned peer,
+               double from = 0.0) {
   for (const auto& e : report["events"]) {
-    if (e["kind"] == "peer_down_seen" && e["agent"] == peer && e["peer"] == down) return e["t"].get<double>();
+    if (e["kind"] == kind && e["agent"] == agent && e["peer"] == peer && e["t"].get<double>() >= from) {
+      return e["t"].get<double>();
+    }
   }
   return -1.0;
 }
@@ -112,7 +117,7 @@ void expectPeersNoticed(const test::MissionRun& run, unsigned down) {
   const double last_command = failsafe - kFailsafeTimeout;
   for (unsigned peer = 1; peer <= 4; ++peer) {
     if (peer == down) continue;
-    const double noticed = noticedAt(run.report, peer, down);
+    const double noticed = eventAt(run.report, "peer_down_seen", peer, down);
     EXPECT_GT(noticed, last_command) << "agent " << peer << " never noticed agent " << down << "\n"
                                      << run.report["events"].dump(1);
     EXPECT_LE(noticed - last_command, 1.0) << "agent " << peer << " noticed agent " << down << " late";
@@ -194,12 +199,19 @@ INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, DownAtTheCrossing,
                          ::testing::Values(FaultCase{Fault::kKill, false}, FaultCase{Fault::kFreeze, false}),
                          faultName);
 
-// The killed agent is started again 1 s later, as a supervisor would. Until its old process's lease expires
-// the world refuses the new one as a second process speaking for the id; then it takes the id over, the
-// failsafe's landed vehicle is handed back, and the new process takes off where it stands and finishes.
-TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
-  test::RunningMission m = test::startMission(transition({"--clock", "realtime"}));
-  ASSERT_TRUE(test::waitForSimTime(m, 5.0));
+// The killed agent is started again 1 s later, as a supervisor would; killed at the crossing, as in
+// DownAtTheCrossing, so that its failsafe lands it where the others cross after it, and it takes off again
+// there. Until its old process's lease expires the world refuses the new one as a second process speaking for
+// the id; then it takes the id over, the failsafe's landed vehicle is handed back, and the new process takes
+// off where it stands and finishes. Every peer counts it out within 1 s of its last command, takes it back
+// within 1 s of the hand-back (no longer counts it out), and plans against its trajectories again within 1 s
+// of its first one (no longer finds it off its last). The control: planner.peer_down_handling false.
+class Restart : public ::testing::TestWithParam<bool> {};
+
+TEST_P(Restart, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
+  test::RunningMission m =
+      test::startMission(transition({"--clock", "realtime"}, GetParam() ? "" : "peer_down_handling"));
+  ASSERT_TRUE(test::waitForSimTime(m, kAtTheMiddle));
   const double before_kill = test::simTimeOf(m);
   m.agents[1]->signal(SIGKILL);
   const double after_kill = test::simTimeOf(m);
@@ -216,6 +228,7 @@ TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
   const double failsafe = firstInMode(run.ground_truth_csv, 1, "failsafe");
   EXPECT_GE(failsafe, before_kill + kFailsafeTimeout - 0.03);
   EXPECT_LE(failsafe, after_kill + kFailsafeTimeout + 0.03);
+  expectPeersNoticed(run, 1);
   double handed_back = -1.0;
   for (const auto& e : run.report["events"]) {
     if (e["kind"] == "handed_back" && e["agent"] == 1) handed_back = e["t"];
@@ -227,11 +240,30 @@ TEST(Faults, AKilledAgentRestartedWithTheSameIdRejoinsAndFinishes) {
   const int climb =
       firstChange(states, "taking_off", handed_back, "climbing to the start altitude where the vehicle stands");
   EXPECT_GE(climb, 0) << describe(states);
-  EXPECT_GT(firstChange(states, "flying", handed_back), climb) << describe(states);
+  const int flying = firstChange(states, "flying", handed_back);
+  ASSERT_GT(flying, climb) << describe(states);
+  const double flying_again = states[static_cast<std::size_t>(flying)].t;
   EXPECT_LT(firstChange(states, "failed"), 0) << describe(states);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
   EXPECT_EQ(run.agent_exits[0], 0);
+  // Taken back by every peer.
+  for (unsigned peer = 2; peer <= 4; ++peer) {
+    const double back = eventAt(run.report, "peer_down_cleared", peer, 1, handed_back);
+    EXPECT_GE(back, handed_back) << "agent " << peer << " never took agent 1 back\n" << run.report["events"].dump(1);
+    EXPECT_LE(back - handed_back, 1.0) << "agent " << peer << " took agent 1 back late";
+    const double off = eventAt(run.report, "peer_off_trajectory_seen", peer, 1, handed_back);
+    if (off < 0) continue;  // it had a fresh trajectory of agent 1's all along
+    const double on = eventAt(run.report, "peer_off_trajectory_cleared", peer, 1, off);
+    EXPECT_GE(on, off) << "agent " << peer << " never planned against agent 1's trajectories again";
+    EXPECT_LE(on - flying_again, 1.0) << "agent " << peer << " planned against agent 1's trajectories late";
+    std::printf("agent %u: took agent 1 back at t = %.2f s, its trajectories at t = %.2f s (it flew at %.2f s)\n", peer,
+                back, on, flying_again);
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Faults, Restart, ::testing::Values(true));
+// The control, with planner.peer_down_handling false: run by hand, as for DownAtTheCrossing.
+INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, Restart, ::testing::Values(false));
 
 // The largest step of any vehicle between two consecutive rows of ground_truth.csv [m].
 double largestStep(const std::string& csv) {

@@ -180,6 +180,7 @@ TEST(WorldCore, APeerAnAgentNewlyCountsOutIsAnEventOnceAndAForgedListIsRefused) 
   announce(7, {});
   announce(8, {3});  // counted out again after it came back
   EXPECT_EQ(seen(), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}, {2, 3}, {2, 3}}));
+  EXPECT_EQ(seen("peer_down_cleared"), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}, {2, 3}}));
   announce(9, {3}, {4});  // no such agent
   announce(10, {3}, {1});
   EXPECT_EQ(seen("peer_off_trajectory_seen"), (std::vector<std::pair<std::uint32_t, std::uint32_t>>{{2, 1}}));
