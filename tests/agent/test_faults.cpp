@@ -278,22 +278,32 @@ double largestStep(const std::string& csv) {
   return largest;
 }
 
-// The world SIGKILLed mid-mission and started again with --resume: the agents send nothing while it is gone
-// (they answer only the clock), then the mission goes on from the last tick of the log, and the report covers
-// all of it. Lockstep and realtime.
-class WorldRestart : public ::testing::TestWithParam<const char*> {};
+// The world SIGKILLed at the crossing (every vehicle in the air, agent 1 in the middle and the others about to
+// pass after it) and started again with --resume: the agents send nothing while it is gone (they answer only
+// the clock), then the mission goes on from the last tick of the log, and the report covers all of it.
+// Lockstep and realtime. The control: the same world started again without --resume.
+struct WorldRestartCase {
+  const char* clock;
+  bool resume;
+};
+std::string worldRestartName(const ::testing::TestParamInfo<WorldRestartCase>& info) {
+  return std::string(info.param.clock) + (info.param.resume ? "" : "WithoutResume");
+}
+class WorldRestart : public ::testing::TestWithParam<WorldRestartCase> {};
 
 TEST_P(WorldRestart, TheWorldKilledMidMissionResumesAndTheMissionFinishes) {
-  test::RunningMission m = test::startMission(transition({"--clock", GetParam()}));
-  ASSERT_TRUE(test::waitForSimTime(m, 6.0));
+  test::RunningMission m = test::startMission(transition({"--clock", GetParam().clock}));
+  ASSERT_TRUE(test::waitForSimTime(m, kAtTheMiddle));
   m.world->signal(SIGKILL);
   std::this_thread::sleep_for(1s);
   const double killed_at = test::simTimeOf(m);
-  EXPECT_EQ(test::restartWorld(m, {"--resume"}), 128 + SIGKILL);
+  EXPECT_EQ(
+      test::restartWorld(m, GetParam().resume ? std::vector<std::string>{"--resume"} : std::vector<std::string>{}),
+      128 + SIGKILL);
   const test::MissionRun run = test::finishMission(m);
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
   test::expectSafeSuccess(run.report);
-  if (std::string(GetParam()) == "realtime") test::expectRealtimeHeld(run.report);  // the resumed world's run
+  if (std::string(GetParam().clock) == "realtime") test::expectRealtimeHeld(run.report);  // the resumed world's run
   EXPECT_EQ(run.report["lost_agents"], nlohmann::json::array()) << run.report.dump(1);
   double resumed = -1.0;
   for (const auto& e : run.report["events"]) {
@@ -312,7 +322,13 @@ TEST_P(WorldRestart, TheWorldKilledMidMissionResumesAndTheMissionFinishes) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Faults, WorldRestart, ::testing::Values("lockstep", "realtime"));
+INSTANTIATE_TEST_SUITE_P(Faults, WorldRestart,
+                         ::testing::Values(WorldRestartCase{"lockstep", true}, WorldRestartCase{"realtime", true}),
+                         worldRestartName);
+// The controls, the world started again without --resume: run by hand, as for DownAtTheCrossing.
+INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, WorldRestart,
+                         ::testing::Values(WorldRestartCase{"lockstep", false}, WorldRestartCase{"realtime", false}),
+                         worldRestartName);
 
 TEST(Faults, ResumingWithoutALogIsBadInput) {
   const std::string dir = test::makeTempDir("skyswarm-resume");
