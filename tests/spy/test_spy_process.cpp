@@ -21,6 +21,7 @@
 #include "common/dds/participant.hpp"
 #include "common/dds/writer.hpp"
 #include "tests/support/mission_runner.hpp"
+#include "tests/support/report_checks.hpp"
 #include "tests/support/test_domain.hpp"
 
 namespace swarm {
@@ -191,6 +192,7 @@ TEST(Spy, InspectsALiveMissionAndSeesAKilledAgentAsLost) {
   // The rest of the mission is not this test's business (a silent peer's growing keep-out is): end it.
   m.world->signal(SIGTERM);
   const test::MissionRun run = finishMission(m);
+  test::expectRealtimeHeld(run.report);  // the spies beside it never held the world back
   std::map<long, Eigen::Vector3d> truth;  // agent 2, by centisecond
   for (const test::GtRow& r : test::parseGroundTruth(run.ground_truth_csv)) {
     if (r.id == 2) truth[std::lround(r.t * 100)] = Eigen::Vector3d(r.x, r.y, r.z);

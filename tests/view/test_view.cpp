@@ -229,6 +229,7 @@ TEST(View, ThePageInChromiumShowsEveryVehicleWhereTheGroundTruthIsAndComesBackAf
   EXPECT_EQ(same_port, port);
   ASSERT_TRUE(reconnected) << seen;
   ASSERT_EQ(run.world_exit, 0) << run.world_log;
+  test::expectRealtimeHeld(run.report);  // the bridge and the browser beside it never held the world back
 
   const json before = readJson(dir + "/page-before.json");
   const json after = readJson(dir + "/page-after.json");
