@@ -158,7 +158,7 @@ skyswarm_discover(test_runtime_root "RuntimeRoot.HeadOn2*" "runtime-root" 600
 add_dependencies(test_runtime_root swarm-world swarm-agent swarm-launch swarm-spy swarm-view skyswarm_share)
 # Fault tests: a process killed, frozen or silent mid-mission; the rest of the swarm stays safe.
 skyswarm_test(test_faults SOURCES agent/test_faults.cpp DEPS swarm_common nlohmann_json::nlohmann_json LABELS process faults
-  REALTIME "*DownAtTheCrossing*:*Faults/Restart.*:Faults.ARestartedAgent*:*WorldRestart*/realtime")
+  REALTIME "*DownAtTheCrossing*:*Faults/Restart.*:*Faults/LateFailsafe.*:*WorldRestart*/realtime")
 add_dependencies(test_faults swarm-world swarm-agent)
 # What the sanitizer build flies besides the unit tests (scripts/swarm sanitize): the DDS boundary, security,
 # forest-3 in-process and over DDS, and the fault set, with sanitized processes.

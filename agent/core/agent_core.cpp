@@ -52,6 +52,7 @@ MissionConfig missionConfig(const Scenario& sc, const AgentSpec& me) {
   mc.a_max = sc.planner.a_max;
   mc.emergency_distance = sc.planner.emergency_distance;
   mc.land_at_goal = sc.mission.land_at_goal;
+  mc.late_failsafe_handling = sc.planner.late_failsafe_handling;
   return mc;
 }
 

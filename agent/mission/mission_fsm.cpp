@@ -87,7 +87,8 @@ void MissionFsm::outOfHands(const MissionInputs& in, MissionOutput& out) {
   // a restarted process's take-off: the process may have started (and climbed where the vehicle stands) while
   // the world still took the previous process's last commands, before that process's failsafe began.
   const bool before_own_flight =
-      state_ == MissionState::kStarting || (state_ == MissionState::kTakingOff && in.previous_process);
+      state_ == MissionState::kStarting ||
+      (state_ == MissionState::kTakingOff && in.previous_process && cfg_.late_failsafe_handling);
   if (in.vehicle_out && before_own_flight && !in.vehicle_crashed) {
     enter(MissionState::kStarting, in.time,
           "waiting for the world to hand the vehicle back (its failsafe holds it until it has landed)", out);

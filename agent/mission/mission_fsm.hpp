@@ -34,6 +34,8 @@ struct MissionConfig {
   double localization_timeout_s = 0.2;              // own state older than this is lost localisation [s]
   double trajectory_timeout_s = 1.0;                // FLYING without any trajectory this long is an emergency [s]
   bool land_at_goal = false;
+  bool late_failsafe_handling = true;  // planner.late_failsafe_handling (test-only): false fails a restarted
+                                       // process whose take-off a previous process's failsafe interrupts
 };
 
 struct MissionInputs {

@@ -39,6 +39,8 @@ struct PlannerParams {
                                         // (the control of the silent-trajectory test)
   bool latency_prediction = true;       // test-only: false closes the rotor-speed loop on the state as it came,
                                         // however late (the control of the link-delay tests)
+  bool late_failsafe_handling = true;   // test-only: false fails a restarted agent whose take-off its previous
+                                        // process's failsafe interrupts, instead of waiting for the vehicle
   ControllerParams controller;          // the cascaded controller's gains and limits
   MappingParams mapping;                // perception: rolling buffer, distance field, 2-D grid
   RrtParams rrt;                        // the front end's search
@@ -65,6 +67,7 @@ struct PlannerParams {
     v.flag("peer_down_handling", s.peer_down_handling);
     v.flag("off_trajectory_handling", s.off_trajectory_handling);
     v.flag("latency_prediction", s.latency_prediction);
+    v.flag("late_failsafe_handling", s.late_failsafe_handling);
     v.section("controller", s.controller);
     v.section("mapping", s.mapping);
     v.section("rrt", s.rrt);

@@ -384,13 +384,17 @@ TEST(Faults, AnUnknownInjectedFaultIsBadInput) {
 // The same restart, with the new process's first tick before the old one's failsafe: with a failsafe timeout
 // of 3 s the world still flies the killed process's last commands when the new one starts, so the new one
 // begins to climb where the vehicle stands; then the failsafe takes the vehicle, and the new process waits
-// for it to be handed back instead of giving up (on a busy host a stalled world gives the same order).
-TEST(Faults, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehicleAndFinishes) {
+// for it to be handed back instead of giving up (on a busy host a stalled world gives the same order). The
+// control: planner.late_failsafe_handling false.
+class LateFailsafe : public ::testing::TestWithParam<bool> {};
+
+TEST_P(LateFailsafe, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehicleAndFinishes) {
   const std::string dir = test::makeTempDir("skyswarm-late-failsafe");
   std::string yaml = test::slurp(std::string(SKYSWARM_SOURCE_DIR) + "/scripts/scenarios/transition-4.yaml");
   const std::string world_key = "\nworld:\n";
   ASSERT_NE(yaml.find(world_key), std::string::npos);
   yaml.replace(yaml.find(world_key), world_key.size(), world_key + "  failsafe_timeout_s: 3\n");
+  if (!GetParam()) yaml += "planner: {late_failsafe_handling: false}\n";
   const std::string scenario = dir + "/transition-4-late-failsafe.yaml";
   std::ofstream(scenario) << yaml;
   MissionSetup setup = transition({"--clock", "realtime"});
@@ -418,6 +422,10 @@ TEST(Faults, ARestartedAgentWhoseFirstTickComesBeforeTheFailsafeWaitsForItsVehic
   EXPECT_LT(firstChange(states, "failed"), 0) << describe(states);
   EXPECT_EQ(run.report["agents"][0]["final_state"], "flying") << run.report.dump(1);
 }
+
+INSTANTIATE_TEST_SUITE_P(Faults, LateFailsafe, ::testing::Values(true));
+// The control, with planner.late_failsafe_handling false: run by hand, as for DownAtTheCrossing.
+INSTANTIATE_TEST_SUITE_P(DISABLED_FaultsWithoutTheHandling, LateFailsafe, ::testing::Values(false));
 
 }  // namespace
 }  // namespace swarm
