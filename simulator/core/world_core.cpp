@@ -277,10 +277,10 @@ void WorldCore::applyStatuses() {
 void WorldCore::peersSeen(Slot& slot, const Status& st) {
   const auto changed = [&](const std::vector<std::uint32_t>& now, std::vector<std::uint32_t>& before,
                            const std::string& kind) {
-    const auto note = [&](const std::vector<std::uint32_t>& in, const std::vector<std::uint32_t>& notIn,
+    const auto note = [&](const std::vector<std::uint32_t>& in, const std::vector<std::uint32_t>& absent_from,
                           const char* what) {
       for (const std::uint32_t peer : in) {
-        if (!std::binary_search(notIn.begin(), notIn.end(), peer)) {
+        if (!std::binary_search(absent_from.begin(), absent_from.end(), peer)) {
           event({{"t", sim_.time()}, {"kind", kind + what}, {"agent", st.agent_id()}, {"peer", peer}});
         }
       }
